@@ -1,0 +1,44 @@
+//! The one error type of the plant crate.
+
+/// Everything that can go wrong when configuring or running the plant.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlantError {
+    /// A parameter or setting is out of its valid range. `name` says which.
+    #[error("invalid parameter `{name}` = {value}: {reason}")]
+    InvalidParameter {
+        name: String,
+        value: f64,
+        reason: &'static str,
+    },
+    /// A scenario name that is not one of [`crate::Scenario::NAMES`].
+    #[error("unknown scenario `{0}`: expected one of normal, amplifier, sensor, leakage")]
+    UnknownScenario(String),
+    /// A command signal that cannot be used (empty, non-finite sample, ...).
+    #[error("invalid command: {0}")]
+    InvalidCommand(String),
+    /// The integration produced a non-finite state.
+    #[error(
+        "the integration went non-finite ({state}) at t = {time} s; \
+         try a smaller step than dt = {dt} s"
+    )]
+    NonFinite {
+        time: f64,
+        dt: f64,
+        state: &'static str,
+    },
+    /// The progress monitor asked the run to stop.
+    #[error("simulation cancelled at t = {time} s")]
+    Cancelled { time: f64 },
+}
+
+impl PlantError {
+    pub(crate) fn invalid(name: impl Into<String>, value: f64, reason: &'static str) -> Self {
+        Self::InvalidParameter {
+            name: name.into(),
+            value,
+            reason,
+        }
+    }
+}
+
+pub type Result<T, E = PlantError> = std::result::Result<T, E>;

@@ -1,0 +1,589 @@
+//! The closed loop and its time base (spec "State", "Controller and
+//! sensors", "Time base"): one RK4 step at a time, samples every
+//! `sample_time`, faults applied on schedule, measurement noise on the
+//! recorded position.
+
+use std::ops::ControlFlow;
+
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+
+use crate::command::Command;
+use crate::cylinder;
+use crate::error::{PlantError, Result};
+use crate::integrator::rk4_step;
+use crate::load::{self, FrictionMode};
+use crate::params::PlantParams;
+use crate::scenario::{Fault, Scenario};
+use crate::valve::{self, ValveSizing};
+
+/// The six states of the plant.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct State {
+    /// Piston position, m (positive extends into chamber B).
+    pub x: f64,
+    /// Piston velocity, m/s.
+    pub v: f64,
+    /// Chamber A pressure, Pa.
+    pub pa: f64,
+    /// Chamber B pressure, Pa.
+    pub pb: f64,
+    /// Spool position as a fraction of full opening, -1..1.
+    pub xs: f64,
+    /// Spool velocity, 1/s.
+    pub vs: f64,
+}
+
+impl State {
+    /// Names of the states in array order.
+    pub const NAMES: [&'static str; 6] = ["x", "v", "pa", "pb", "xs", "vs"];
+
+    /// The spec's initial state: at rest, both chambers at ps/2.
+    pub fn at_rest(p: &PlantParams) -> Self {
+        Self::from_array([
+            0.0,
+            0.0,
+            0.5 * p.supply_pressure,
+            0.5 * p.supply_pressure,
+            0.0,
+            0.0,
+        ])
+    }
+
+    /// `[x, v, pa, pb, xs, vs]`.
+    pub fn to_array(self) -> [f64; 6] {
+        [self.x, self.v, self.pa, self.pb, self.xs, self.vs]
+    }
+
+    /// From `[x, v, pa, pb, xs, vs]`.
+    pub fn from_array(a: [f64; 6]) -> Self {
+        let [x, v, pa, pb, xs, vs] = a;
+        Self {
+            x,
+            v,
+            pa,
+            pb,
+            xs,
+            vs,
+        }
+    }
+
+    /// The name of the first non-finite state, if any.
+    pub fn first_non_finite(&self) -> Option<&'static str> {
+        let a = self.to_array();
+        (0..6).find(|&i| !a[i].is_finite()).map(|i| Self::NAMES[i])
+    }
+}
+
+/// The plant with the constants derived from its parameters.
+#[derive(Debug, Clone)]
+pub struct Plant {
+    params: PlantParams,
+    sizing: ValveSizing,
+    area: f64,
+}
+
+impl Plant {
+    /// Validates the parameters and sizes the valve.
+    pub fn new(params: PlantParams) -> Result<Self> {
+        params.validate()?;
+        let sizing = ValveSizing::from_rating(&params)?;
+        let area = cylinder::piston_area(&params);
+        Ok(Self {
+            params,
+            sizing,
+            area,
+        })
+    }
+
+    /// The parameters in force.
+    pub fn params(&self) -> &PlantParams {
+        &self.params
+    }
+
+    /// The valve's edge geometry.
+    pub fn sizing(&self) -> &ValveSizing {
+        &self.sizing
+    }
+
+    /// Measured position `y = Ks x + offset`, m (Table 5).
+    pub fn measured_position(&self, s: &State) -> f64 {
+        self.params.sensor_gain * s.x + self.params.sensor_offset
+    }
+
+    /// Measured force `F = Kfs (pA - pB) A`, N (Table 6).
+    pub fn measured_force(&self, s: &State) -> f64 {
+        self.params.force_sensor_gain * (s.pa - s.pb) * self.area
+    }
+
+    /// Command current `i = Ka (r - y) - Kf F`, mA.
+    pub fn current(&self, r: f64, s: &State) -> f64 {
+        self.params.amplifier_gain * (r - self.measured_position(s))
+            - self.params.force_feedback_gain * self.measured_force(s)
+    }
+
+    /// State derivative with the current and friction mode held.
+    fn derivative(&self, s: &[f64; 6], current: f64, mode: FrictionMode) -> [f64; 6] {
+        let p = &self.params;
+        let [x, v, pa, pb, xs, vs] = *s;
+        let (qa, qb) = valve::chamber_flows(p, &self.sizing, xs, pa, pb);
+        let ql = cylinder::leakage_flow(p, p.clearance, pa - pb);
+        let (dpa, dpb) = cylinder::pressure_rates(p, self.area, x, v, qa, qb, ql);
+        let fh = load::driving_force(p, self.area, v, pa, pb);
+        [
+            v,
+            mode.acceleration(p, v, fh),
+            dpa,
+            dpb,
+            vs,
+            valve::spool_acceleration(p, current, xs, vs),
+        ]
+    }
+
+    /// One integration step from `s` at time `t` over `dt` with command `r`:
+    /// controller and friction mode evaluated once at the start and held,
+    /// classic RK4, then the spool and stroke end stops.
+    pub fn step(&self, s: &State, t: f64, dt: f64, r: f64) -> State {
+        let current = self.current(r, s);
+        let fh = load::driving_force(&self.params, self.area, s.v, s.pa, s.pb);
+        let mode = FrictionMode::decide(&self.params, s.v, fh);
+        let next = rk4_step(
+            |_, y| self.derivative(y, current, mode),
+            t,
+            &s.to_array(),
+            dt,
+        );
+        let mut next = State::from_array(next);
+        valve::limit_spool(&mut next.xs, &mut next.vs);
+        load::limit_stroke(&self.params, &mut next.x, &mut next.v);
+        next
+    }
+
+    /// Hydraulic natural frequency at position x, rad/s.
+    pub fn hydraulic_natural_frequency(&self, x: f64) -> f64 {
+        cylinder::hydraulic_natural_frequency(&self.params, x)
+    }
+}
+
+/// Time base, noise and starting point of a run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SimulationConfig {
+    /// Length of the record, s: `duration / sample_time` samples.
+    pub duration: f64,
+    /// Integration step, s; must divide `sample_time`.
+    pub dt: f64,
+    /// Sample time of the record, s (the paper's "sampling rate of 10").
+    pub sample_time: f64,
+    /// Standard deviation of the Gaussian noise added to the recorded y, m.
+    pub noise_std: f64,
+    /// Seed of the noise generator; `None` draws one from the OS.
+    pub seed: Option<u64>,
+    /// Time of the first sample, s; a multiple of `dt`. Faults scheduled
+    /// before the first step are in force from the start.
+    pub start_time: f64,
+    /// Initial state; `None` is [`State::at_rest`].
+    pub initial_state: Option<State>,
+}
+
+impl Default for SimulationConfig {
+    fn default() -> Self {
+        Self {
+            duration: 600.0,
+            dt: 5e-5,
+            sample_time: 0.1,
+            noise_std: 0.0,
+            seed: None,
+            start_time: 0.0,
+            initial_state: None,
+        }
+    }
+}
+
+/// The integer counts a run is made of.
+struct TimeBase {
+    samples: usize,
+    steps_per_sample: u64,
+    first_step: u64,
+}
+
+fn multiple_of(name: &str, value: f64, unit: f64, unit_name: &str) -> Result<u64> {
+    let n = (value / unit).round();
+    if (n * unit - value).abs() > 1e-9 * unit.max(value.abs()) {
+        let reason = match unit_name {
+            "dt" => "must be a whole multiple of dt",
+            _ => "must be a whole multiple of sample_time",
+        };
+        return Err(PlantError::invalid(name, value, reason));
+    }
+    Ok(n as u64)
+}
+
+impl SimulationConfig {
+    fn time_base(&self) -> Result<TimeBase> {
+        for (name, value) in [
+            ("duration", self.duration),
+            ("dt", self.dt),
+            ("sample_time", self.sample_time),
+        ] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(PlantError::invalid(
+                    name,
+                    value,
+                    "must be positive and finite",
+                ));
+            }
+        }
+        if !(self.noise_std.is_finite() && self.noise_std >= 0.0) {
+            return Err(PlantError::invalid(
+                "noise_std",
+                self.noise_std,
+                "must be finite and not negative",
+            ));
+        }
+        if !(self.start_time.is_finite() && self.start_time >= 0.0) {
+            return Err(PlantError::invalid(
+                "start_time",
+                self.start_time,
+                "must be finite and not negative",
+            ));
+        }
+        if let Some(name) = self.initial_state.and_then(|s| s.first_non_finite()) {
+            return Err(PlantError::invalid(
+                format!("initial_state.{name}"),
+                f64::NAN,
+                "must be finite",
+            ));
+        }
+        Ok(TimeBase {
+            steps_per_sample: multiple_of("sample_time", self.sample_time, self.dt, "dt")?,
+            samples: multiple_of("duration", self.duration, self.sample_time, "sample_time")?
+                as usize,
+            first_step: multiple_of("start_time", self.start_time, self.dt, "dt")?,
+        })
+    }
+}
+
+/// A recorded run: one entry per sample.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Run {
+    /// Sample times, s.
+    pub t: Vec<f64>,
+    /// Command r, m.
+    pub r: Vec<f64>,
+    /// Measured position y (with measurement noise, if any), m.
+    pub y: Vec<f64>,
+    /// True piston position x, m.
+    pub x: Vec<f64>,
+    /// Measured force F, N.
+    pub force: Vec<f64>,
+    /// Command current i, mA.
+    pub current: Vec<f64>,
+    /// The full state at the last sample (to resume a run).
+    pub final_state: State,
+}
+
+/// How far a run has got, reported once per sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    /// Samples recorded so far.
+    pub samples_done: usize,
+    /// Samples in the whole run.
+    pub samples_total: usize,
+    /// Time of the last recorded sample, s.
+    pub time: f64,
+}
+
+/// A complete simulation set-up: plant parameters, fault schedule, command
+/// and time base.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Simulation {
+    /// Parameters before any fault.
+    pub params: PlantParams,
+    /// Fault schedule (any order; applied in time order, ties in list order).
+    pub faults: Vec<Fault>,
+    /// Position command.
+    pub command: Command,
+    /// Time base, noise and start.
+    pub config: SimulationConfig,
+}
+
+/// First integration step n with `n * dt >= time`, exactly in floating point.
+fn first_step_at_or_after(time: f64, dt: f64) -> u64 {
+    let mut n = (time / dt).ceil().max(0.0) as u64;
+    while n > 0 && (n - 1) as f64 * dt >= time {
+        n -= 1;
+    }
+    while (n as f64) * dt < time {
+        n += 1;
+    }
+    n
+}
+
+impl Simulation {
+    /// One of the paper's tests with the default parameters and time base.
+    pub fn scenario(scenario: Scenario) -> Self {
+        Self {
+            faults: scenario.faults(),
+            ..Self::default()
+        }
+    }
+
+    /// Runs the simulation.
+    pub fn run(&self) -> Result<Run> {
+        self.run_with(|_| ControlFlow::Continue(()))
+    }
+
+    /// Runs the simulation, calling `monitor` after every sample; a
+    /// `Break` stops the run with [`PlantError::Cancelled`].
+    pub fn run_with(&self, mut monitor: impl FnMut(Progress) -> ControlFlow<()>) -> Result<Run> {
+        let cfg = &self.config;
+        let base = cfg.time_base()?;
+        self.command.validate()?;
+        let dt = cfg.dt;
+
+        // Fault schedule as (step, plant after the change), validated up front.
+        let mut faults: Vec<&Fault> = self.faults.iter().collect();
+        faults.sort_by(|a, b| a.time.total_cmp(&b.time));
+        let mut params = self.params.clone();
+        let mut plant = Plant::new(params.clone())?;
+        let mut schedule = Vec::with_capacity(faults.len());
+        for fault in faults {
+            if !(fault.time.is_finite() && fault.time >= 0.0) {
+                return Err(PlantError::invalid(
+                    "fault time",
+                    fault.time,
+                    "must be finite and not negative",
+                ));
+            }
+            fault.change.apply_to(&mut params);
+            let changed = Plant::new(params.clone()).map_err(|e| match e {
+                PlantError::InvalidParameter {
+                    name,
+                    value,
+                    reason,
+                } => PlantError::InvalidParameter {
+                    name: format!("{name} (fault at {} s)", fault.time),
+                    value,
+                    reason,
+                },
+                other => other,
+            })?;
+            let step = first_step_at_or_after(fault.time, dt);
+            if step < base.first_step {
+                plant = changed;
+            } else {
+                schedule.push((step, changed));
+            }
+        }
+        let mut schedule = schedule.into_iter().peekable();
+
+        let mut noise = if cfg.noise_std > 0.0 {
+            let seed = cfg.seed.unwrap_or_else(rand::random);
+            let normal = Normal::new(0.0, cfg.noise_std)
+                .map_err(|_| PlantError::invalid("noise_std", cfg.noise_std, "invalid"))?;
+            Some((Pcg64Mcg::seed_from_u64(seed), normal))
+        } else {
+            None
+        };
+
+        let n = base.samples;
+        let mut run = Run {
+            t: Vec::with_capacity(n),
+            r: Vec::with_capacity(n),
+            y: Vec::with_capacity(n),
+            x: Vec::with_capacity(n),
+            force: Vec::with_capacity(n),
+            current: Vec::with_capacity(n),
+            final_state: cfg
+                .initial_state
+                .unwrap_or_else(|| State::at_rest(plant.params())),
+        };
+        let mut state = run.final_state;
+        let mut step = base.first_step;
+        for k in 0..n {
+            // Record sample k with the parameters in force before this step.
+            let t = step as f64 * dt;
+            let r = self.command.at(t);
+            let y = plant.measured_position(&state);
+            run.t.push(t);
+            run.r.push(r);
+            run.y.push(match noise.as_mut() {
+                Some((rng, normal)) => y + normal.sample(rng),
+                None => y,
+            });
+            run.x.push(state.x);
+            run.force.push(plant.measured_force(&state));
+            run.current.push(plant.current(r, &state));
+            let progress = Progress {
+                samples_done: k + 1,
+                samples_total: n,
+                time: t,
+            };
+            if monitor(progress).is_break() {
+                return Err(PlantError::Cancelled { time: t });
+            }
+            if k + 1 == n {
+                break;
+            }
+            for _ in 0..base.steps_per_sample {
+                while let Some((_, changed)) = schedule.next_if(|(at, _)| *at <= step) {
+                    plant = changed;
+                }
+                let time = step as f64 * dt;
+                state = plant.step(&state, time, dt, self.command.at(time));
+                step += 1;
+                if let Some(name) = state.first_non_finite() {
+                    return Err(PlantError::NonFinite {
+                        time: step as f64 * dt,
+                        dt,
+                        state: name,
+                    });
+                }
+            }
+        }
+        run.final_state = state;
+        Ok(run)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn short(duration: f64) -> Simulation {
+        Simulation {
+            config: SimulationConfig {
+                duration,
+                ..Default::default()
+            },
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn sample_count_and_times() {
+        let run = short(2.0).run().unwrap();
+        assert_eq!(run.t.len(), 20);
+        assert_eq!(run.t[0], 0.0);
+        assert!((run.t[19] - 1.9).abs() < 1e-12);
+        assert_eq!(run.x[0], 0.0);
+    }
+
+    #[test]
+    fn step_must_divide_sample_time() {
+        let mut sim = short(1.0);
+        sim.config.dt = 3e-5;
+        let err = sim.run().unwrap_err().to_string();
+        assert!(
+            err.contains("sample_time") && err.contains("multiple of dt"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn negative_duration_is_named() {
+        let err = short(-1.0).run().unwrap_err().to_string();
+        assert!(err.contains("duration"), "{err}");
+    }
+
+    #[test]
+    fn fault_step_is_exact() {
+        assert_eq!(first_step_at_or_after(200.0, 5e-5), 4_000_000);
+        assert_eq!(first_step_at_or_after(0.0, 5e-5), 0);
+        let n = first_step_at_or_after(0.1, 3e-2);
+        assert!((n - 1) as f64 * 3e-2 < 0.1 && n as f64 * 3e-2 >= 0.1);
+    }
+
+    #[test]
+    fn sample_at_fault_time_shows_old_parameters() {
+        let mut sim = short(2.0);
+        sim.faults = vec![Fault {
+            time: 1.0,
+            change: crate::ParameterChange {
+                sensor_gain: Some(0.5),
+                sensor_offset: Some(0.01),
+                ..Default::default()
+            },
+        }];
+        let run = sim.run().unwrap();
+        assert_eq!(run.y[10], run.x[10], "sample at 1.0 s has the old gain");
+        assert!((run.y[11] - (0.5 * run.x[11] + 0.01)).abs() < 1e-15);
+    }
+
+    #[test]
+    fn resume_is_bit_identical() {
+        let whole = short(2.0).run().unwrap();
+        let first = short(1.0).run().unwrap();
+        let mut rest = short(1.1);
+        rest.config.start_time = 0.9;
+        rest.config.initial_state = Some(first.final_state);
+        let rest = rest.run().unwrap();
+        assert_eq!(rest.x[..], whole.x[9..]);
+        assert_eq!(rest.current[..], whole.current[9..]);
+    }
+
+    #[test]
+    fn noise_is_seeded_and_only_on_y() {
+        let mut sim = short(1.0);
+        sim.config.noise_std = 2e-4;
+        sim.config.seed = Some(7);
+        let a = sim.run().unwrap();
+        let b = sim.run().unwrap();
+        assert_eq!(a.y, b.y);
+        let clean = short(1.0).run().unwrap();
+        assert_eq!(a.x, clean.x, "the loop sees the clean sensor");
+        let rms =
+            (a.y.iter()
+                .zip(&a.x)
+                .map(|(y, x)| (y - x).powi(2))
+                .sum::<f64>()
+                / 10.0)
+                .sqrt();
+        assert!(rms > 5e-5 && rms < 5e-4, "{rms}");
+    }
+
+    #[test]
+    fn divergence_is_an_error_with_time() {
+        let mut sim = short(1.0);
+        sim.config.dt = 1e-2; // far beyond the valve's stability limit
+        let err = sim.run().unwrap_err();
+        match err {
+            PlantError::NonFinite { time, dt, .. } => {
+                assert!(time > 0.0 && time <= 1.0);
+                assert_eq!(dt, 1e-2);
+            }
+            other => panic!("{other}"),
+        }
+    }
+
+    #[test]
+    fn monitor_can_cancel() {
+        let err = short(5.0)
+            .run_with(|p| {
+                if p.samples_done == 3 {
+                    ControlFlow::Break(())
+                } else {
+                    ControlFlow::Continue(())
+                }
+            })
+            .unwrap_err();
+        assert!(matches!(err, PlantError::Cancelled { .. }));
+    }
+
+    #[test]
+    fn invalid_fault_names_the_fault() {
+        let mut sim = short(1.0);
+        sim.faults = vec![Fault {
+            time: 0.5,
+            change: crate::ParameterChange {
+                supply_pressure: Some(-1.0),
+                ..Default::default()
+            },
+        }];
+        let err = sim.run().unwrap_err().to_string();
+        assert!(err.contains("supply_pressure (fault at 0.5 s)"), "{err}");
+    }
+}

@@ -1,0 +1,45 @@
+//! The Python exception hierarchy and the mapping of the core error enums
+//! onto it, variant by variant.
+//!
+//! ```text
+//! ValueError
+//! └── HsaError              every error raised by hsa
+//!     ├── ParameterError    a setting or parameter out of range
+//!     └── IntegrationError  the simulation went non-finite
+//! ```
+
+use hsa_plant::PlantError;
+use pyo3::PyErr;
+use pyo3::create_exception;
+use pyo3::exceptions::PyValueError;
+
+create_exception!(
+    hsa,
+    HsaError,
+    PyValueError,
+    "Base class of every hsa error (a ValueError)."
+);
+create_exception!(
+    hsa,
+    ParameterError,
+    HsaError,
+    "A parameter or setting is invalid; the message names it."
+);
+create_exception!(
+    hsa,
+    IntegrationError,
+    HsaError,
+    "The simulation went non-finite; the message gives the time and suggests a smaller step."
+);
+
+/// Maps a plant error onto its Python exception.
+pub fn plant_error(err: PlantError) -> PyErr {
+    let message = err.to_string();
+    match err {
+        PlantError::InvalidParameter { .. }
+        | PlantError::UnknownScenario(_)
+        | PlantError::InvalidCommand(_) => ParameterError::new_err(message),
+        PlantError::NonFinite { .. } => IntegrationError::new_err(message),
+        PlantError::Cancelled { .. } => HsaError::new_err(message),
+    }
+}

@@ -1,0 +1,31 @@
+//! `hsa._core`: the Python face of `hsa-plant` and `hsa-assess`. This crate
+//! only converts types and errors; every computation lives in the core
+//! crates.
+
+mod errors;
+mod plant;
+mod settings;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("HsaError", py.get_type::<errors::HsaError>())?;
+    m.add("ParameterError", py.get_type::<errors::ParameterError>())?;
+    m.add(
+        "IntegrationError",
+        py.get_type::<errors::IntegrationError>(),
+    )?;
+    m.add(
+        "SCENARIOS",
+        pyo3::types::PyTuple::new(py, hsa_plant::Scenario::NAMES)?,
+    )?;
+    m.add_class::<plant::PyPlantParams>()?;
+    m.add_class::<plant::PyFault>()?;
+    m.add_class::<plant::PyCommand>()?;
+    m.add_class::<plant::PyRun>()?;
+    m.add_function(wrap_pyfunction!(plant::simulate, m)?)?;
+    Ok(())
+}

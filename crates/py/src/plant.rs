@@ -1,0 +1,373 @@
+//! Bindings of `hsa-plant`: parameters, faults, commands, runs, `simulate`.
+
+use std::ops::ControlFlow;
+
+use hsa_plant::{
+    Command, Fault, Interpolation, ParameterChange, PlantParams, Scenario, Simulation,
+    SimulationConfig, State,
+};
+use indicatif::{ProgressBar, ProgressStyle};
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArrayLike1};
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyTuple};
+
+use crate::errors::{ParameterError, plant_error};
+use crate::settings::{to_dict, to_map, with_overrides};
+
+/// Plant parameters (SI units, currents in mA); every keyword is a field of
+/// the Rust `PlantParams`, defaults are the paper's values.
+#[pyclass(frozen, module = "hsa._core", name = "PlantParams")]
+#[derive(Clone)]
+pub struct PyPlantParams(pub PlantParams);
+
+#[pymethods]
+impl PyPlantParams {
+    #[new]
+    #[pyo3(signature = (**kwargs))]
+    fn new(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let params = with_overrides("PlantParams", &PlantParams::default(), kwargs)?;
+        params.validate().map_err(plant_error)?;
+        Ok(Self(params))
+    }
+
+    /// A copy with some fields changed.
+    #[pyo3(signature = (**changes))]
+    fn replace(&self, changes: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let params = with_overrides("PlantParams", &self.0, changes)?;
+        params.validate().map_err(plant_error)?;
+        Ok(Self(params))
+    }
+
+    /// All fields as a dict.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        to_dict(py, &self.0)
+    }
+
+    fn __getattr__(&self, name: &str) -> PyResult<f64> {
+        to_map(&self.0)
+            .get(name)
+            .and_then(|v| v.as_f64())
+            .ok_or_else(|| {
+                pyo3::exceptions::PyAttributeError::new_err(format!(
+                    "PlantParams has no field `{name}`"
+                ))
+            })
+    }
+
+    fn __getnewargs_ex__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyDict>)> {
+        Ok((PyTuple::empty(py), to_dict(py, &self.0)?))
+    }
+
+    fn __eq__(&self, other: &Self) -> bool {
+        self.0 == other.0
+    }
+
+    fn __repr__(&self) -> String {
+        let fields: Vec<String> = to_map(&self.0)
+            .into_iter()
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect();
+        format!("PlantParams({})", fields.join(", "))
+    }
+}
+
+/// A parameter change injected at `time` (s): `Fault(time=200.0, sensor_gain=0.75)`.
+#[pyclass(frozen, module = "hsa._core", name = "Fault")]
+#[derive(Clone)]
+pub struct PyFault(pub Fault);
+
+#[pymethods]
+impl PyFault {
+    #[new]
+    #[pyo3(signature = (time, **changes))]
+    fn new(time: f64, changes: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        if !(time.is_finite() && time >= 0.0) {
+            return Err(ParameterError::new_err(format!(
+                "Fault: time must be finite and not negative, got {time}"
+            )));
+        }
+        let change: ParameterChange =
+            with_overrides("Fault", &ParameterChange::default(), changes)?;
+        if change.is_empty() {
+            return Err(ParameterError::new_err(
+                "Fault: give at least one parameter to change, e.g. Fault(time=100.0, clearance=1e-3)",
+            ));
+        }
+        Ok(Self(Fault { time, change }))
+    }
+
+    /// Injection time, s.
+    #[getter]
+    fn time(&self) -> f64 {
+        self.0.time
+    }
+
+    /// The parameters it sets.
+    #[getter]
+    fn changes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        to_dict(py, &self.0.change)
+    }
+
+    fn __getnewargs_ex__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyTuple>, Bound<'py, PyDict>)> {
+        Ok((
+            PyTuple::new(py, [self.0.time])?,
+            to_dict(py, &self.0.change)?,
+        ))
+    }
+
+    fn __eq__(&self, other: &Self) -> bool {
+        self.0 == other.0
+    }
+
+    fn __repr__(&self) -> String {
+        let changes: Vec<String> = to_map(&self.0.change)
+            .into_iter()
+            .filter(|(_, v)| !v.is_null())
+            .map(|(k, v)| format!("{k}={v}"))
+            .collect();
+        format!("Fault(time={}, {})", self.0.time, changes.join(", "))
+    }
+}
+
+/// A position command r(t), m.
+#[pyclass(frozen, module = "hsa._core", name = "Command")]
+#[derive(Clone)]
+pub struct PyCommand(pub Command);
+
+#[pymethods]
+impl PyCommand {
+    /// The paper's Eq. 18: r(t) = 0.1 sin(t / (2 pi)).
+    #[staticmethod]
+    fn paper() -> Self {
+        Self(Command::paper())
+    }
+
+    /// amplitude * sin(angular_frequency * t).
+    #[staticmethod]
+    #[pyo3(signature = (amplitude = 0.1, angular_frequency = 1.0 / (2.0 * std::f64::consts::PI)))]
+    fn sine(amplitude: f64, angular_frequency: f64) -> PyResult<Self> {
+        let command = Command::Sine {
+            amplitude,
+            angular_frequency,
+        };
+        command.validate().map_err(plant_error)?;
+        Ok(Self(command))
+    }
+
+    /// Samples at start_time + k * interval, read with "hold" or "linear".
+    #[staticmethod]
+    #[pyo3(signature = (values, interval, start_time = 0.0, interpolation = "hold"))]
+    fn sampled(
+        values: PyArrayLike1<'_, f64, AllowTypeChange>,
+        interval: f64,
+        start_time: f64,
+        interpolation: &str,
+    ) -> PyResult<Self> {
+        let interpolation = match interpolation {
+            "hold" => Interpolation::Hold,
+            "linear" => Interpolation::Linear,
+            other => {
+                return Err(ParameterError::new_err(format!(
+                    "interpolation must be \"hold\" or \"linear\", got {other:?}"
+                )));
+            }
+        };
+        let values = values.as_array().iter().copied().collect();
+        Command::sampled(values, start_time, interval, interpolation)
+            .map(Self)
+            .map_err(plant_error)
+    }
+
+    /// The command at time t, m.
+    fn at(&self, t: f64) -> f64 {
+        self.0.at(t)
+    }
+
+    fn __repr__(&self) -> String {
+        match &self.0 {
+            Command::Sine {
+                amplitude,
+                angular_frequency,
+            } => format!(
+                "Command.sine(amplitude={amplitude}, angular_frequency={angular_frequency})"
+            ),
+            Command::Sampled {
+                values,
+                interval,
+                interpolation,
+                ..
+            } => format!(
+                "Command.sampled(<{} values>, interval={interval}, interpolation={:?})",
+                values.len(),
+                interpolation
+            ),
+        }
+    }
+}
+
+/// A recorded run: float64 arrays, one entry per sample (SI, current in mA).
+#[pyclass(frozen, get_all, module = "hsa._core", name = "Run")]
+pub struct PyRun {
+    /// Sample times, s.
+    t: Py<PyArray1<f64>>,
+    /// Command, m.
+    r: Py<PyArray1<f64>>,
+    /// Measured position (with noise), m.
+    y: Py<PyArray1<f64>>,
+    /// True piston position, m.
+    x: Py<PyArray1<f64>>,
+    /// Measured force, N.
+    force: Py<PyArray1<f64>>,
+    /// Command current, mA.
+    current: Py<PyArray1<f64>>,
+    /// The state at the last sample, [x, v, pa, pb, xs, vs] (to resume).
+    final_state: Py<PyArray1<f64>>,
+}
+
+#[pymethods]
+impl PyRun {
+    fn __len__(&self, py: Python<'_>) -> usize {
+        self.t.bind(py).len().unwrap_or(0)
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> String {
+        format!("Run(<{} samples>)", self.t.bind(py).len().unwrap_or(0))
+    }
+}
+
+fn array(py: Python<'_>, v: Vec<f64>) -> Py<PyArray1<f64>> {
+    v.into_pyarray(py).unbind()
+}
+
+fn command_from(py_command: &Bound<'_, PyAny>, config: &SimulationConfig) -> PyResult<Command> {
+    if let Ok(command) = py_command.cast::<PyCommand>() {
+        return Ok(command.get().0.clone());
+    }
+    let values: PyArrayLike1<'_, f64, AllowTypeChange> = py_command.extract().map_err(|_| {
+        ParameterError::new_err("command must be an hsa.Command or a 1-D array of samples")
+    })?;
+    let values = values.as_array().iter().copied().collect();
+    Command::sampled(
+        values,
+        config.start_time,
+        config.sample_time,
+        Interpolation::Hold,
+    )
+    .map_err(plant_error)
+}
+
+/// Simulates the servo axis; see the Python docstring in `_core.pyi`.
+#[pyfunction]
+#[pyo3(signature = (
+    scenario = None, *, duration = 600.0, dt = 5e-5, sample_time = 0.1, noise_std = 0.0,
+    seed = None, params = None, faults = None, command = None, progress = false,
+    start_time = 0.0, initial_state = None,
+))]
+#[allow(clippy::too_many_arguments)]
+pub fn simulate(
+    py: Python<'_>,
+    scenario: Option<&str>,
+    duration: f64,
+    dt: f64,
+    sample_time: f64,
+    noise_std: f64,
+    seed: Option<u64>,
+    params: Option<Bound<'_, PyPlantParams>>,
+    faults: Option<Vec<Bound<'_, PyFault>>>,
+    command: Option<&Bound<'_, PyAny>>,
+    progress: bool,
+    start_time: f64,
+    initial_state: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
+) -> PyResult<PyRun> {
+    let initial_state = match initial_state {
+        None => None,
+        Some(values) => {
+            let values: Vec<f64> = values.as_array().iter().copied().collect();
+            let array: [f64; 6] = values.try_into().map_err(|v: Vec<f64>| {
+                ParameterError::new_err(format!(
+                    "initial_state needs 6 values [x, v, pa, pb, xs, vs], got {}",
+                    v.len()
+                ))
+            })?;
+            Some(State::from_array(array))
+        }
+    };
+    let config = SimulationConfig {
+        duration,
+        dt,
+        sample_time,
+        noise_std,
+        seed,
+        start_time,
+        initial_state,
+    };
+    let mut schedule = match scenario {
+        Some(name) => name.parse::<Scenario>().map_err(plant_error)?.faults(),
+        None => Vec::new(),
+    };
+    schedule.extend(faults.unwrap_or_default().iter().map(|f| f.get().0.clone()));
+    let simulation = Simulation {
+        params: params.map(|p| p.get().0.clone()).unwrap_or_default(),
+        faults: schedule,
+        command: match command {
+            Some(c) => command_from(c, &config)?,
+            None => Command::paper(),
+        },
+        config,
+    };
+    let (result, interrupt) = py.detach(|| run_interruptible(&simulation, progress));
+    if let Some(err) = interrupt {
+        return Err(err);
+    }
+    let run = result.map_err(plant_error)?;
+    Ok(PyRun {
+        t: array(py, run.t),
+        r: array(py, run.r),
+        y: array(py, run.y),
+        x: array(py, run.x),
+        force: array(py, run.force),
+        current: array(py, run.current),
+        final_state: array(py, run.final_state.to_array().to_vec()),
+    })
+}
+
+/// Runs without the GIL, taking it back every 50 samples to let Ctrl-C
+/// through; draws a progress bar on stderr if asked.
+fn run_interruptible(
+    simulation: &Simulation,
+    progress: bool,
+) -> (hsa_plant::Result<hsa_plant::Run>, Option<PyErr>) {
+    let mut bar: Option<ProgressBar> = None;
+    let mut interrupt = None;
+    let result = simulation.run_with(|p| {
+        if progress {
+            let bar = bar.get_or_insert_with(|| {
+                let bar = ProgressBar::new(p.samples_total as u64);
+                if let Ok(style) =
+                    ProgressStyle::with_template("{bar:40} {pos}/{len} samples {elapsed}<{eta}")
+                {
+                    bar.set_style(style);
+                }
+                bar
+            });
+            bar.set_position(p.samples_done as u64);
+        }
+        if p.samples_done % 50 == 0 {
+            if let Err(err) = Python::attach(|py| py.check_signals()) {
+                interrupt = Some(err);
+                return ControlFlow::Break(());
+            }
+        }
+        ControlFlow::Continue(())
+    });
+    if let Some(bar) = bar {
+        bar.finish_and_clear();
+    }
+    (result, interrupt)
+}

@@ -1,0 +1,136 @@
+"""Type stubs of the Rust extension module ``hsa._core``."""
+
+from typing import Any, Literal, Mapping, Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+SCENARIOS: tuple[str, str, str, str]
+
+ArrayLike = npt.ArrayLike
+FloatArray = npt.NDArray[np.float64]
+
+class HsaError(ValueError):
+    """Base class of every hsa error (a ValueError)."""
+
+class ParameterError(HsaError):
+    """A parameter or setting is invalid; the message names it."""
+
+class IntegrationError(HsaError):
+    """The simulation went non-finite; the message gives the time and suggests a smaller step."""
+
+class PlantParams:
+    """Plant parameters in SI units (currents in mA), defaults from the paper.
+
+    Fields: supply_pressure, tank_pressure, density, kinematic_viscosity,
+    bulk_modulus, rated_flow, rated_pressure_drop, flow_coefficient_max,
+    critical_flow_number, valve_natural_frequency (Hz), valve_damping,
+    rated_current (mA), piston_diameter, rod_diameter, chamber_length,
+    dead_volume, leakage_diameter, contact_length, clearance (on diameter),
+    mass, viscous_friction, coulomb_friction, stiction, stick_velocity,
+    stick_time_constant, stroke_limit, amplifier_gain (mA/m),
+    force_feedback_gain (mA/N), sensor_gain, sensor_offset, force_sensor_gain.
+    """
+
+    supply_pressure: float
+    tank_pressure: float
+    density: float
+    kinematic_viscosity: float
+    bulk_modulus: float
+    rated_flow: float
+    rated_pressure_drop: float
+    flow_coefficient_max: float
+    critical_flow_number: float
+    valve_natural_frequency: float
+    valve_damping: float
+    rated_current: float
+    piston_diameter: float
+    rod_diameter: float
+    chamber_length: float
+    dead_volume: float
+    leakage_diameter: float
+    contact_length: float
+    clearance: float
+    mass: float
+    viscous_friction: float
+    coulomb_friction: float
+    stiction: float
+    stick_velocity: float
+    stick_time_constant: float
+    stroke_limit: float
+    amplifier_gain: float
+    force_feedback_gain: float
+    sensor_gain: float
+    sensor_offset: float
+    force_sensor_gain: float
+
+    def __init__(self, **kwargs: float) -> None: ...
+    def replace(self, **changes: float) -> PlantParams: ...
+    def to_dict(self) -> dict[str, float]: ...
+
+class Fault:
+    """A parameter change at ``time`` (s). Settable: amplifier_gain,
+    force_feedback_gain, sensor_gain, sensor_offset, clearance,
+    supply_pressure, rated_flow, viscous_friction, coulomb_friction,
+    stiction, bulk_modulus."""
+
+    def __init__(self, time: float, **changes: float) -> None: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def changes(self) -> dict[str, float]: ...
+
+class Command:
+    """A position command r(t), m."""
+
+    @staticmethod
+    def paper() -> Command: ...
+    @staticmethod
+    def sine(amplitude: float = 0.1, angular_frequency: float = ...) -> Command: ...
+    @staticmethod
+    def sampled(
+        values: ArrayLike,
+        interval: float,
+        start_time: float = 0.0,
+        interpolation: Literal["hold", "linear"] = "hold",
+    ) -> Command: ...
+    def at(self, t: float) -> float: ...
+
+class Run:
+    """A recorded run: one float64 entry per sample (SI, current in mA)."""
+
+    t: FloatArray
+    r: FloatArray
+    y: FloatArray
+    x: FloatArray
+    force: FloatArray
+    current: FloatArray
+    final_state: FloatArray
+    def __len__(self) -> int: ...
+
+def simulate(
+    scenario: Literal["normal", "amplifier", "sensor", "leakage"] | None = None,
+    *,
+    duration: float = 600.0,
+    dt: float = 5e-5,
+    sample_time: float = 0.1,
+    noise_std: float = 0.0,
+    seed: int | None = None,
+    params: PlantParams | None = None,
+    faults: Sequence[Fault] | None = None,
+    command: Command | ArrayLike | None = None,
+    progress: bool = False,
+    start_time: float = 0.0,
+    initial_state: ArrayLike | None = None,
+) -> Run:
+    """Simulate the closed-loop hydraulic servo axis (spec plant.md).
+
+    scenario: one of SCENARIOS (Table 12) or None for no scheduled fault;
+    ``faults`` are added to the scenario's. ``noise_std`` (m) is added to
+    the recorded y only, from a generator seeded by ``seed`` (None: from the
+    OS). A command array holds each sample for ``sample_time`` from
+    ``start_time``. ``initial_state`` is [x, v, pa, pb, xs, vs]; with
+    ``start_time`` and a previous run's ``final_state`` it resumes that run
+    exactly. The GIL is released; Ctrl-C stops the run.
+    """
