@@ -1,14 +1,16 @@
 """hsa: performance assessment of hydraulic servo systems.
 
-The simulated hydraulic servo axis of the paper (``simulate``) and, as the
-library grows, the bi-step RBF / Burg AR / Mahalanobis assessment of its
-health as a confidence value per five-second spot. Every computation is in
-the Rust core (``hsa._core``); this package only re-exports it.
+The simulated hydraulic servo axis of the paper (``simulate``) and the
+pieces of the bi-step RBF / Burg AR / Mahalanobis assessment of its health
+(``RBFNetwork``, ``burg``, ``aic``, ``MahalanobisSpace``,
+``confidence_value``). Every computation is in the Rust core
+(``hsa._core``); this package only converts types.
 """
 
 from hsa._core import (
     SCENARIOS,
     Command,
+    DataError,
     Fault,
     HsaError,
     IntegrationError,
@@ -16,18 +18,34 @@ from hsa._core import (
     PlantParams,
     Run,
     __version__,
+    aic,
+    aic_order,
+    burg,
+    calibrate_shape,
+    reflection_coefficients,
     simulate,
 )
+from hsa._estimators import MahalanobisSpace, NotFittedError, RBFNetwork, confidence_value
 
 __all__ = [
     "SCENARIOS",
     "Command",
+    "DataError",
     "Fault",
     "HsaError",
     "IntegrationError",
+    "MahalanobisSpace",
+    "NotFittedError",
     "ParameterError",
     "PlantParams",
+    "RBFNetwork",
     "Run",
     "__version__",
+    "aic",
+    "aic_order",
+    "burg",
+    "calibrate_shape",
+    "confidence_value",
+    "reflection_coefficients",
     "simulate",
 ]

@@ -1,4 +1,15 @@
-//! Performance assessment of a hydraulic servo axis (the paper's section 3).
-//!
-//! The modules `rbf`, `ar`, `mts`, `cv`, `method` and `stream` arrive with the
-//! issues that build them; see `../shared/spec/method.md`.
+//! Performance assessment of a hydraulic servo axis (the paper's section 3,
+//! spec `method.md`): RBF networks trained by orthogonal least squares
+//! ([`rbf`]), Burg AR models ([`ar`]), the Mahalanobis space ([`mts`]) and
+//! the confidence value ([`cv`]).
+
+pub mod ar;
+pub mod cv;
+pub mod error;
+pub mod matrix;
+pub mod mts;
+pub mod rbf;
+
+pub use error::{AssessError, Result};
+pub use matrix::Matrix;
+pub use rbf::{GoalMetric, RbfConfig, RbfNetwork, StopReason};

@@ -5,9 +5,12 @@
 //! ValueError
 //! └── HsaError              every error raised by hsa
 //!     ├── ParameterError    a setting or parameter out of range
-//!     └── IntegrationError  the simulation went non-finite
+//!     ├── DataError         input data unusable: non-finite, too short, degenerate
+//!     ├── IntegrationError  the simulation went non-finite
+//!     └── NotFittedError    (python/hsa: also an AttributeError) use before fit
 //! ```
 
+use hsa_assess::AssessError;
 use hsa_plant::PlantError;
 use pyo3::PyErr;
 use pyo3::create_exception;
@@ -27,6 +30,12 @@ create_exception!(
 );
 create_exception!(
     hsa,
+    DataError,
+    HsaError,
+    "Input data that cannot be used (non-finite, too short, zero energy, singular); the message says where."
+);
+create_exception!(
+    hsa,
     IntegrationError,
     HsaError,
     "The simulation went non-finite; the message gives the time and suggests a smaller step."
@@ -41,5 +50,20 @@ pub fn plant_error(err: PlantError) -> PyErr {
         | PlantError::InvalidCommand(_) => ParameterError::new_err(message),
         PlantError::NonFinite { .. } => IntegrationError::new_err(message),
         PlantError::Cancelled { .. } => HsaError::new_err(message),
+    }
+}
+
+/// Maps an assessment error onto its Python exception.
+pub fn assess_error(err: AssessError) -> PyErr {
+    let message = err.to_string();
+    match err {
+        AssessError::InvalidSetting { .. } => ParameterError::new_err(message),
+        AssessError::NonFinite { .. }
+        | AssessError::Shape { .. }
+        | AssessError::TooShort { .. }
+        | AssessError::ZeroEnergy { .. }
+        | AssessError::Degenerate { .. }
+        | AssessError::Singular(_) => DataError::new_err(message),
+        AssessError::Numerical(_) => HsaError::new_err(message),
     }
 }

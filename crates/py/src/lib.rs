@@ -2,6 +2,7 @@
 //! only converts types and errors; every computation lives in the core
 //! crates.
 
+mod assess;
 mod errors;
 mod plant;
 mod settings;
@@ -14,6 +15,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("HsaError", py.get_type::<errors::HsaError>())?;
     m.add("ParameterError", py.get_type::<errors::ParameterError>())?;
+    m.add("DataError", py.get_type::<errors::DataError>())?;
     m.add(
         "IntegrationError",
         py.get_type::<errors::IntegrationError>(),
@@ -27,5 +29,15 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<plant::PyCommand>()?;
     m.add_class::<plant::PyRun>()?;
     m.add_function(wrap_pyfunction!(plant::simulate, m)?)?;
+    m.add_class::<assess::PyRbfNetwork>()?;
+    m.add_class::<assess::PyMahalanobisSpace>()?;
+    m.add_function(wrap_pyfunction!(assess::train_rbf, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::burg, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::reflection_coefficients, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::aic, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::aic_order, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::fit_mahalanobis, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::confidence_values, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::calibrate_shape, m)?)?;
     Ok(())
 }

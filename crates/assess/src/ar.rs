@@ -1,0 +1,257 @@
+//! Autoregressive models by Burg's method with MATLAB `arburg` semantics,
+//! and order selection by AIC (spec `method.md` section 4; the paper's
+//! Eqs. 8, 9 and 15).
+
+use crate::error::{AssessError, Result, check_finite};
+
+/// An AR(p) model `x_t = sum_i phi_i x_{t-i} + a_t` (Eq. 8).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArModel {
+    /// phi_1 .. phi_p. MATLAB's polynomial is `[1, -phi_1, ..., -phi_p]`.
+    pub coefficients: Vec<f64>,
+    /// Variance of the driving noise, arburg's E_p.
+    pub noise_variance: f64,
+    /// Reflection coefficients k_1 .. k_p (arburg's third output).
+    pub reflection: Vec<f64>,
+}
+
+/// Reusable buffers for Burg's recursion on series of up to `capacity`
+/// samples: fitting through a workspace allocates nothing.
+#[derive(Debug, Clone)]
+pub struct BurgWorkspace {
+    order: usize,
+    forward: Vec<f64>,
+    backward: Vec<f64>,
+    polynomial: Vec<f64>,
+    previous: Vec<f64>,
+    reflection: Vec<f64>,
+    energies: Vec<f64>,
+}
+
+impl BurgWorkspace {
+    /// Buffers for order `order` on series of up to `capacity` samples.
+    pub fn new(order: usize, capacity: usize) -> Self {
+        Self {
+            order,
+            forward: vec![0.0; capacity],
+            backward: vec![0.0; capacity],
+            polynomial: vec![0.0; order + 1],
+            previous: vec![0.0; order + 1],
+            reflection: vec![0.0; order],
+            energies: vec![0.0; order + 1],
+        }
+    }
+
+    /// Runs Burg's recursion on `x` up to the workspace's order. `location`
+    /// names the series in errors. Afterwards [`Self::coefficients`],
+    /// [`Self::reflection`] and [`Self::noise_variance`] hold the result.
+    pub fn fit(&mut self, x: &[f64], location: impl Fn() -> String) -> Result<()> {
+        let p = self.order;
+        let n = x.len();
+        if p == 0 {
+            return Err(AssessError::setting("order", 0, "must be at least 1"));
+        }
+        if n <= p {
+            return Err(AssessError::TooShort {
+                what: "series for Burg's method",
+                needed: p + 1,
+                got: n,
+            });
+        }
+        if n > self.forward.len() {
+            return Err(AssessError::Shape {
+                what: "Burg workspace",
+                detail: format!("series of {n} samples, capacity {}", self.forward.len()),
+            });
+        }
+        check_finite("series for Burg's method", x, |i| format!("sample {i}"))?;
+        let energy: f64 = x.iter().map(|v| v * v).sum();
+        if energy == 0.0 {
+            return Err(AssessError::ZeroEnergy {
+                location: location(),
+            });
+        }
+        let (ef, eb) = (&mut self.forward[..n], &mut self.backward[..n]);
+        ef.copy_from_slice(x);
+        eb.copy_from_slice(x);
+        let a = &mut self.polynomial;
+        a.fill(0.0);
+        a[0] = 1.0;
+        self.energies[0] = energy / n as f64;
+        // At stage m the live errors are ef[m..n] (forward) and eb[0..n-m]
+        // (backward), each n - m long.
+        for m in 1..=p {
+            let len = n - m;
+            let (mut num, mut den) = (0.0, 0.0);
+            for i in 0..len {
+                let (f, b) = (ef[i + m], eb[i]);
+                num += b * f;
+                den += f * f + b * b;
+            }
+            if den == 0.0 {
+                return Err(AssessError::Degenerate { order: m });
+            }
+            let k = -2.0 * num / den;
+            for i in (0..len).rev() {
+                let (f, b) = (ef[i + m], eb[i]);
+                ef[i + m] = f + k * b;
+                eb[i] = b + k * f;
+            }
+            // Levinson update: a = [a; 0] + k [0; flip(a)]
+            self.previous[..=m].copy_from_slice(&a[..=m]);
+            for (i, ai) in a.iter_mut().enumerate().take(m + 1).skip(1) {
+                *ai += k * self.previous[m - i];
+            }
+            self.reflection[m - 1] = k;
+            self.energies[m] = (1.0 - k * k) * self.energies[m - 1];
+        }
+        Ok(())
+    }
+
+    /// phi_i = -a_i of the last fit.
+    pub fn coefficients(&self) -> impl ExactSizeIterator<Item = f64> + '_ {
+        self.polynomial[1..].iter().map(|a| -a)
+    }
+
+    /// Reflection coefficients of the last fit.
+    pub fn reflection(&self) -> &[f64] {
+        &self.reflection
+    }
+
+    /// Noise variance E_n after stage n (0 ..= order) of the last fit.
+    pub fn energies(&self) -> &[f64] {
+        &self.energies
+    }
+
+    /// Noise variance E_p of the last fit.
+    pub fn noise_variance(&self) -> f64 {
+        self.energies[self.order]
+    }
+}
+
+/// Burg's method, MATLAB `arburg(x, order)`: no mean removal.
+pub fn burg(x: &[f64], order: usize) -> Result<ArModel> {
+    let mut ws = BurgWorkspace::new(order, x.len());
+    ws.fit(x, || "series".to_owned())?;
+    Ok(ArModel {
+        coefficients: ws.coefficients().collect(),
+        noise_variance: ws.noise_variance(),
+        reflection: ws.reflection().to_vec(),
+    })
+}
+
+/// Burg's method on `x - mean(x)`.
+pub fn burg_demeaned(x: &[f64], order: usize) -> Result<ArModel> {
+    check_finite("series for Burg's method", x, |i| format!("sample {i}"))?;
+    let mean = x.iter().sum::<f64>() / x.len().max(1) as f64;
+    let centred: Vec<f64> = x.iter().map(|v| v - mean).collect();
+    burg(&centred, order)
+}
+
+/// AIC(n) = N ln sigma^2(n) + 2n for n = 1 ..= max_order (Eq. 9), with
+/// sigma^2(n) Burg's noise variance of order n.
+pub fn aic(x: &[f64], max_order: usize) -> Result<Vec<f64>> {
+    let mut ws = BurgWorkspace::new(max_order, x.len());
+    ws.fit(x, || "series".to_owned())?;
+    let n = x.len() as f64;
+    ws.energies()[1..]
+        .iter()
+        .enumerate()
+        .map(|(i, &e)| {
+            if e > 0.0 {
+                Ok(n * e.ln() + 2.0 * (i + 1) as f64)
+            } else {
+                Err(AssessError::Degenerate { order: i + 1 })
+            }
+        })
+        .collect()
+}
+
+/// The order of the global minimum of [`aic`] (the lowest on ties).
+pub fn aic_order(x: &[f64], max_order: usize) -> Result<usize> {
+    let values = aic(x, max_order)?;
+    let mut best = 0;
+    for (i, v) in values.iter().enumerate() {
+        if *v < values[best] {
+            best = i;
+        }
+    }
+    Ok(best + 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// AR(2) x_t = 1.2 x_{t-1} - 0.5 x_{t-2} + a_t with a fixed pseudo-noise.
+    fn ar2(n: usize) -> Vec<f64> {
+        let mut state = 12345u64;
+        let mut noise = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        let mut x = vec![0.0; n];
+        for t in 2..n {
+            x[t] = 1.2 * x[t - 1] - 0.5 * x[t - 2] + noise();
+        }
+        x
+    }
+
+    #[test]
+    fn recovers_an_ar2_process() {
+        let m = burg(&ar2(20_000), 2).unwrap();
+        assert!(
+            (m.coefficients[0] - 1.2).abs() < 0.02,
+            "{:?}",
+            m.coefficients
+        );
+        assert!((m.coefficients[1] + 0.5).abs() < 0.02);
+        assert!((m.noise_variance - 1.0 / 12.0).abs() < 0.005);
+        assert!((m.reflection[1] - 0.5).abs() < 0.02, "k2 = -phi22");
+    }
+
+    #[test]
+    fn order_one_has_the_closed_form() {
+        // k1 = -2 sum x_t x_{t-1} / sum (x_t^2 + x_{t-1}^2)
+        let x = [1.0, 2.0, 0.5, -1.0, 0.25];
+        let num: f64 = x.windows(2).map(|w| w[0] * w[1]).sum();
+        let den: f64 = x.windows(2).map(|w| w[0] * w[0] + w[1] * w[1]).sum();
+        let m = burg(&x, 1).unwrap();
+        assert!((m.reflection[0] + 2.0 * num / den).abs() < 1e-15);
+        assert!((m.coefficients[0] - 2.0 * num / den).abs() < 1e-15);
+        let e0 = x.iter().map(|v| v * v).sum::<f64>() / 5.0;
+        assert!((m.noise_variance - e0 * (1.0 - m.reflection[0].powi(2))).abs() < 1e-15);
+    }
+
+    #[test]
+    fn aic_finds_order_two() {
+        assert_eq!(aic_order(&ar2(5000), 8).unwrap(), 2);
+    }
+
+    #[test]
+    fn bad_series_are_errors() {
+        assert!(matches!(
+            burg(&[1.0, 2.0, 3.0], 3),
+            Err(AssessError::TooShort { .. })
+        ));
+        assert!(matches!(
+            burg(&[0.0; 10], 3),
+            Err(AssessError::ZeroEnergy { .. })
+        ));
+        let err = burg(&[1.0, f64::NAN, 3.0, 4.0, 5.0], 2).unwrap_err();
+        assert!(err.to_string().contains("sample 1"), "{err}");
+        assert!(burg(&[1.0, 2.0], 0).is_err());
+    }
+
+    #[test]
+    fn workspace_is_reusable() {
+        let x = ar2(200);
+        let mut ws = BurgWorkspace::new(3, 100);
+        ws.fit(&x[..50], String::new).unwrap();
+        ws.fit(&x[50..100], String::new).unwrap();
+        let direct = burg(&x[50..100], 3).unwrap();
+        assert_eq!(ws.coefficients().collect::<Vec<_>>(), direct.coefficients);
+    }
+}

@@ -1,0 +1,72 @@
+//! The one error type of the assessment crate.
+
+/// Everything that can go wrong when fitting or applying the method.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum AssessError {
+    /// A setting is out of range. `name` says which.
+    #[error("invalid setting `{name}` = {value}: {reason}")]
+    InvalidSetting {
+        name: &'static str,
+        value: String,
+        reason: &'static str,
+    },
+    /// A non-finite number in the input data.
+    #[error("non-finite value {value} in {what} at {position}")]
+    NonFinite {
+        what: &'static str,
+        position: String,
+        value: f64,
+    },
+    /// Array shapes that do not fit together.
+    #[error("shape mismatch in {what}: {detail}")]
+    Shape { what: &'static str, detail: String },
+    /// Too little data for the request.
+    #[error("{what} is too short: {needed} needed, {got} given")]
+    TooShort {
+        what: &'static str,
+        needed: usize,
+        got: usize,
+    },
+    /// A series or window with zero energy: no AR model can be fitted to it.
+    /// `location` is e.g. "series" or "residual window 12".
+    #[error("{location} has zero energy (all samples are 0): no AR model can be fitted")]
+    ZeroEnergy { location: String },
+    /// Burg's recursion met a zero denominator at the given stage.
+    #[error("Burg recursion broke down at order {order}: the series is exactly predictable")]
+    Degenerate { order: usize },
+    /// The Mahalanobis space cannot be built.
+    #[error("singular Mahalanobis space: {0}")]
+    Singular(String),
+    /// A numerical routine failed (SVD not converged, calibration impossible, ...).
+    #[error("numerical failure: {0}")]
+    Numerical(String),
+}
+
+impl AssessError {
+    pub(crate) fn setting(name: &'static str, value: impl ToString, reason: &'static str) -> Self {
+        Self::InvalidSetting {
+            name,
+            value: value.to_string(),
+            reason,
+        }
+    }
+}
+
+pub type Result<T, E = AssessError> = std::result::Result<T, E>;
+
+/// Error for the first non-finite entry of `values`, if any; `position`
+/// renders an index for the message.
+pub(crate) fn check_finite(
+    what: &'static str,
+    values: &[f64],
+    position: impl Fn(usize) -> String,
+) -> Result<()> {
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(i) => Err(AssessError::NonFinite {
+            what,
+            position: position(i),
+            value: values[i],
+        }),
+        None => Ok(()),
+    }
+}

@@ -1,0 +1,74 @@
+//! A plain row-major matrix: the data type of the crate's inputs and of the
+//! fitted models (serialisable, no linear-algebra crate in its layout).
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{AssessError, Result, check_finite};
+
+/// `rows x cols` numbers stored row by row.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Matrix {
+    rows: usize,
+    cols: usize,
+    data: Vec<f64>,
+}
+
+impl Matrix {
+    /// A matrix from row-major `data`; its length must be `rows * cols`.
+    pub fn new(rows: usize, cols: usize, data: Vec<f64>) -> Result<Self> {
+        if rows.checked_mul(cols) != Some(data.len()) {
+            return Err(AssessError::Shape {
+                what: "matrix",
+                detail: format!("{} values do not make {rows} x {cols}", data.len()),
+            });
+        }
+        Ok(Self { rows, cols, data })
+    }
+
+    /// One column.
+    pub fn column(values: Vec<f64>) -> Self {
+        Self {
+            rows: values.len(),
+            cols: 1,
+            data: values,
+        }
+    }
+
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Number of columns.
+    pub fn cols(&self) -> usize {
+        self.cols
+    }
+
+    /// Row `i`.
+    pub fn row(&self, i: usize) -> &[f64] {
+        &self.data[i * self.cols..(i + 1) * self.cols]
+    }
+
+    /// Entry (i, j).
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        self.data[i * self.cols + j]
+    }
+
+    /// All entries, row-major.
+    pub fn as_slice(&self) -> &[f64] {
+        &self.data
+    }
+
+    /// The entries, row-major.
+    pub fn into_vec(self) -> Vec<f64> {
+        self.data
+    }
+
+    /// Error naming the first non-finite entry as `what[row, col]`.
+    pub fn check_finite(&self, what: &'static str) -> Result<()> {
+        let cols = self.cols;
+        check_finite(what, &self.data, |i| {
+            format!("row {}, column {}", i / cols, i % cols)
+        })
+    }
+}

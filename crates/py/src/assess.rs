@@ -1,0 +1,314 @@
+//! Bindings of `hsa-assess` sections 1, 4, 5, 6: RBF training, Burg AR,
+//! AIC, the Mahalanobis space and the confidence value.
+
+use hsa_assess::mts::MahalanobisSpace;
+use hsa_assess::{GoalMetric, Matrix, RbfConfig, RbfNetwork, ar, cv};
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2};
+use pyo3::prelude::*;
+use serde::Serialize;
+use serde::de::DeserializeOwned;
+
+use crate::errors::{DataError, ParameterError, assess_error};
+
+fn matrix(a: &PyArrayLike2<'_, f64, AllowTypeChange>) -> PyResult<Matrix> {
+    let view = a.as_array();
+    let (rows, cols) = view.dim();
+    Matrix::new(rows, cols, view.iter().copied().collect()).map_err(assess_error)
+}
+
+fn vector(a: &PyArrayLike1<'_, f64, AllowTypeChange>) -> Vec<f64> {
+    a.as_array().iter().copied().collect()
+}
+
+fn to_pyarray2<'py>(py: Python<'py>, m: &Matrix) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let rows: Vec<Vec<f64>> = (0..m.rows()).map(|i| m.row(i).to_vec()).collect();
+    if m.rows() == 0 {
+        return Ok(numpy::PyArray2::zeros(py, [0, m.cols()], false));
+    }
+    PyArray2::from_vec2(py, &rows).map_err(|e| DataError::new_err(e.to_string()))
+}
+
+fn to_json<T: Serialize>(value: &T) -> PyResult<String> {
+    serde_json::to_string(value).map_err(|e| DataError::new_err(e.to_string()))
+}
+
+fn from_json<T: DeserializeOwned>(what: &str, json: &str) -> PyResult<T> {
+    serde_json::from_str(json).map_err(|e| DataError::new_err(format!("invalid {what} JSON: {e}")))
+}
+
+/// A trained RBF network (immutable). Built by `train_rbf`; pickles through
+/// its JSON form, `RbfNetwork(json)`.
+#[pyclass(frozen, module = "hsa._core", name = "RbfNetwork")]
+pub struct PyRbfNetwork(pub RbfNetwork);
+
+#[pymethods]
+impl PyRbfNetwork {
+    #[new]
+    fn new(json: &str) -> PyResult<Self> {
+        from_json("RBF network", json).map(Self)
+    }
+
+    /// The network on every row of X (Q x R), giving Q x S.
+    fn predict<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyArrayLike2<'py, f64, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let x = matrix(&x)?;
+        let y = py.detach(|| self.0.predict(&x)).map_err(assess_error)?;
+        to_pyarray2(py, &y)
+    }
+
+    #[getter]
+    fn centers<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_pyarray2(py, &self.0.centers)
+    }
+    #[getter]
+    fn weights<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_pyarray2(py, &self.0.weights)
+    }
+    #[getter]
+    fn bias<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.0.bias.clone().into_pyarray(py)
+    }
+    #[getter]
+    fn width(&self) -> f64 {
+        self.0.width
+    }
+    #[getter]
+    fn selected(&self) -> Vec<usize> {
+        self.0.selected.clone()
+    }
+    #[getter]
+    fn mse_history<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.0.mse_history.clone().into_pyarray(py)
+    }
+    #[getter]
+    fn stop_reason(&self) -> PyResult<String> {
+        Ok(to_json(&self.0.stop_reason)?.trim_matches('"').to_owned())
+    }
+    #[getter]
+    fn n_inputs(&self) -> usize {
+        self.0.n_inputs()
+    }
+
+    fn to_json(&self) -> PyResult<String> {
+        to_json(&self.0)
+    }
+
+    fn __getnewargs__(&self) -> PyResult<(String,)> {
+        Ok((to_json(&self.0)?,))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "RbfNetwork(<{} neurons, {} inputs, {} outputs>)",
+            self.0.n_neurons(),
+            self.0.n_inputs(),
+            self.0.n_outputs()
+        )
+    }
+}
+
+/// Trains an RBF network by OLS with newrb semantics (GIL released).
+#[pyfunction]
+#[pyo3(signature = (x, t, *, goal, spread, max_neurons, goal_metric, rank_tol))]
+#[allow(clippy::too_many_arguments)]
+pub fn train_rbf(
+    py: Python<'_>,
+    x: PyArrayLike2<'_, f64, AllowTypeChange>,
+    t: PyArrayLike2<'_, f64, AllowTypeChange>,
+    goal: f64,
+    spread: f64,
+    max_neurons: Option<usize>,
+    goal_metric: &str,
+    rank_tol: f64,
+) -> PyResult<PyRbfNetwork> {
+    let goal_metric = match goal_metric {
+        "mse" => GoalMetric::Mse,
+        "sse" => GoalMetric::Sse,
+        other => {
+            return Err(ParameterError::new_err(format!(
+                "goal_metric must be \"mse\" or \"sse\", got {other:?}"
+            )));
+        }
+    };
+    let config = RbfConfig {
+        goal,
+        spread,
+        max_neurons,
+        goal_metric,
+        rank_tol,
+    };
+    let (x, t) = (matrix(&x)?, matrix(&t)?);
+    py.detach(|| config.fit(&x, &t))
+        .map(PyRbfNetwork)
+        .map_err(assess_error)
+}
+
+/// Burg AR(order) of x (MATLAB arburg): (phi, noise_variance).
+#[pyfunction]
+#[pyo3(signature = (x, order, demean = false))]
+pub fn burg<'py>(
+    py: Python<'py>,
+    x: PyArrayLike1<'py, f64, AllowTypeChange>,
+    order: usize,
+    demean: bool,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, f64)> {
+    let x = vector(&x);
+    let model = if demean {
+        ar::burg_demeaned(&x, order)
+    } else {
+        ar::burg(&x, order)
+    }
+    .map_err(assess_error)?;
+    Ok((model.coefficients.into_pyarray(py), model.noise_variance))
+}
+
+/// Reflection coefficients of Burg's recursion (arburg's third output).
+#[pyfunction]
+pub fn reflection_coefficients<'py>(
+    py: Python<'py>,
+    x: PyArrayLike1<'py, f64, AllowTypeChange>,
+    order: usize,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let model = ar::burg(&vector(&x), order).map_err(assess_error)?;
+    Ok(model.reflection.into_pyarray(py))
+}
+
+/// AIC(n) = N ln sigma^2(n) + 2n for n = 1..max_order.
+#[pyfunction]
+pub fn aic<'py>(
+    py: Python<'py>,
+    x: PyArrayLike1<'py, f64, AllowTypeChange>,
+    max_order: usize,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let values = ar::aic(&vector(&x), max_order).map_err(assess_error)?;
+    Ok(values.into_pyarray(py))
+}
+
+/// The order of AIC's global minimum.
+#[pyfunction]
+pub fn aic_order(x: PyArrayLike1<'_, f64, AllowTypeChange>, max_order: usize) -> PyResult<usize> {
+    ar::aic_order(&vector(&x), max_order).map_err(assess_error)
+}
+
+/// A fitted Mahalanobis space (immutable); pickles through its JSON form.
+#[pyclass(frozen, module = "hsa._core", name = "MahalanobisSpace")]
+pub struct PyMahalanobisSpace(pub MahalanobisSpace);
+
+impl PyMahalanobisSpace {
+    fn per_spot<'py>(
+        &self,
+        spots: &PyArrayLike2<'py, f64, AllowTypeChange>,
+        mut f: impl FnMut(&[f64], &mut Vec<f64>) -> hsa_assess::Result<()>,
+    ) -> PyResult<Matrix> {
+        let spots = matrix(spots)?;
+        let mut out = Vec::new();
+        for i in 0..spots.rows() {
+            f(spots.row(i), &mut out).map_err(assess_error)?;
+        }
+        let cols = out.len().checked_div(spots.rows()).unwrap_or(0);
+        Matrix::new(spots.rows(), cols, out).map_err(assess_error)
+    }
+}
+
+#[pymethods]
+impl PyMahalanobisSpace {
+    #[new]
+    fn new(json: &str) -> PyResult<Self> {
+        from_json("Mahalanobis space", json).map(Self)
+    }
+
+    /// Scaled distance z'C^-1 z / k of every spot (rows of F).
+    fn distance<'py>(
+        &self,
+        py: Python<'py>,
+        spots: PyArrayLike2<'py, f64, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let d = self.per_spot(&spots, |spot, out| {
+            out.push(self.0.distance(spot)?);
+            Ok(())
+        })?;
+        Ok(d.into_vec().into_pyarray(py))
+    }
+
+    /// Per-feature terms of the distance of every spot (n x k).
+    fn contributions<'py>(
+        &self,
+        py: Python<'py>,
+        spots: PyArrayLike2<'py, f64, AllowTypeChange>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let k = self.0.n_features();
+        let terms = self.per_spot(&spots, |spot, out| {
+            let start = out.len();
+            out.resize(start + k, 0.0);
+            self.0.contributions_into(spot, &mut out[start..])
+        })?;
+        to_pyarray2(py, &terms)
+    }
+
+    #[getter]
+    fn mean<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.0.mean.clone().into_pyarray(py)
+    }
+    #[getter]
+    fn std<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.0.std.clone().into_pyarray(py)
+    }
+    #[getter]
+    fn correlation<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_pyarray2(py, &self.0.correlation)
+    }
+    #[getter]
+    fn inverse<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        to_pyarray2(py, &self.0.inverse)
+    }
+    #[getter]
+    fn n_features(&self) -> usize {
+        self.0.n_features()
+    }
+
+    fn to_json(&self) -> PyResult<String> {
+        to_json(&self.0)
+    }
+
+    fn __getnewargs__(&self) -> PyResult<(String,)> {
+        Ok((to_json(&self.0)?,))
+    }
+}
+
+/// Builds the Mahalanobis space of reference spots F (n x k).
+#[pyfunction]
+pub fn fit_mahalanobis(
+    spots: PyArrayLike2<'_, f64, AllowTypeChange>,
+) -> PyResult<PyMahalanobisSpace> {
+    MahalanobisSpace::fit(&matrix(&spots)?)
+        .map(PyMahalanobisSpace)
+        .map_err(assess_error)
+}
+
+/// Eq. 17 on every distance.
+#[pyfunction]
+pub fn confidence_values<'py>(
+    py: Python<'py>,
+    distances: PyArrayLike1<'py, f64, AllowTypeChange>,
+    shape: f64,
+) -> Bound<'py, PyArray1<f64>> {
+    let cv: Vec<f64> = distances
+        .as_array()
+        .iter()
+        .map(|&d| cv::confidence_value(d, shape))
+        .collect();
+    cv.into_pyarray(py)
+}
+
+/// The shape a with CV(median(d_ref), a) = level.
+#[pyfunction]
+#[pyo3(signature = (reference_distances, level = 0.9))]
+pub fn calibrate_shape(
+    reference_distances: PyArrayLike1<'_, f64, AllowTypeChange>,
+    level: f64,
+) -> PyResult<f64> {
+    cv::calibrate_shape(&vector(&reference_distances), level).map_err(assess_error)
+}

@@ -1,0 +1,182 @@
+"""scikit-learn style estimators over the Rust core.
+
+``__init__`` only stores settings, ``fit`` returns ``self``, learned
+attributes end in ``_`` and are read from the immutable fitted Rust object
+(``model_`` / ``space_``), which pickles. These classes only convert types:
+every computation is in ``hsa._core``.
+"""
+
+from __future__ import annotations
+
+import inspect
+from typing import Any
+
+import numpy as np
+
+from hsa import _core
+
+
+class NotFittedError(_core.HsaError, AttributeError):
+    """An estimator was used before ``fit`` (also an AttributeError, so
+    ``hasattr(est, "centers_")`` is False before fitting)."""
+
+
+class _Estimator:
+    """get_params / set_params from the ``__init__`` signature."""
+
+    @classmethod
+    def _param_names(cls) -> list[str]:
+        signature = inspect.signature(cls.__init__)
+        return [p for p in signature.parameters if p != "self"]
+
+    def get_params(self, deep: bool = True) -> dict[str, Any]:
+        return {name: getattr(self, name) for name in self._param_names()}
+
+    def set_params(self, **params: Any) -> "_Estimator":
+        valid = self._param_names()
+        for name, value in params.items():
+            if name not in valid:
+                raise _core.ParameterError(
+                    f"{type(self).__name__} has no setting {name!r}; valid: {', '.join(valid)}"
+                )
+            setattr(self, name, value)
+        return self
+
+    def _fitted(self, attribute: str) -> Any:
+        try:
+            return self.__dict__[attribute]
+        except KeyError:
+            raise NotFittedError(
+                f"this {type(self).__name__} is not fitted yet: call fit() first"
+            ) from None
+
+    def __repr__(self) -> str:
+        settings = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
+        return f"{type(self).__name__}({settings})"
+
+
+def _as_2d(values: Any, name: str) -> np.ndarray:
+    array = np.asarray(values, dtype=np.float64)
+    if array.ndim == 1:
+        return array[:, np.newaxis]
+    if array.ndim != 2:
+        raise _core.DataError(f"{name} must be 1-D or 2-D, got {array.ndim}-D")
+    return array
+
+
+class RBFNetwork(_Estimator):
+    """RBF network trained by forward OLS with MATLAB ``newrb`` semantics
+    (spec method.md section 1).
+
+    ``rank_tol`` excludes numerically dependent candidates (spec step 6);
+    ``rank_tol=0`` gives newrb's behaviour, whose late picks then depend on
+    rounding noise and so on the implementation.
+    """
+
+    def __init__(
+        self,
+        goal: float = 0.0,
+        spread: float = 1.0,
+        max_neurons: int | None = None,
+        goal_metric: str = "mse",
+        rank_tol: float = 1e-12,
+    ) -> None:
+        self.goal = goal
+        self.spread = spread
+        self.max_neurons = max_neurons
+        self.goal_metric = goal_metric
+        self.rank_tol = rank_tol
+
+    def fit(self, X: Any, t: Any) -> "RBFNetwork":
+        targets = np.asarray(t, dtype=np.float64)
+        self.model_ = _core.train_rbf(
+            _as_2d(X, "X"),
+            _as_2d(targets, "t"),
+            goal=self.goal,
+            spread=self.spread,
+            max_neurons=self.max_neurons,
+            goal_metric=self.goal_metric,
+            rank_tol=self.rank_tol,
+        )
+        self.single_output_ = targets.ndim == 1
+        return self
+
+    def predict(self, X: Any) -> np.ndarray:
+        y = self._fitted("model_").predict(_as_2d(X, "X"))
+        return y[:, 0] if self.single_output_ else y
+
+    @property
+    def centers_(self) -> np.ndarray:
+        return self._fitted("model_").centers
+
+    @property
+    def weights_(self) -> np.ndarray:
+        w = self._fitted("model_").weights
+        return w[:, 0] if self.single_output_ else w
+
+    @property
+    def bias_(self) -> float | np.ndarray:
+        b = self._fitted("model_").bias
+        return float(b[0]) if self.single_output_ else b
+
+    @property
+    def width_(self) -> float:
+        return self._fitted("model_").width
+
+    @property
+    def selected_(self) -> list[int]:
+        return self._fitted("model_").selected
+
+    @property
+    def mse_history_(self) -> np.ndarray:
+        return self._fitted("model_").mse_history
+
+    @property
+    def stop_reason_(self) -> str:
+        return self._fitted("model_").stop_reason
+
+    @property
+    def n_features_in_(self) -> int:
+        return self._fitted("model_").n_inputs
+
+
+class MahalanobisSpace(_Estimator):
+    """Mahalanobis-Taguchi space of reference spots (spec method.md
+    section 5): mean, sample std, correlation; scaled distance z'C^-1 z / k."""
+
+    def __init__(self) -> None:
+        pass
+
+    def fit(self, F: Any) -> "MahalanobisSpace":
+        self.space_ = _core.fit_mahalanobis(_as_2d(F, "F"))
+        return self
+
+    def distance(self, F: Any) -> np.ndarray:
+        return self._fitted("space_").distance(_as_2d(F, "F"))
+
+    def contributions(self, F: Any) -> np.ndarray:
+        return self._fitted("space_").contributions(_as_2d(F, "F"))
+
+    @property
+    def mean_(self) -> np.ndarray:
+        return self._fitted("space_").mean
+
+    @property
+    def std_(self) -> np.ndarray:
+        return self._fitted("space_").std
+
+    @property
+    def correlation_(self) -> np.ndarray:
+        return self._fitted("space_").correlation
+
+    @property
+    def n_features_in_(self) -> int:
+        return self._fitted("space_").n_features
+
+
+def confidence_value(d: Any, a: float) -> Any:
+    """CV = 1 - (atan(d + a) - atan(a)) / (pi/2 - atan(a)) (paper Eq. 17);
+    a float for a float, an array for an array."""
+    values = np.asarray(d, dtype=np.float64)
+    cv = _core.confidence_values(values.reshape(-1), float(a))
+    return float(cv[0]) if values.ndim == 0 else cv.reshape(values.shape)
