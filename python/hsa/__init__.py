@@ -9,6 +9,7 @@ pieces of the bi-step RBF / Burg AR / Mahalanobis assessment of its health
 
 from hsa._core import (
     SCENARIOS,
+    Assessment,
     Command,
     DataError,
     Fault,
@@ -25,10 +26,13 @@ from hsa._core import (
     reflection_coefficients,
     simulate,
 )
-from hsa._estimators import MahalanobisSpace, NotFittedError, RBFNetwork, confidence_value
+from hsa._estimators import Assessor, MahalanobisSpace, NotFittedError, RBFNetwork, confidence_value
+from hsa.experiment import reproduce
 
 __all__ = [
     "SCENARIOS",
+    "Assessment",
+    "Assessor",
     "Command",
     "DataError",
     "Fault",
@@ -47,5 +51,7 @@ __all__ = [
     "calibrate_shape",
     "confidence_value",
     "reflection_coefficients",
+    "reproduce",
     "simulate",
 ]
+

@@ -9,6 +9,7 @@ every computation is in ``hsa._core``.
 from __future__ import annotations
 
 import inspect
+import json
 from typing import Any
 
 import numpy as np
@@ -180,3 +181,106 @@ def confidence_value(d: Any, a: float) -> Any:
     values = np.asarray(d, dtype=np.float64)
     cv = _core.confidence_values(values.reshape(-1), float(a))
     return float(cv[0]) if values.ndim == 0 else cv.reshape(values.shape)
+
+
+def _signal(values: Any) -> np.ndarray:
+    return np.asarray(values, dtype=np.float64).reshape(-1)
+
+
+class Assessor(_Estimator):
+    """The whole method of the paper (spec method.md sections 2-7).
+
+    ``fit(r, y)`` on a normal run (SI units) trains the observer and the
+    threshold network, builds the Mahalanobis space of the training spots
+    and calibrates the shape a; ``assess(r, y)`` gives residual, threshold,
+    features, MD and CV per spot. Defaults are the spec's.
+    """
+
+    def __init__(
+        self,
+        input_lags: int = 2,
+        output_lags: int = 2,
+        output_scale: float = 1000.0,
+        observer_goal: float = 0.08,
+        observer_spread: float = 2.0,
+        observer_neurons: int = 50,
+        threshold_goal: float = 0.001,
+        threshold_spread: float = 2.0,
+        threshold_neurons: int = 30,
+        rank_tol: float = 1e-12,
+        beta: float = 0.2,
+        window: int = 50,
+        order: int = 3,
+        shape: float | None = None,
+        reference_level: float = 0.9,
+        sample_time: float = 0.1,
+    ) -> None:
+        self.input_lags = input_lags
+        self.output_lags = output_lags
+        self.output_scale = output_scale
+        self.observer_goal = observer_goal
+        self.observer_spread = observer_spread
+        self.observer_neurons = observer_neurons
+        self.threshold_goal = threshold_goal
+        self.threshold_spread = threshold_spread
+        self.threshold_neurons = threshold_neurons
+        self.rank_tol = rank_tol
+        self.beta = beta
+        self.window = window
+        self.order = order
+        self.shape = shape
+        self.reference_level = reference_level
+        self.sample_time = sample_time
+
+    def fit(self, r: Any, y: Any) -> "Assessor":
+        self.model_, self.training_ = _core.fit_assessor(_signal(r), _signal(y), **self.get_params())
+        return self
+
+    def assess(self, r: Any, y: Any) -> "_core.Assessment":
+        return self._fitted("model_").assess(_signal(r), _signal(y))
+
+    def save(self, path: Any) -> None:
+        """Writes the versioned JSON model file (every setting and the fitted model)."""
+        with open(path, "w", encoding="utf-8") as f:
+            f.write(self._fitted("model_").to_json())
+
+    @classmethod
+    def load(cls, path: Any) -> "Assessor":
+        """Reads a model file written by ``save`` (or by the Rust crate)."""
+        with open(path, encoding="utf-8") as f:
+            model = _core.Assessor(f.read())
+        return cls._from_model(model)
+
+    @classmethod
+    def _from_model(cls, model: "_core.Assessor") -> "Assessor":
+        assessor = cls(**json.loads(model.settings_json()))
+        assessor.model_ = model
+        return assessor
+
+    @property
+    def observer_(self) -> RBFNetwork:
+        return self._network(self._fitted("model_").observer, "observer")
+
+    @property
+    def threshold_net_(self) -> RBFNetwork:
+        return self._network(self._fitted("model_").threshold, "threshold")
+
+    def _network(self, model: "_core.RbfNetwork", prefix: str) -> RBFNetwork:
+        net = RBFNetwork(
+            goal=getattr(self, f"{prefix}_goal"),
+            spread=getattr(self, f"{prefix}_spread"),
+            max_neurons=getattr(self, f"{prefix}_neurons"),
+            rank_tol=self.rank_tol,
+        )
+        net.model_, net.single_output_ = model, True
+        return net
+
+    @property
+    def space_(self) -> MahalanobisSpace:
+        space = MahalanobisSpace()
+        space.space_ = self._fitted("model_").space
+        return space
+
+    @property
+    def shape_(self) -> float:
+        return self._fitted("model_").shape

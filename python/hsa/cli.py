@@ -36,6 +36,16 @@ def _simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _reproduce(args: argparse.Namespace) -> int:
+    from hsa.experiment import format_table, reproduce
+
+    start = time.perf_counter()
+    result = reproduce(args.out, seeds=args.seeds, noise=args.noise, progress=not args.quiet)
+    print(format_table(result))
+    print(f"wrote {args.out}/cv.csv, fig6.png, report.md in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="hsa", description=hsa.__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"hsa {hsa.__version__}")
@@ -50,6 +60,13 @@ def main(argv: list[str] | None = None) -> int:
     sim.add_argument("--csv", metavar="PREFIX", help="write PREFIX<scenario>.csv per run")
     sim.add_argument("--progress", action="store_true", help="show a progress bar")
     sim.set_defaults(func=_simulate)
+
+    rep = sub.add_parser("reproduce", help="reproduce the paper's experiment (Fig. 6) into a folder")
+    rep.add_argument("--out", required=True, help="output folder for cv.csv, fig6.png, report.md")
+    rep.add_argument("--seeds", type=int, default=1, help="number of seed pairs (default 1)")
+    rep.add_argument("--noise", type=float, default=2e-4, help="measurement noise std, m (default 2e-4)")
+    rep.add_argument("--quiet", action="store_true", help="no progress bar")
+    rep.set_defaults(func=_reproduce)
 
     args = parser.parse_args(argv)
     try:

@@ -37,6 +37,12 @@ pub enum AssessError {
     /// The Mahalanobis space cannot be built.
     #[error("singular Mahalanobis space: {0}")]
     Singular(String),
+    /// A model file that cannot be read or does not hold a valid model.
+    #[error("invalid model file: {0}")]
+    ModelFile(String),
+    /// The progress monitor asked training to stop.
+    #[error("cancelled")]
+    Cancelled,
     /// A numerical routine failed (SVD not converged, calibration impossible, ...).
     #[error("numerical failure: {0}")]
     Numerical(String),

@@ -7,10 +7,27 @@ use crate::error::{AssessError, Result, check_finite};
 
 /// `rows x cols` numbers stored row by row.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "RawMatrix")]
 pub struct Matrix {
     rows: usize,
     cols: usize,
     data: Vec<f64>,
+}
+
+/// The serialised form, checked on the way in.
+#[derive(Deserialize)]
+struct RawMatrix {
+    rows: usize,
+    cols: usize,
+    data: Vec<f64>,
+}
+
+impl TryFrom<RawMatrix> for Matrix {
+    type Error = AssessError;
+
+    fn try_from(raw: RawMatrix) -> Result<Self> {
+        Matrix::new(raw.rows, raw.cols, raw.data)
+    }
 }
 
 impl Matrix {

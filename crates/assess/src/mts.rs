@@ -86,6 +86,56 @@ impl MahalanobisSpace {
         })
     }
 
+    /// Checks a space read from a file: k features, positive deviations,
+    /// finite numbers, and an inverse that is the inverse of the correlation.
+    pub fn validate(&self, features: usize) -> Result<()> {
+        let bad = |what: String| Err(AssessError::ModelFile(format!("Mahalanobis space: {what}")));
+        let k = features;
+        if self.mean.len() != k || self.std.len() != k {
+            return bad(format!(
+                "{} means and {} deviations, expected {k}",
+                self.mean.len(),
+                self.std.len()
+            ));
+        }
+        for m in [&self.correlation, &self.inverse] {
+            if m.rows() != k || m.cols() != k {
+                return bad(format!(
+                    "a {}x{} matrix, expected {k}x{k}",
+                    m.rows(),
+                    m.cols()
+                ));
+            }
+        }
+        let numbers = [
+            &self.mean[..],
+            &self.std[..],
+            self.correlation.as_slice(),
+            self.inverse.as_slice(),
+        ];
+        if numbers
+            .iter()
+            .any(|part| part.iter().any(|v| !v.is_finite()))
+        {
+            return bad("non-finite number".into());
+        }
+        if self.std.iter().any(|s| *s <= 0.0) {
+            return bad("a standard deviation is not positive".into());
+        }
+        for a in 0..k {
+            for b in 0..k {
+                let product: f64 = (0..k)
+                    .map(|c| self.correlation.get(a, c) * self.inverse.get(c, b))
+                    .sum();
+                let identity = if a == b { 1.0 } else { 0.0 };
+                if (product - identity).abs() > 1e-6 {
+                    return bad("the inverse does not invert the correlation matrix".into());
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Number of features k.
     pub fn n_features(&self) -> usize {
         self.mean.len()

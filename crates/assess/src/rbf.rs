@@ -12,6 +12,8 @@
 //! stored basis by modified Gram-Schmidt in pick order) and the pick is made
 //! among the exact scores.
 
+use std::ops::ControlFlow;
+
 use faer::Mat;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -183,8 +185,9 @@ struct Selection<'a> {
     rank_tol: f64,
 }
 
-/// Rounding of one Q-term dot product relative to its magnitude (worst
-/// case Q eps, with a margin).
+/// Rounding of one Q-term dot product relative to its magnitude: the worst
+/// case, Q eps, with a margin. (The statistical sqrt(Q) eps is not enough:
+/// on the paper's threshold network it lets a wrong third neuron through.)
 fn dot_tolerance(q: usize) -> f64 {
     2.0 * f64::EPSILON * (q + 16) as f64
 }
@@ -426,6 +429,17 @@ impl RbfConfig {
 
     /// Trains a network on inputs `x` (Q x R) and targets `t` (Q x S).
     pub fn fit(&self, x: &Matrix, t: &Matrix) -> Result<RbfNetwork> {
+        self.fit_with(x, t, &mut |_| ControlFlow::Continue(()))
+    }
+
+    /// [`Self::fit`], calling `monitor` with the neuron count after every
+    /// pick; a `Break` stops training with [`AssessError::Cancelled`].
+    pub fn fit_with(
+        &self,
+        x: &Matrix,
+        t: &Matrix,
+        monitor: &mut dyn FnMut(usize) -> ControlFlow<()>,
+    ) -> Result<RbfNetwork> {
         self.validate()?;
         if x.rows() != t.rows() {
             return Err(AssessError::Shape {
@@ -465,6 +479,9 @@ impl RbfConfig {
             (weights, bias) = (w, b);
             let mse = sse / entries;
             mse_history.push(mse);
+            if monitor(phi.len()).is_break() {
+                return Err(AssessError::Cancelled);
+            }
             let performance = match self.goal_metric {
                 GoalMetric::Mse => mse,
                 GoalMetric::Sse => sse,
@@ -494,6 +511,39 @@ impl RbfConfig {
 }
 
 impl RbfNetwork {
+    /// Checks a network read from a file: R inputs, S outputs, consistent
+    /// shapes, finite numbers, a positive width.
+    pub fn validate(&self, name: &str, inputs: usize, outputs: usize) -> Result<()> {
+        let bad = |what: String| Err(AssessError::ModelFile(format!("{name}: {what}")));
+        let k = self.centers.rows();
+        if k == 0 {
+            return bad("no neurons".into());
+        }
+        if self.centers.cols() != inputs {
+            return bad(format!("{} inputs, expected {inputs}", self.centers.cols()));
+        }
+        if self.weights.rows() != k || self.weights.cols() != outputs || self.bias.len() != outputs
+        {
+            return bad(format!(
+                "weights {}x{} and {} biases do not fit {k} neurons and {outputs} outputs",
+                self.weights.rows(),
+                self.weights.cols(),
+                self.bias.len()
+            ));
+        }
+        if !(self.width.is_finite() && self.width > 0.0) {
+            return bad(format!("width {} must be positive and finite", self.width));
+        }
+        let numbers = [self.centers.as_slice(), self.weights.as_slice(), &self.bias];
+        if numbers
+            .iter()
+            .any(|part| part.iter().any(|v| !v.is_finite()))
+        {
+            return bad("non-finite centre, weight or bias".into());
+        }
+        Ok(())
+    }
+
     /// Number of inputs R.
     pub fn n_inputs(&self) -> usize {
         self.centers.cols()

@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use crate::errors::{DataError, ParameterError, assess_error};
+use crate::errors::{DataError, ParameterError, assess_error, interruptible};
 
 fn matrix(a: &PyArrayLike2<'_, f64, AllowTypeChange>) -> PyResult<Matrix> {
     let view = a.as_array();
@@ -20,7 +20,7 @@ fn vector(a: &PyArrayLike1<'_, f64, AllowTypeChange>) -> Vec<f64> {
     a.as_array().iter().copied().collect()
 }
 
-fn to_pyarray2<'py>(py: Python<'py>, m: &Matrix) -> PyResult<Bound<'py, PyArray2<f64>>> {
+pub fn to_pyarray2<'py>(py: Python<'py>, m: &Matrix) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let rows: Vec<Vec<f64>> = (0..m.rows()).map(|i| m.row(i).to_vec()).collect();
     if m.rows() == 0 {
         return Ok(numpy::PyArray2::zeros(py, [0, m.cols()], false));
@@ -141,7 +141,7 @@ pub fn train_rbf(
         rank_tol,
     };
     let (x, t) = (matrix(&x)?, matrix(&t)?);
-    py.detach(|| config.fit(&x, &t))
+    interruptible(py, |monitor| config.fit_with(&x, &t, monitor))?
         .map(PyRbfNetwork)
         .map_err(assess_error)
 }

@@ -63,7 +63,34 @@ pub fn assess_error(err: AssessError) -> PyErr {
         | AssessError::TooShort { .. }
         | AssessError::ZeroEnergy { .. }
         | AssessError::Degenerate { .. }
-        | AssessError::Singular(_) => DataError::new_err(message),
-        AssessError::Numerical(_) => HsaError::new_err(message),
+        | AssessError::Singular(_)
+        | AssessError::ModelFile(_) => DataError::new_err(message),
+        AssessError::Numerical(_) | AssessError::Cancelled => HsaError::new_err(message),
+    }
+}
+
+/// Runs `work` without the GIL, handing it a monitor that takes the GIL
+/// back between steps to let Ctrl-C through: a pending KeyboardInterrupt
+/// stops the work and is raised instead of its result.
+pub fn interruptible<T: Send>(
+    py: pyo3::Python<'_>,
+    work: impl FnOnce(&mut dyn FnMut(usize) -> std::ops::ControlFlow<()>) -> T + Send,
+) -> Result<T, PyErr> {
+    let (result, interrupt) = py.detach(|| {
+        let mut interrupt = None;
+        let result = work(
+            &mut |_| match pyo3::Python::attach(|py| py.check_signals()) {
+                Ok(()) => std::ops::ControlFlow::Continue(()),
+                Err(err) => {
+                    interrupt = Some(err);
+                    std::ops::ControlFlow::Break(())
+                }
+            },
+        );
+        (result, interrupt)
+    });
+    match interrupt {
+        Some(err) => Err(err),
+        None => Ok(result),
     }
 }

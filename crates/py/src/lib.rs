@@ -4,6 +4,7 @@
 
 mod assess;
 mod errors;
+mod method;
 mod plant;
 mod settings;
 
@@ -39,5 +40,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(assess::fit_mahalanobis, m)?)?;
     m.add_function(wrap_pyfunction!(assess::confidence_values, m)?)?;
     m.add_function(wrap_pyfunction!(assess::calibrate_shape, m)?)?;
+    m.add_class::<method::PyAssessor>()?;
+    m.add_class::<method::PyAssessment>()?;
+    m.add_function(wrap_pyfunction!(method::fit_assessor, m)?)?;
     Ok(())
 }

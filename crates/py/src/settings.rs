@@ -10,8 +10,9 @@ use serde_json::{Map, Value};
 
 use crate::errors::ParameterError;
 
-/// `base` with the numeric `kwargs` laid over it. Unknown names,
-/// non-numbers and non-finite numbers are a `ParameterError` naming them.
+/// `base` with `kwargs` laid over it (numbers, None, strings). Unknown
+/// names, wrong types and non-finite numbers are a `ParameterError` naming
+/// them.
 pub fn with_overrides<T: Serialize + DeserializeOwned>(
     what: &str,
     base: &T,
@@ -21,19 +22,34 @@ pub fn with_overrides<T: Serialize + DeserializeOwned>(
     if let Some(kwargs) = kwargs {
         for (key, value) in kwargs.iter() {
             let key: String = key.extract()?;
-            let number: f64 = value.extract().map_err(|_| {
-                ParameterError::new_err(format!("{what}: `{key}` must be a number, got {value}"))
-            })?;
-            if !number.is_finite() {
-                return Err(ParameterError::new_err(format!(
-                    "{what}: `{key}` must be finite, got {number}"
-                )));
-            }
-            map.insert(key, Value::from(number));
+            map.insert(key.clone(), to_json_value(what, &key, &value)?);
         }
     }
     serde_json::from_value(Value::Object(map))
         .map_err(|e| ParameterError::new_err(format!("{what}: {e}")))
+}
+
+fn to_json_value(what: &str, key: &str, value: &Bound<'_, PyAny>) -> PyResult<Value> {
+    if value.is_none() {
+        return Ok(Value::Null);
+    }
+    if let Ok(text) = value.extract::<String>() {
+        return Ok(Value::from(text));
+    }
+    if !value.is_instance_of::<pyo3::types::PyBool>()
+        && let Ok(integer) = value.extract::<i64>()
+    {
+        return Ok(Value::from(integer));
+    }
+    let number: f64 = value.extract().map_err(|_| {
+        ParameterError::new_err(format!("{what}: `{key}` must be a number, got {value}"))
+    })?;
+    if !number.is_finite() {
+        return Err(ParameterError::new_err(format!(
+            "{what}: `{key}` must be finite, got {number}"
+        )));
+    }
+    Ok(Value::from(number))
 }
 
 /// The fields of a serde struct as a JSON map (`None` fields are `null`).

@@ -1,0 +1,542 @@
+//! The whole method (spec `method.md` sections 2-7; the paper's Fig. 4):
+//! an RBF observer gives the residual, a second RBF network the adaptive
+//! threshold, Burg AR coefficients of both per spot give the features, the
+//! Mahalanobis space of the normal run gives a distance per spot, and
+//! Eq. 17 turns it into a confidence value.
+
+use std::ops::ControlFlow;
+
+use serde::{Deserialize, Serialize};
+
+use crate::ar::BurgWorkspace;
+use crate::cv;
+use crate::error::{AssessError, Result, check_finite};
+use crate::matrix::Matrix;
+use crate::mts::MahalanobisSpace;
+use crate::rbf::{GoalMetric, RbfConfig, RbfNetwork};
+
+/// Every setting of the method; the defaults are the spec's.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct AssessorConfig {
+    /// Command terms of the observer: r(k) .. r(k - input_lags + 1).
+    pub input_lags: usize,
+    /// Output terms of the observer: y(k-1) .. y(k - output_lags).
+    pub output_lags: usize,
+    /// Network targets, residual and threshold are SI x output_scale (mm).
+    pub output_scale: f64,
+    /// Observer MSE goal (output units squared), spread and neuron limit.
+    pub observer_goal: f64,
+    pub observer_spread: f64,
+    pub observer_neurons: usize,
+    /// Threshold network MSE goal, spread and neuron limit.
+    pub threshold_goal: f64,
+    pub threshold_spread: f64,
+    pub threshold_neurons: usize,
+    /// The rank rule of both networks (spec section 1, step 6).
+    pub rank_tol: f64,
+    /// Correction coefficient of Eq. 7, output units.
+    pub beta: f64,
+    /// Samples per spot M.
+    pub window: usize,
+    /// AR order p.
+    pub order: usize,
+    /// Shape a of Eq. 17; `None` calibrates it on the training spots.
+    pub shape: Option<f64>,
+    /// CV of the median training MD when a is calibrated.
+    pub reference_level: f64,
+    /// Sample time of the signals, s (stamps the spots).
+    pub sample_time: f64,
+}
+
+impl Default for AssessorConfig {
+    fn default() -> Self {
+        Self {
+            input_lags: 2,
+            output_lags: 2,
+            output_scale: 1000.0,
+            observer_goal: 0.08,
+            observer_spread: 2.0,
+            observer_neurons: 50,
+            threshold_goal: 0.001,
+            threshold_spread: 2.0,
+            threshold_neurons: 30,
+            rank_tol: 1e-12,
+            beta: 0.2,
+            window: 50,
+            order: 3,
+            shape: None,
+            reference_level: 0.9,
+            sample_time: 0.1,
+        }
+    }
+}
+
+/// The fitted method: plain data, immutable.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Assessor {
+    /// The settings it was fitted with.
+    pub config: AssessorConfig,
+    /// First network: y(k) from the NARX regressors (Eq. 2).
+    pub observer: RbfNetwork,
+    /// Second network: |eps0| + beta from [r(k), yhat(k)] (Eq. 7).
+    pub threshold: RbfNetwork,
+    /// Mahalanobis space of the training spots (Eqs. 10-14).
+    pub space: MahalanobisSpace,
+    /// Shape a of Eq. 17.
+    pub shape: f64,
+}
+
+/// The result of assessing one run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Assessment {
+    /// eps(k) = y(k) - yhat(k) in output units (Eq. 6), one per sample.
+    pub residual: Vec<f64>,
+    /// The adaptive threshold in output units, one per sample.
+    pub threshold: Vec<f64>,
+    /// Per spot: phi(residual window) - phi(threshold window) (spots x p).
+    pub features: Matrix,
+    /// Scaled Mahalanobis distance per spot.
+    pub md: Vec<f64>,
+    /// Confidence value per spot (Eq. 17).
+    pub cv: Vec<f64>,
+    /// Time of each spot's first sample, s.
+    pub spot_time: Vec<f64>,
+    /// Per-feature terms of each spot's MD (spots x p).
+    pub contributions: Matrix,
+}
+
+/// A fitted assessor and the assessment of its own training run.
+#[derive(Debug, Clone)]
+pub struct Fitted {
+    pub assessor: Assessor,
+    pub training: Assessment,
+}
+
+fn positive(name: &'static str, value: f64) -> Result<()> {
+    if value.is_finite() && value > 0.0 {
+        Ok(())
+    } else {
+        Err(AssessError::setting(
+            name,
+            value,
+            "must be positive and finite",
+        ))
+    }
+}
+
+impl AssessorConfig {
+    /// Checks every setting.
+    pub fn validate(&self) -> Result<()> {
+        if self.input_lags == 0 {
+            return Err(AssessError::setting(
+                "input_lags",
+                0,
+                "must be at least 1 (r(k))",
+            ));
+        }
+        positive("output_scale", self.output_scale)?;
+        positive("sample_time", self.sample_time)?;
+        if self.order == 0 {
+            return Err(AssessError::setting("order", 0, "must be at least 1"));
+        }
+        if self.window <= self.order {
+            return Err(AssessError::setting(
+                "window",
+                self.window,
+                "must exceed the AR order",
+            ));
+        }
+        if !(self.beta.is_finite() && self.beta >= 0.0) {
+            return Err(AssessError::setting(
+                "beta",
+                self.beta,
+                "must be finite and not negative",
+            ));
+        }
+        if let Some(a) = self.shape
+            && !a.is_finite()
+        {
+            return Err(AssessError::setting("shape", a, "must be finite"));
+        }
+        if !(self.reference_level > 0.0 && self.reference_level < 1.0) {
+            return Err(AssessError::setting(
+                "reference_level",
+                self.reference_level,
+                "must be in (0, 1)",
+            ));
+        }
+        self.observer_net().validate()?;
+        self.threshold_net().validate()
+    }
+
+    fn observer_net(&self) -> RbfConfig {
+        RbfConfig {
+            goal: self.observer_goal,
+            spread: self.observer_spread,
+            max_neurons: Some(self.observer_neurons),
+            goal_metric: GoalMetric::Mse,
+            rank_tol: self.rank_tol,
+        }
+    }
+
+    fn threshold_net(&self) -> RbfConfig {
+        RbfConfig {
+            goal: self.threshold_goal,
+            spread: self.threshold_spread,
+            max_neurons: Some(self.threshold_neurons),
+            goal_metric: GoalMetric::Mse,
+            rank_tol: self.rank_tol,
+        }
+    }
+
+    /// Number of observer inputs.
+    pub fn n_regressors(&self) -> usize {
+        self.input_lags + self.output_lags
+    }
+
+    /// Samples needed to fit: features + 1 spots.
+    pub fn samples_needed(&self) -> usize {
+        (self.order + 1) * self.window
+    }
+
+    /// The observer's regressors at sample k (spec section 2): r(k) ..
+    /// r(k - input_lags + 1), y(k-1) .. y(k - output_lags); values before
+    /// the first sample repeat the first sample.
+    pub fn regressors_into(&self, r: &[f64], y: &[f64], k: usize, out: &mut [f64]) {
+        let (u, v) = out.split_at_mut(self.input_lags);
+        for (lag, o) in u.iter_mut().enumerate() {
+            *o = r[k.saturating_sub(lag)];
+        }
+        for (lag, o) in v.iter_mut().enumerate() {
+            *o = y[k.saturating_sub(lag + 1)];
+        }
+    }
+
+    fn regressors(&self, r: &[f64], y: &[f64]) -> Result<Matrix> {
+        let width = self.n_regressors();
+        let mut data = vec![0.0; r.len() * width];
+        for (k, row) in data.chunks_mut(width.max(1)).enumerate() {
+            self.regressors_into(r, y, k, row);
+        }
+        Matrix::new(r.len(), width, data)
+    }
+
+    /// Fits the method on a normal run (r, y in SI).
+    pub fn fit(&self, r: &[f64], y: &[f64]) -> Result<Fitted> {
+        self.fit_with(r, y, &mut |_| ControlFlow::Continue(()))
+    }
+
+    /// [`Self::fit`] with a monitor called after every neuron of either
+    /// network; a `Break` stops with [`AssessError::Cancelled`].
+    pub fn fit_with(
+        &self,
+        r: &[f64],
+        y: &[f64],
+        monitor: &mut dyn FnMut(usize) -> ControlFlow<()>,
+    ) -> Result<Fitted> {
+        self.validate()?;
+        check_signals(r, y)?;
+        if r.len() < self.samples_needed() {
+            return Err(AssessError::TooShort {
+                what: "training run (samples for order + 1 spots of `window` samples)",
+                needed: self.samples_needed(),
+                got: r.len(),
+            });
+        }
+        let scale = self.output_scale;
+        let x = self.regressors(r, y)?;
+        let target = Matrix::column(y.iter().map(|v| v * scale).collect());
+        let observer = self.observer_net().fit_with(&x, &target, monitor)?;
+        let estimate = observer.predict(&x)?.into_vec();
+        let threshold_inputs = threshold_inputs(r, &estimate, scale)?;
+        let threshold_target: Vec<f64> = y
+            .iter()
+            .zip(&estimate)
+            .map(|(v, e)| (v * scale - e).abs() + self.beta)
+            .collect();
+        let threshold = self.threshold_net().fit_with(
+            &threshold_inputs,
+            &Matrix::column(threshold_target),
+            monitor,
+        )?;
+        let signals = Signals::compute(self, &observer, &threshold, r, y)?;
+        let features = signals.features(self)?;
+        let space = MahalanobisSpace::fit(&features)?;
+        let md = (0..features.rows())
+            .map(|i| space.distance(features.row(i)))
+            .collect::<Result<Vec<f64>>>()?;
+        let shape = match self.shape {
+            Some(a) => a,
+            None => cv::calibrate_shape(&md, self.reference_level)?,
+        };
+        let assessor = Assessor {
+            config: self.clone(),
+            observer,
+            threshold,
+            space,
+            shape,
+        };
+        let training = assessor.finish(signals, features)?;
+        Ok(Fitted { assessor, training })
+    }
+}
+
+fn check_signals(r: &[f64], y: &[f64]) -> Result<()> {
+    if r.len() != y.len() {
+        return Err(AssessError::Shape {
+            what: "signals",
+            detail: format!("r has {} samples, y has {}", r.len(), y.len()),
+        });
+    }
+    check_finite("command r", r, |i| format!("sample {i}"))?;
+    check_finite("position y", y, |i| format!("sample {i}"))
+}
+
+fn threshold_inputs(r: &[f64], estimate: &[f64], scale: f64) -> Result<Matrix> {
+    let data = r
+        .iter()
+        .zip(estimate)
+        .flat_map(|(rk, e)| [*rk, e / scale])
+        .collect();
+    Matrix::new(r.len(), 2, data)
+}
+
+/// Residual and threshold of a run.
+struct Signals {
+    residual: Vec<f64>,
+    threshold: Vec<f64>,
+}
+
+impl Signals {
+    fn compute(
+        config: &AssessorConfig,
+        observer: &RbfNetwork,
+        threshold_net: &RbfNetwork,
+        r: &[f64],
+        y: &[f64],
+    ) -> Result<Self> {
+        let scale = config.output_scale;
+        let estimate = observer.predict(&config.regressors(r, y)?)?.into_vec();
+        let residual = y
+            .iter()
+            .zip(&estimate)
+            .map(|(v, e)| v * scale - e)
+            .collect();
+        let threshold = threshold_net
+            .predict(&threshold_inputs(r, &estimate, scale)?)?
+            .into_vec();
+        Ok(Self {
+            residual,
+            threshold,
+        })
+    }
+
+    /// phi(residual window) - phi(threshold window) per spot (spec
+    /// section 5); a trailing partial window is dropped.
+    fn features(&self, config: &AssessorConfig) -> Result<Matrix> {
+        let (m, p) = (config.window, config.order);
+        let spots = self.residual.len() / m;
+        let mut burg = BurgWorkspace::new(p, m);
+        let mut data = Vec::with_capacity(spots * p);
+        for i in 0..spots {
+            let window = i * m..(i + 1) * m;
+            burg.fit(&self.threshold[window.clone()], || {
+                format!("threshold window {i}")
+            })?;
+            let psi: Vec<f64> = burg.coefficients().collect();
+            burg.fit(&self.residual[window], || format!("residual window {i}"))?;
+            data.extend(burg.coefficients().zip(&psi).map(|(phi, psi)| phi - psi));
+        }
+        Matrix::new(spots, p, data)
+    }
+}
+
+/// Identifies a model file.
+pub const FORMAT: &str = "hsa-assessor";
+/// The model-file version this build writes and reads.
+pub const VERSION: u32 = 1;
+
+#[derive(Serialize, Deserialize)]
+struct ModelFile {
+    format: String,
+    version: u32,
+    #[serde(flatten)]
+    model: Assessor,
+}
+
+#[derive(Deserialize)]
+struct Header {
+    format: Option<String>,
+    version: Option<u32>,
+}
+
+impl Assessor {
+    /// Assesses a run (r, y in SI).
+    pub fn assess(&self, r: &[f64], y: &[f64]) -> Result<Assessment> {
+        check_signals(r, y)?;
+        let config = &self.config;
+        if r.len() < config.window {
+            return Err(AssessError::TooShort {
+                what: "run (samples for one spot)",
+                needed: config.window,
+                got: r.len(),
+            });
+        }
+        let signals = Signals::compute(config, &self.observer, &self.threshold, r, y)?;
+        let features = signals.features(config)?;
+        self.finish(signals, features)
+    }
+
+    fn finish(&self, signals: Signals, features: Matrix) -> Result<Assessment> {
+        let p = self.config.order;
+        let spots = features.rows();
+        let mut md = Vec::with_capacity(spots);
+        let mut contributions = vec![0.0; spots * p];
+        for (i, terms) in contributions.chunks_mut(p).enumerate() {
+            md.push(self.space.distance(features.row(i))?);
+            self.space.contributions_into(features.row(i), terms)?;
+        }
+        let cv = md
+            .iter()
+            .map(|d| cv::confidence_value(*d, self.shape))
+            .collect();
+        let spot_time = (0..spots)
+            .map(|i| (i * self.config.window) as f64 * self.config.sample_time)
+            .collect();
+        Ok(Assessment {
+            residual: signals.residual,
+            threshold: signals.threshold,
+            features,
+            md,
+            cv,
+            spot_time,
+            contributions: Matrix::new(spots, p, contributions)?,
+        })
+    }
+
+    /// The versioned JSON model file.
+    pub fn to_json(&self) -> Result<String> {
+        serde_json::to_string_pretty(&ModelFile {
+            format: FORMAT.to_owned(),
+            version: VERSION,
+            model: self.clone(),
+        })
+        .map_err(|e| AssessError::ModelFile(e.to_string()))
+    }
+
+    /// Reads and validates a model file.
+    pub fn from_json(text: &str) -> Result<Self> {
+        let header: Header = serde_json::from_str(text)
+            .map_err(|e| AssessError::ModelFile(format!("not a JSON model file: {e}")))?;
+        if header.format.as_deref() != Some(FORMAT) {
+            return Err(AssessError::ModelFile(format!(
+                "format is {:?}, expected {FORMAT:?}",
+                header.format
+            )));
+        }
+        if header.version != Some(VERSION) {
+            return Err(AssessError::ModelFile(format!(
+                "version {:?} is not supported (this build reads version {VERSION})",
+                header.version
+            )));
+        }
+        let file: ModelFile =
+            serde_json::from_str(text).map_err(|e| AssessError::ModelFile(e.to_string()))?;
+        file.model.validate()?;
+        Ok(file.model)
+    }
+
+    /// Checks that the parts fit together and every number is usable.
+    pub fn validate(&self) -> Result<()> {
+        let bad = |what: String| Err(AssessError::ModelFile(what));
+        self.config.validate()?;
+        self.observer
+            .validate("observer", self.config.n_regressors(), 1)?;
+        self.threshold.validate("threshold network", 2, 1)?;
+        self.space.validate(self.config.order)?;
+        if !self.shape.is_finite() {
+            return bad(format!("shape {} is not finite", self.shape));
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A synthetic "axis": y follows r through a first-order lag, plus a
+    /// deterministic wobble standing in for noise.
+    fn run(n: usize, gain: f64) -> (Vec<f64>, Vec<f64>) {
+        let r: Vec<f64> = (0..n).map(|k| 0.1 * (k as f64 * 0.0159).sin()).collect();
+        let mut y = vec![0.0; n];
+        for k in 1..n {
+            y[k] = y[k - 1] + gain * (r[k - 1] - y[k - 1]);
+        }
+        let y = y
+            .iter()
+            .enumerate()
+            .map(|(k, v)| v + 2e-4 * ((k as f64 * 1.7).sin() + (k as f64 * 0.31).cos()))
+            .collect();
+        (r, y)
+    }
+
+    #[test]
+    fn training_spots_calibrate_to_the_reference_level() {
+        let (r, y) = run(3000, 0.3);
+        let fitted = AssessorConfig::default().fit(&r, &y).unwrap();
+        let train = &fitted.training;
+        assert_eq!(train.cv.len(), 60);
+        let n = train.md.len() as f64;
+        let mean = train.md.iter().sum::<f64>() / n;
+        assert!((mean - (n - 1.0) / n).abs() < 1e-9, "{mean}");
+        let median = cv::median(&train.md).unwrap();
+        let level = cv::confidence_value(median, fitted.assessor.shape);
+        assert!((level - 0.9).abs() < 1e-9);
+        assert_eq!(train.spot_time[1], 5.0);
+    }
+
+    #[test]
+    fn model_file_round_trips_exactly() {
+        let (r, y) = run(2000, 0.3);
+        let fitted = AssessorConfig::default().fit(&r, &y).unwrap();
+        let text = fitted.assessor.to_json().unwrap();
+        let back = Assessor::from_json(&text).unwrap();
+        assert_eq!(back, fitted.assessor);
+        let (r2, y2) = run(1000, 0.2);
+        assert_eq!(
+            back.assess(&r2, &y2).unwrap(),
+            fitted.assessor.assess(&r2, &y2).unwrap()
+        );
+        let wrong = text.replace("\"version\": 1", "\"version\": 2");
+        assert!(
+            Assessor::from_json(&wrong)
+                .unwrap_err()
+                .to_string()
+                .contains("version")
+        );
+        assert!(Assessor::from_json(&text[..text.len() / 2]).is_err());
+    }
+
+    #[test]
+    fn too_little_data_says_how_much_is_needed() {
+        let (r, y) = run(150, 0.3);
+        let err = AssessorConfig::default()
+            .fit(&r, &y)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("200 needed"), "{err}");
+    }
+
+    #[test]
+    fn regressors_repeat_the_first_sample() {
+        let cfg = AssessorConfig::default();
+        let (r, y) = ([1.0, 2.0, 3.0], [10.0, 20.0, 30.0]);
+        let mut row = [0.0; 4];
+        cfg.regressors_into(&r, &y, 0, &mut row);
+        assert_eq!(row, [1.0, 1.0, 10.0, 10.0]);
+        cfg.regressors_into(&r, &y, 2, &mut row);
+        assert_eq!(row, [3.0, 2.0, 20.0, 10.0]);
+    }
+}
