@@ -232,6 +232,23 @@ class Assessor:
     def space(self) -> MahalanobisSpace: ...
     @property
     def shape(self) -> float: ...
+    def stream(self) -> Stream: ...
 
 def fit_assessor(r: ArrayLike, y: ArrayLike, **settings: Any) -> tuple[Assessor, Assessment]:
     """Fits the whole method on a normal run (spec method.md section 7); GIL released."""
+
+class Spot:
+    """One spot of a stream; md and cv are NaN unless status == "assessed"."""
+
+    index: int
+    time: float
+    md: float
+    cv: float
+    status: Literal["assessed", "invalid", "degenerate"]
+    bad_samples: int
+
+class Stream:
+    """Sample-by-sample assessment with a fitted model (bounded memory)."""
+
+    def push(self, r: float, y: float) -> Spot | None: ...
+    def push_many(self, r: ArrayLike, y: ArrayLike) -> list[Spot]: ...

@@ -239,6 +239,11 @@ class Assessor(_Estimator):
     def assess(self, r: Any, y: Any) -> "_core.Assessment":
         return self._fitted("model_").assess(_signal(r), _signal(y))
 
+    def stream(self) -> "_core.Stream":
+        """A streaming assessor: ``push(r, y)`` one sample at a time, a Spot
+        every ``window`` samples; equal to ``assess`` on clean data."""
+        return self._fitted("model_").stream()
+
     def save(self, path: Any) -> None:
         """Writes the versioned JSON model file (every setting and the fitted model)."""
         with open(path, "w", encoding="utf-8") as f:

@@ -16,6 +16,7 @@ pub struct Matrix {
 
 /// The serialised form, checked on the way in.
 #[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
 struct RawMatrix {
     rows: usize,
     cols: usize,

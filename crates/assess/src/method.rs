@@ -4,6 +4,7 @@
 //! Mahalanobis space of the normal run gives a distance per spot, and
 //! Eq. 17 turns it into a confidence value.
 
+#[cfg(feature = "train")]
 use std::ops::ControlFlow;
 
 use serde::{Deserialize, Serialize};
@@ -223,12 +224,14 @@ impl AssessorConfig {
     }
 
     /// Fits the method on a normal run (r, y in SI).
+    #[cfg(feature = "train")]
     pub fn fit(&self, r: &[f64], y: &[f64]) -> Result<Fitted> {
         self.fit_with(r, y, &mut |_| ControlFlow::Continue(()))
     }
 
     /// [`Self::fit`] with a monitor called after every neuron of either
     /// network; a `Break` stops with [`AssessError::Cancelled`].
+    #[cfg(feature = "train")]
     pub fn fit_with(
         &self,
         r: &[f64],
@@ -462,7 +465,7 @@ impl Assessor {
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "train"))]
 mod tests {
     use super::*;
 

@@ -1,6 +1,7 @@
 //! The Mahalanobis space of the Mahalanobis-Taguchi system (spec `method.md`
 //! section 5; the paper's Eqs. 10-14).
 
+#[cfg(feature = "train")]
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -10,6 +11,7 @@ use crate::matrix::Matrix;
 /// Mean, sample standard deviation and inverse correlation of the features
 /// of the reference (normal) spots.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct MahalanobisSpace {
     /// Feature means (Eq. 10).
     pub mean: Vec<f64>,
@@ -23,6 +25,7 @@ pub struct MahalanobisSpace {
 
 impl MahalanobisSpace {
     /// Builds the space from `features` (n spots x k features).
+    #[cfg(feature = "train")]
     pub fn fit(features: &Matrix) -> Result<Self> {
         let (n, k) = (features.rows(), features.cols());
         if k == 0 {
@@ -170,24 +173,24 @@ impl MahalanobisSpace {
         Ok(())
     }
 
-    /// Scaled Mahalanobis distance `MD = z' C^-1 z / k` (Eq. 14).
+    /// Scaled Mahalanobis distance `MD = z' C^-1 z / k` (Eq. 14); no
+    /// allocation (the stream calls it once per spot).
     pub fn distance(&self, spot: &[f64]) -> Result<f64> {
         self.check(spot)?;
         let k = self.n_features();
-        let z: Vec<f64> = (0..k)
-            .map(|a| (spot[a] - self.mean[a]) / self.std[a])
-            .collect();
+        let z = |a: usize| (spot[a] - self.mean[a]) / self.std[a];
         let mut md = 0.0;
         for a in 0..k {
+            let za = z(a);
             for b in 0..k {
-                md += z[a] * self.inverse.get(a, b) * z[b];
+                md += za * self.inverse.get(a, b) * z(b);
             }
         }
         Ok(md / k as f64)
     }
 }
 
-#[cfg(test)]
+#[cfg(all(test, feature = "train"))]
 mod tests {
     use super::*;
 

@@ -1,3 +1,4 @@
+#![cfg(feature = "train")]
 //! Invariants on random inputs: |reflection| <= 1, MD >= 0, CV in [0, 1].
 
 use hsa_assess::{Matrix, ar, cv, mts::MahalanobisSpace};

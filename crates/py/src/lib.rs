@@ -7,6 +7,7 @@ mod errors;
 mod method;
 mod plant;
 mod settings;
+mod stream;
 
 use pyo3::prelude::*;
 
@@ -43,5 +44,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<method::PyAssessor>()?;
     m.add_class::<method::PyAssessment>()?;
     m.add_function(wrap_pyfunction!(method::fit_assessor, m)?)?;
+    m.add_class::<stream::PyStream>()?;
+    m.add_class::<stream::PySpot>()?;
     Ok(())
 }

@@ -158,6 +158,11 @@ impl PyAssessor {
     fn __getnewargs__(&self) -> PyResult<(String,)> {
         Ok((self.to_json()?,))
     }
+
+    /// A streaming assessor over this model.
+    fn stream(&self) -> crate::stream::PyStream {
+        crate::stream::PyStream(self.0.stream())
+    }
 }
 
 /// Fits the method on a normal run; returns the fitted assessor and the

@@ -1,0 +1,185 @@
+//! Sample-by-sample assessment on an edge device (spec `method.md`,
+//! "Streaming"): a [`Stream`] made from a fitted [`Assessor`] takes one
+//! (r, y) sample at a time and gives one [`Spot`] every `window` samples.
+//!
+//! All memory is allocated when the stream is created; `push` allocates
+//! nothing. On clean data the results equal [`Assessor::assess`] on the
+//! same samples exactly.
+//!
+//! Non-finite samples do not stop the stream. The spot that contains them
+//! is reported as [`SpotOutcome::Invalid`] with the number of bad samples,
+//! and the next spot starts clean: its first sample restarts the observer's
+//! lags as at the start of a run (values before it repeat it).
+
+use crate::ar::BurgWorkspace;
+use crate::cv;
+use crate::error::Result;
+use crate::method::Assessor;
+
+/// What a spot gave.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SpotOutcome {
+    /// Mahalanobis distance and confidence value (Eq. 17).
+    Assessed { md: f64, cv: f64 },
+    /// The spot held non-finite samples; no value.
+    Invalid { bad_samples: usize },
+    /// A window with zero energy or an exactly predictable one (Burg's
+    /// recursion breaks down): no AR model, no value.
+    Degenerate,
+}
+
+/// One spot of a stream.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spot {
+    /// Spot index, from 0 at the stream's start.
+    pub index: usize,
+    /// Time of the spot's first sample, s.
+    pub time: f64,
+    /// The assessment of the spot.
+    pub outcome: SpotOutcome,
+}
+
+/// A streaming assessor: bounded memory, fixed at creation.
+#[derive(Debug, Clone)]
+pub struct Stream {
+    model: Assessor,
+    /// Last `input_lags` commands and `output_lags + 1` positions, newest
+    /// first (index 0 is the current sample).
+    r_history: Vec<f64>,
+    y_history: Vec<f64>,
+    /// Whether the lag history holds samples of the current segment.
+    primed: bool,
+    regressors: Vec<f64>,
+    residual: Vec<f64>,
+    threshold: Vec<f64>,
+    psi: Vec<f64>,
+    feature: Vec<f64>,
+    burg: BurgWorkspace,
+    position: usize,
+    bad_samples: usize,
+    spot: usize,
+}
+
+impl Stream {
+    /// A stream over `model` (cloned into the stream).
+    pub fn new(model: &Assessor) -> Self {
+        let c = &model.config;
+        Self {
+            r_history: vec![0.0; c.input_lags.max(1)],
+            y_history: vec![0.0; c.output_lags + 1],
+            primed: false,
+            regressors: vec![0.0; c.n_regressors()],
+            residual: vec![0.0; c.window],
+            threshold: vec![0.0; c.window],
+            psi: vec![0.0; c.order],
+            feature: vec![0.0; c.order],
+            burg: BurgWorkspace::new(c.order, c.window),
+            position: 0,
+            bad_samples: 0,
+            spot: 0,
+            model: model.clone(),
+        }
+    }
+
+    /// The model the stream assesses with.
+    pub fn model(&self) -> &Assessor {
+        &self.model
+    }
+
+    /// Takes one sample (r, y in SI); every `window` samples returns the
+    /// spot they make up.
+    pub fn push(&mut self, r: f64, y: f64) -> Option<Spot> {
+        if r.is_finite() && y.is_finite() {
+            if self.bad_samples == 0 {
+                self.step(r, y);
+            }
+        } else {
+            self.bad_samples += 1;
+        }
+        self.position += 1;
+        if self.position < self.model.config.window {
+            return None;
+        }
+        let outcome = if self.bad_samples > 0 {
+            self.primed = false; // the next spot starts clean
+            SpotOutcome::Invalid {
+                bad_samples: self.bad_samples,
+            }
+        } else {
+            match self.features() {
+                Ok(()) => match self.model.space.distance(&self.feature) {
+                    Ok(md) => SpotOutcome::Assessed {
+                        md,
+                        cv: cv::confidence_value(md, self.model.shape),
+                    },
+                    Err(_) => SpotOutcome::Degenerate,
+                },
+                Err(_) => SpotOutcome::Degenerate,
+            }
+        };
+        let c = &self.model.config;
+        let spot = Spot {
+            index: self.spot,
+            time: (self.spot * c.window) as f64 * c.sample_time,
+            outcome,
+        };
+        self.spot += 1;
+        self.position = 0;
+        self.bad_samples = 0;
+        Some(spot)
+    }
+
+    /// Residual and threshold of one clean sample (spec sections 2 and 3).
+    fn step(&mut self, r: f64, y: f64) {
+        if !self.primed {
+            self.r_history.fill(r);
+            self.y_history.fill(y);
+            self.primed = true;
+        } else {
+            self.r_history.rotate_right(1);
+            self.y_history.rotate_right(1);
+            self.r_history[0] = r;
+            self.y_history[0] = y;
+        }
+        let c = &self.model.config;
+        let (u, v) = self.regressors.split_at_mut(c.input_lags);
+        u.copy_from_slice(&self.r_history[..c.input_lags]);
+        v.copy_from_slice(&self.y_history[1..]);
+        let scale = c.output_scale;
+        let mut estimate = [0.0];
+        self.model
+            .observer
+            .predict_into(&self.regressors, &mut estimate);
+        let mut threshold = [0.0];
+        self.model
+            .threshold
+            .predict_into(&[r, estimate[0] / scale], &mut threshold);
+        self.residual[self.position] = y * scale - estimate[0];
+        self.threshold[self.position] = threshold[0];
+    }
+
+    /// phi(residual window) - phi(threshold window) into `feature`.
+    fn features(&mut self) -> Result<()> {
+        self.burg.fit(&self.threshold, String::new)?;
+        for (psi, phi) in self.psi.iter_mut().zip(self.burg.coefficients()) {
+            *psi = phi;
+        }
+        self.burg.fit(&self.residual, String::new)?;
+        for ((f, phi), psi) in self
+            .feature
+            .iter_mut()
+            .zip(self.burg.coefficients())
+            .zip(&self.psi)
+        {
+            *f = phi - psi;
+        }
+        Ok(())
+    }
+}
+
+impl Assessor {
+    /// A streaming assessor over this model.
+    pub fn stream(&self) -> Stream {
+        Stream::new(self)
+    }
+}

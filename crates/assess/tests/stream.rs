@@ -1,0 +1,152 @@
+//! The streaming assessor against the batch one, its handling of bad
+//! samples, and model files that must not load.
+#![cfg(feature = "train")]
+#![allow(clippy::needless_range_loop)]
+
+use std::sync::OnceLock;
+
+use hsa_assess::{Assessor, AssessorConfig, SpotOutcome};
+use hsa_plant::{Run, Scenario, Simulation};
+
+fn simulate(scenario: Scenario, seed: u64) -> Run {
+    let mut sim = Simulation::scenario(scenario);
+    sim.config.noise_std = 2e-4;
+    sim.config.seed = Some(seed);
+    sim.run().unwrap()
+}
+
+fn model() -> &'static Assessor {
+    static MODEL: OnceLock<Assessor> = OnceLock::new();
+    MODEL.get_or_init(|| {
+        let train = simulate(Scenario::Normal, 1);
+        AssessorConfig::default()
+            .fit(&train.r, &train.y)
+            .unwrap()
+            .assessor
+    })
+}
+
+#[test]
+fn stream_equals_batch_on_every_scenario() {
+    for (i, scenario) in Scenario::ALL.into_iter().enumerate() {
+        let run = simulate(scenario, 2 + i as u64);
+        let batch = model().assess(&run.r, &run.y).unwrap();
+        let mut stream = model().stream();
+        let spots: Vec<_> = run
+            .r
+            .iter()
+            .zip(&run.y)
+            .filter_map(|(r, y)| stream.push(*r, *y))
+            .collect();
+        assert_eq!(spots.len(), 120, "{}", scenario.name());
+        for (k, spot) in spots.iter().enumerate() {
+            assert_eq!(spot.index, k);
+            assert_eq!(spot.time, batch.spot_time[k]);
+            assert_eq!(
+                spot.outcome,
+                SpotOutcome::Assessed {
+                    md: batch.md[k],
+                    cv: batch.cv[k]
+                },
+                "{} spot {k}",
+                scenario.name()
+            );
+        }
+    }
+}
+
+#[test]
+fn bad_samples_invalidate_their_spot_only() {
+    let run = simulate(Scenario::Normal, 9);
+    let (mut r, y) = (run.r.clone(), run.y.clone());
+    r[1010] = f64::NAN;
+    r[1020] = f64::INFINITY;
+    let mut stream = model().stream();
+    let spots: Vec<_> = r
+        .iter()
+        .zip(&y)
+        .filter_map(|(r, y)| stream.push(*r, *y))
+        .collect();
+    assert_eq!(spots.len(), 120);
+    assert_eq!(spots[20].outcome, SpotOutcome::Invalid { bad_samples: 2 });
+    // the spots before are untouched, and the next one starts clean: as a
+    // batch assessment of a run that begins at its first sample
+    let batch = model().assess(&run.r, &run.y).unwrap();
+    for k in 0..20 {
+        assert_eq!(
+            spots[k].outcome,
+            SpotOutcome::Assessed {
+                md: batch.md[k],
+                cv: batch.cv[k]
+            }
+        );
+    }
+    let restart = model().assess(&run.r[1050..], &run.y[1050..]).unwrap();
+    for k in 21..120 {
+        assert_eq!(
+            spots[k].outcome,
+            SpotOutcome::Assessed {
+                md: restart.md[k - 21],
+                cv: restart.cv[k - 21]
+            }
+        );
+        assert_eq!(spots[k].time, batch.spot_time[k]);
+    }
+}
+
+#[test]
+fn malformed_model_files_are_errors() {
+    let good = model().to_json().unwrap();
+    assert!(Assessor::from_json(&good).is_ok());
+    let cases: Vec<(&str, String)> = vec![
+        ("truncated", good[..good.len() / 3].to_owned()),
+        ("empty", String::new()),
+        (
+            "random bytes",
+            String::from_utf8_lossy(&[0x9f, 0x12, 0xff, 0x00, 0x41]).into_owned(),
+        ),
+        (
+            "wrong version",
+            good.replacen("\"version\": 1", "\"version\": 7", 1),
+        ),
+        (
+            "wrong format",
+            good.replacen("hsa-assessor", "something-else", 1),
+        ),
+        ("NaN weight (JSON null)", null_first_weight(&good)),
+        (
+            "unknown field",
+            good.replacen("\"weights\": {", "\"weights\": {\"nan\": 1,", 1),
+        ),
+        (
+            "wrong shapes",
+            good.replacen("\"order\": 3", "\"order\": 4", 1),
+        ),
+        ("negative width", {
+            let width = format!("\"width\": {}", serde_json_width(&good));
+            good.replacen(&width, "\"width\": -1.0", 1)
+        }),
+    ];
+    for (name, text) in cases {
+        assert_ne!(text, good, "{name}: the corruption did not apply");
+        let err = Assessor::from_json(&text);
+        assert!(err.is_err(), "{name} loaded");
+        let message = err.unwrap_err().to_string();
+        assert!(message.contains("model file"), "{name}: {message}");
+    }
+}
+
+/// The observer's width as written in the file.
+fn serde_json_width(text: &str) -> String {
+    let start = text.find("\"width\": ").unwrap() + "\"width\": ".len();
+    let end = start + text[start..].find([',', '\n']).unwrap();
+    text[start..end].to_owned()
+}
+
+/// serde_json writes NaN as null: the first observer weight as null.
+fn null_first_weight(text: &str) -> String {
+    let weights = text.find("\"weights\"").unwrap();
+    let data = weights + text[weights..].find("\"data\": [").unwrap() + "\"data\": [".len();
+    let end = data + text[data..].find([',', ']']).unwrap();
+    format!("{}null{}", &text[..data], &text[end..])
+}

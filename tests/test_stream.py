@@ -1,0 +1,88 @@
+"""The streaming assessor from Python, and the Rust `stream` example on a
+small model file and CSV (built without the `train` feature)."""
+
+import math
+import os
+import subprocess
+
+import numpy as np
+import pytest
+
+import hsa
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+@pytest.fixture(scope="module")
+def model():
+    train = hsa.simulate("normal", noise_std=2e-4, seed=1)
+    return hsa.Assessor().fit(train.r, train.y)
+
+
+@pytest.mark.parametrize("scenario, seed", [("normal", 2), ("amplifier", 3), ("sensor", 4), ("leakage", 5)])
+def test_stream_equals_batch(model, scenario, seed):
+    run = hsa.simulate(scenario, noise_std=2e-4, seed=seed)
+    batch = model.assess(run.r, run.y)
+    spots = model.stream().push_many(run.r, run.y)
+    assert [s.index for s in spots] == list(range(120))
+    assert all(s.status == "assessed" and s.bad_samples == 0 for s in spots)
+    np.testing.assert_array_equal([s.md for s in spots], batch.md)
+    np.testing.assert_array_equal([s.cv for s in spots], batch.cv)
+    np.testing.assert_array_equal([s.time for s in spots], batch.spot_time)
+
+
+def test_push_one_by_one_equals_push_many(model):
+    run = hsa.simulate("sensor", duration=60.0, noise_std=2e-4, seed=7)
+    stream = model.stream()
+    single = [s for r, y in zip(run.r, run.y) if (s := stream.push(r, y)) is not None]
+    many = model.stream().push_many(run.r, run.y)
+    assert [(s.index, s.md, s.cv) for s in single] == [(s.index, s.md, s.cv) for s in many]
+    assert stream.push(0.0, 0.0) is None  # first sample of the next spot
+
+
+def test_non_finite_samples_invalidate_their_spot_and_the_stream_goes_on(model):
+    run = hsa.simulate("normal", duration=100.0, noise_std=2e-4, seed=8)
+    r = run.r.copy()
+    r[520] = np.nan
+    spots = model.stream().push_many(r, run.y)
+    assert len(spots) == 20
+    assert spots[10].status == "invalid" and spots[10].bad_samples == 1
+    assert math.isnan(spots[10].cv)
+    clean = model.assess(run.r[550:], run.y[550:])
+    np.testing.assert_array_equal([s.cv for s in spots[11:]], clean.cv)
+    np.testing.assert_array_equal([s.cv for s in spots[:10]], model.assess(run.r, run.y).cv[:10])
+
+
+def test_push_many_rejects_unequal_lengths(model):
+    with pytest.raises(hsa.DataError):
+        model.stream().push_many([0.0, 0.1], [0.0])
+
+
+def test_stream_before_fit_is_not_fitted_error():
+    with pytest.raises(hsa.NotFittedError):
+        hsa.Assessor().stream()
+
+
+def test_stream_example_on_a_small_model(model, tmp_path):
+    run = hsa.simulate("leakage", duration=30.0, start_time=140.0, noise_std=2e-4, seed=9,
+                       initial_state=hsa.simulate("leakage", duration=140.1).final_state)
+    path = tmp_path / "model.json"
+    model.save(path)
+    lines = ["r,y"] + [f"{float(r)!r},{float(y)!r}" for r, y in zip(run.r, run.y)]
+    lines.insert(76, "0.1,not-a-number")  # line 77 of the file: malformed, skipped
+    samples = "\n".join(lines) + "\n"
+    proc = subprocess.run(
+        ["cargo", "run", "--release", "-q", "-p", "hsa-assess", "--no-default-features",
+         "--example", "stream", "--", str(path)],
+        input=samples, capture_output=True, text=True, cwd=ROOT, timeout=900,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "line 77" in proc.stderr
+    out = proc.stdout.strip().splitlines()
+    assert out[0] == "spot,time_s,md,cv"
+    rows = np.array([line.split(",") for line in out[1:]], dtype=float)
+    expected = model.assess(run.r, run.y)
+    assert rows.shape == (6, 4)
+    np.testing.assert_array_equal(rows[:, 0], np.arange(6))
+    np.testing.assert_array_equal(rows[:, 2], expected.md)  # shortest round-trip text, exact
+    np.testing.assert_array_equal(rows[:, 3], expected.cv)
