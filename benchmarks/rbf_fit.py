@@ -26,15 +26,28 @@ def problem(rows, seed=0):
     return X, t
 
 
+def peak_rss_mib():
+    """This process's peak resident set (VmHWM; unlike ru_maxrss it is not
+    inherited from the parent across exec)."""
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
 def memory_child(rows, neurons):
     import hsa
 
     X, t = problem(rows)
+    before = peak_rss_mib()
     start = time.perf_counter()
     net = hsa.RBFNetwork(goal=0.0, spread=1.0, max_neurons=neurons).fit(X, t)
     wall = time.perf_counter() - start
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(f"{rows} rows, {len(net.selected_)} neurons: {wall:.1f} s, peak RSS {peak:.0f} MiB (whole process)")
+    peak = peak_rss_mib()
+    print(f"{rows} rows, {len(net.selected_)} neurons: {wall:.1f} s, peak RSS {peak:.0f} MiB "
+          f"(whole process; {before:.0f} MiB before the fit, newrb's Q x Q would be "
+          f"{rows * rows * 8 / 2**20:.0f} MiB)")
 
 
 def main():
@@ -60,12 +73,10 @@ def main():
     same = list(net.selected_) == expected["selected"]
     print(f"fit {args.rows} rows x 4 inputs, {len(net.selected_)} neurons: hsa {rust:.2f} s, "
           f"NumPy reference {numpy_time:.2f} s, ratio {numpy_time / rust:.1f}x; same centres: {same}")
-    baseline = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    print(f"(this process, holding the Q x Q reference, peaked at {baseline:.0f} MiB)")
+    print(f"(this process, holding the Q x Q reference, peaked at {peak_rss_mib():.0f} MiB)")
     if args.memory_rows:
-        subprocess.run([sys.executable, __file__, "--child", str(args.memory_rows), "--neurons", str(args.neurons)], check=True)
-        subprocess.run([sys.executable, "-c", "import hsa, numpy, resource; "
-                        "print(f'baseline: python + hsa + numpy import {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss/1024:.0f} MiB')"], check=True)
+        child = [sys.executable, __file__, "--child", str(args.memory_rows), "--neurons", str(args.neurons)]
+        subprocess.run(child, check=True)
 
 
 if __name__ == "__main__":
