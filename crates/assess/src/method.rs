@@ -196,6 +196,11 @@ impl AssessorConfig {
         self.input_lags + self.output_lags
     }
 
+    /// Time of spot i's first sample, s.
+    pub fn spot_time(&self, spot: usize) -> f64 {
+        (spot * self.window) as f64 * self.sample_time
+    }
+
     /// Samples needed to fit: features + 1 spots.
     pub fn samples_needed(&self) -> usize {
         (self.order + 1) * self.window
@@ -341,18 +346,44 @@ impl Signals {
         let (m, p) = (config.window, config.order);
         let spots = self.residual.len() / m;
         let mut burg = BurgWorkspace::new(p, m);
-        let mut data = Vec::with_capacity(spots * p);
-        for i in 0..spots {
+        let mut psi = vec![0.0; p];
+        let mut data = vec![0.0; spots * p];
+        for (i, feature) in data.chunks_mut(p).enumerate() {
             let window = i * m..(i + 1) * m;
-            burg.fit(&self.threshold[window.clone()], || {
-                format!("threshold window {i}")
-            })?;
-            let psi: Vec<f64> = burg.coefficients().collect();
-            burg.fit(&self.residual[window], || format!("residual window {i}"))?;
-            data.extend(burg.coefficients().zip(&psi).map(|(phi, psi)| phi - psi));
+            spot_feature(
+                &mut burg,
+                &self.residual[window.clone()],
+                &self.threshold[window],
+                i,
+                &mut psi,
+                feature,
+            )?;
         }
         Matrix::new(spots, p, data)
     }
+}
+
+/// Spot `index`'s feature `phi(residual window) - phi(threshold window)`
+/// (spec section 5) into `feature`, with `psi` as scratch for the
+/// threshold's coefficients. No allocation but on error; the batch method
+/// and the stream both go through here.
+pub(crate) fn spot_feature(
+    burg: &mut BurgWorkspace,
+    residual: &[f64],
+    threshold: &[f64],
+    index: usize,
+    psi: &mut [f64],
+    feature: &mut [f64],
+) -> Result<()> {
+    burg.fit(threshold, || format!("threshold window {index}"))?;
+    for (psi, phi) in psi.iter_mut().zip(burg.coefficients()) {
+        *psi = phi;
+    }
+    burg.fit(residual, || format!("residual window {index}"))?;
+    for ((f, phi), psi) in feature.iter_mut().zip(burg.coefficients()).zip(psi.iter()) {
+        *f = phi - psi;
+    }
+    Ok(())
 }
 
 /// Identifies a model file.
@@ -404,9 +435,7 @@ impl Assessor {
             .iter()
             .map(|d| cv::confidence_value(*d, self.shape))
             .collect();
-        let spot_time = (0..spots)
-            .map(|i| (i * self.config.window) as f64 * self.config.sample_time)
-            .collect();
+        let spot_time = (0..spots).map(|i| self.config.spot_time(i)).collect();
         Ok(Assessment {
             residual: signals.residual,
             threshold: signals.threshold,

@@ -14,7 +14,7 @@
 use crate::ar::BurgWorkspace;
 use crate::cv;
 use crate::error::Result;
-use crate::method::Assessor;
+use crate::method::{Assessor, spot_feature};
 
 /// What a spot gave.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -120,7 +120,7 @@ impl Stream {
         let c = &self.model.config;
         let spot = Spot {
             index: self.spot,
-            time: (self.spot * c.window) as f64 * c.sample_time,
+            time: c.spot_time(self.spot),
             outcome,
         };
         self.spot += 1;
@@ -160,20 +160,14 @@ impl Stream {
 
     /// phi(residual window) - phi(threshold window) into `feature`.
     fn features(&mut self) -> Result<()> {
-        self.burg.fit(&self.threshold, String::new)?;
-        for (psi, phi) in self.psi.iter_mut().zip(self.burg.coefficients()) {
-            *psi = phi;
-        }
-        self.burg.fit(&self.residual, String::new)?;
-        for ((f, phi), psi) in self
-            .feature
-            .iter_mut()
-            .zip(self.burg.coefficients())
-            .zip(&self.psi)
-        {
-            *f = phi - psi;
-        }
-        Ok(())
+        spot_feature(
+            &mut self.burg,
+            &self.residual,
+            &self.threshold,
+            self.spot,
+            &mut self.psi,
+            &mut self.feature,
+        )
     }
 }
 
