@@ -5,16 +5,19 @@ pieces in ``reference.method``).
 Train on the normal run (seed 11) and assess the paper's four tests of
 Table 12 (seeds 12..15), 600 s each with 2e-4 m of measurement noise.
 
-Why not seed 1 (the reproduction's): on that run the threshold network's
-third pick is a knife-edge. Candidates 2220 and 3799 score within 2e-6 of
-each other, and the 5e-11 mm by which two correct least-squares solvers
-(faer's SVD here, LAPACK's in numpy) place the observer's output moves the
-threshold targets enough to swap them. No implementation can promise the
-same pick there; test_seed_1_knife_edge below pins down that this, and
-nothing else, is what differs (same picks on the same inputs, CV within
-2e-3). Of seeds 1, 11, 21, 31, 41 and 51 only seed 1 has such a tie. Expected
-values come from the reference, from the spec's definitions or from numpy,
-never from hsa's own output.
+Near-ties. Two correct implementations may split a near-tie of the RBF
+selection the other way (tests/conformance.py checks that a split is one,
+against the rounding bound hsa computes). On the reproduction's own
+training run (seed 1) the threshold network's third pick is such a tie:
+several candidates score within 2e-6 of each other, inside the rounding of
+those scores, and the reference's BLAS decides it differently on different
+CPUs. test_seed_1_knife_edge covers that run. When a network split a tie,
+the assessment is compared with the tolerances that split was measured to
+need (forcing the other candidate in the reference on seed 1): CV 2.1e-3,
+MD 2.9e-2 relative, threshold 4.3e-6 mm after the threshold network's
+third pick; CV 1.0e-2, MD 0.17 relative, residual 0.016 mm after the
+observer's third pick. Expected values come from the reference, from the
+spec's definitions or from numpy, never from hsa's own output.
 
 Tolerances. The threshold network's design matrix has a condition number
 near 4e10, so two correct least-squares solvers (numpy's SVD lstsq, LAPACK's
@@ -35,6 +38,7 @@ import numpy as np
 import pytest
 
 import hsa
+from conformance import assert_mse_history, tie_split
 from reference import method as ref
 from reference import pipeline
 
@@ -47,6 +51,49 @@ SIGNAL_ATOL = 1e-7   # mm, residual and threshold
 CV_ATOL = 1e-4
 MD_RTOL = 1e-3
 FEATURE_TOL = 1e-3   # in standard deviations of the training features
+
+
+class Tolerances(SimpleNamespace):
+    """What the comparison with the reference allows."""
+
+
+STRICT = Tolerances(residual=SIGNAL_ATOL, threshold=SIGNAL_ATOL, cv=CV_ATOL, md=MD_RTOL,
+                    features=FEATURE_TOL)
+# after a near-tie split the other way (measured on seed 1, see the docstring; x2 margin)
+AFTER_THRESHOLD_TIE = Tolerances(residual=SIGNAL_ATOL, threshold=1e-5, cv=5e-3, md=6e-2, features=0.1)
+AFTER_OBSERVER_TIE = Tolerances(residual=0.04, threshold=3e-4, cv=2.5e-2, md=0.4, features=0.5)
+
+
+def with_problems(model, r, y):
+    """The reference's networks with the arrays they were trained on."""
+    model["observer"]["problem"] = (model["X"], 1000.0 * np.asarray(y), 2.0)
+    model["threshold_net"]["problem"] = (model["threshold_inputs"], model["threshold_target"], 2.0)
+    return model
+
+
+def threshold_problem(assessor, r, y):
+    """The arrays hsa's own threshold network was trained on: [r, yhat], |eps0| + beta."""
+    residual = assessor.training_.residual
+    yhat = 1000.0 * np.asarray(y) - residual
+    return np.column_stack([r, yhat / 1000.0]), np.abs(residual) + 0.2, 2.0
+
+
+def splits(assessor, model, r, y):
+    """Where each network split a near-tie (or None), bounds checked."""
+    observer = tie_split(assessor.observer_, model["observer"])
+    threshold = tie_split(assessor.threshold_net_, model["threshold_net"],
+                          threshold_problem(assessor, r, y))
+    return observer, threshold
+
+
+def tolerances(assessor, model, r, y):
+    """STRICT, or the looser set for a near-tie either network split."""
+    observer, threshold = splits(assessor, model, r, y)
+    if observer is not None:
+        return AFTER_OBSERVER_TIE
+    if threshold is not None:
+        return AFTER_THRESHOLD_TIE
+    return STRICT
 
 RESULT_FIELDS = ("cv", "md", "spot_time", "features", "residual", "threshold", "contributions")
 
@@ -63,7 +110,7 @@ def data():
 
     train = run("normal", TRAIN_SEED)
     tests = {name: run(name, seed) for name, seed in SCENARIO_SEEDS.items()}
-    model = pipeline.fit(train.r, train.y)
+    model = with_problems(pipeline.fit(train.r, train.y), train.r, train.y)
     expected = {name: pipeline.assess(model, t.r, t.y) for name, t in tests.items()}
     return SimpleNamespace(train=train, tests=tests, ref=model, expected=expected)
 
@@ -106,23 +153,24 @@ def space_as_reference_dict(space):
             "correlation": C, "inverse": np.linalg.inv(C)}
 
 
-def assert_conforms(got, want, feature_std, n_samples=N_SAMPLES, n_spots=N_SPOTS):
-    """hsa's AssessmentResult `got` against the reference's result dict `want`."""
+def assert_conforms(got, want, feature_std, tol=STRICT, n_samples=N_SAMPLES, n_spots=N_SPOTS):
+    """hsa's Assessment `got` against the reference's result dict `want`."""
     for name, shape in [("cv", (n_spots,)), ("md", (n_spots,)), ("spot_time", (n_spots,)),
                         ("features", (n_spots, ORDER)), ("contributions", (n_spots, ORDER)),
                         ("residual", (n_samples,)), ("threshold", (n_samples,))]:
         assert_float_array(getattr(got, name), shape, name)
-    np.testing.assert_allclose(got.residual, want["residual"], rtol=0, atol=SIGNAL_ATOL)
-    np.testing.assert_allclose(got.threshold, want["threshold"], rtol=0, atol=SIGNAL_ATOL)
+    np.testing.assert_allclose(got.residual, want["residual"], rtol=0, atol=tol.residual)
+    np.testing.assert_allclose(got.threshold, want["threshold"], rtol=0, atol=tol.threshold)
     np.testing.assert_allclose(got.features / feature_std, want["features"] / feature_std,
-                               rtol=0, atol=FEATURE_TOL, err_msg="features / training std")
-    np.testing.assert_allclose(got.md, want["md"], rtol=MD_RTOL, atol=0)
-    np.testing.assert_allclose(got.cv, want["cv"], rtol=0, atol=CV_ATOL)
+                               rtol=0, atol=tol.features, err_msg="features / training std")
+    np.testing.assert_allclose(got.md, want["md"], rtol=tol.md, atol=0)
+    np.testing.assert_allclose(got.cv, want["cv"], rtol=0, atol=tol.cv)
+    assert np.all(got.status == "assessed") and np.all(got.bad_samples == 0)
     # spot i is stamped with the time of its first sample: 0, 5, 10, .. s
     np.testing.assert_allclose(got.spot_time, 5.0 * np.arange(n_spots), rtol=1e-12, atol=1e-9)
     # contributions: terms of Eq. 14 per feature, summing to the MD
     scale = np.abs(want["contributions"]) + want["md"][:, None]
-    assert np.all(np.abs(got.contributions - want["contributions"]) <= 2 * MD_RTOL * scale)
+    assert np.all(np.abs(got.contributions - want["contributions"]) <= 2 * tol.md * scale)
 
 
 # ---------------------------------------------------------------------------
@@ -139,33 +187,37 @@ def test_reference_guards(data):
 
 
 def test_same_neurons_as_the_reference(data, assessor):
-    for got, want in [(assessor.observer_, data.ref["observer"]),
-                      (assessor.threshold_net_, data.ref["threshold_net"])]:
-        assert list(got.selected_) == want["selected"]
-        np.testing.assert_allclose(got.mse_history_, want["mse_history"], rtol=1e-8)
+    # the same picks, or a near-tie split the other way (tests/conformance.py)
+    r, y = data.train.r, data.train.y
+    assert_mse_history(assessor.observer_, data.ref["observer"], rtol=1e-8)
+    assert_mse_history(assessor.threshold_net_, data.ref["threshold_net"], rtol=1e-8,
+                       trained_on=threshold_problem(assessor, r, y))
 
 
 def test_space_and_shape_match_the_reference(data, assessor):
     want = data.ref["space"]
     feature_std = want["std"]
+    tol = tolerances(assessor, data.ref, data.train.r, data.train.y)
     space = assessor.space_
     np.testing.assert_allclose(np.asarray(space.mean_) / feature_std, want["mean"] / feature_std,
-                               rtol=0, atol=FEATURE_TOL, err_msg="mean / training std")
-    np.testing.assert_allclose(space.std_, want["std"], rtol=MD_RTOL)
-    np.testing.assert_allclose(space.correlation_, want["correlation"], rtol=0, atol=MD_RTOL)
+                               rtol=0, atol=tol.features, err_msg="mean / training std")
+    np.testing.assert_allclose(space.std_, want["std"], rtol=tol.md)
+    np.testing.assert_allclose(space.correlation_, want["correlation"], rtol=0, atol=tol.md)
     assert isinstance(assessor.shape_, float)
-    assert assessor.shape_ == pytest.approx(data.ref["shape"], rel=MD_RTOL)
+    assert assessor.shape_ == pytest.approx(data.ref["shape"], rel=tol.md)
 
 
 def test_training_run_matches_the_reference(data, assessor):
-    assert_conforms(assessor.training_, data.ref, data.ref["space"]["std"])
+    assert_conforms(assessor.training_, data.ref, data.ref["space"]["std"],
+                    tolerances(assessor, data.ref, data.train.r, data.train.y))
 
 
 @pytest.mark.parametrize("scenario", list(SCENARIO_SEEDS))
 def test_assessment_matches_the_reference(data, assessor, scenario):
     run = data.tests[scenario]
     got = assessor.assess(run.r, run.y)
-    assert_conforms(got, data.expected[scenario], data.ref["space"]["std"])
+    assert_conforms(got, data.expected[scenario], data.ref["space"]["std"],
+                    tolerances(assessor, data.ref, data.train.r, data.train.y))
     # the parts fit together by the spec's formulas (hsa's own numbers, the
     # reference's formulas: tight)
     space = space_as_reference_dict(assessor.space_)
@@ -352,12 +404,18 @@ def test_nan_in_fit_data_names_the_index(data, signal, index):
 
 
 @pytest.mark.parametrize("signal, index", [("r", 4321), ("y", 2468)])
-def test_nan_in_assessed_data_names_the_index(data, assessor, signal, index):
+def test_nan_in_assessed_data_names_the_index_when_strict(data, assessor, signal, index):
     run = data.tests["sensor"]
     r, y = run.r.copy(), run.y.copy()
     (r if signal == "r" else y)[index] = np.nan
     with pytest.raises(hsa.DataError, match=rf"\b{index}\b"):
-        assessor.assess(r, y)
+        assessor.assess(r, y, strict=True)
+    # by default the spot holding it is reported invalid, as the stream does
+    result = assessor.assess(r, y)
+    spot = index // 50
+    assert result.status[spot] == "invalid" and result.bad_samples[spot] == 1
+    assert np.isnan(result.cv[spot]) and np.isnan(result.md[spot])
+    assert np.all(result.status[np.arange(120) != spot] == "assessed")
 
 
 def test_different_lengths_are_a_data_error(data, assessor):
@@ -393,22 +451,29 @@ def test_bad_settings_are_a_parameter_error_at_fit(data, settings, needle):
 
 
 def test_seed_1_knife_edge():
-    """On the reproduction's training run (seed 1) the threshold network's
-    third pick is a near-tie that upstream rounding decides (see the module
-    docstring). Given the reference's own inputs, hsa picks as the reference
-    does; through its own observer it may swap the tied pair, and the CV
-    moves by at most 2e-3."""
+    """The reproduction's training run (seed 1), whose threshold network has
+    a near-tie at its third pick (see the module docstring): hsa's picks,
+    given the reference's inputs and through its own observer, are the
+    reference's or a tie split checked against hsa's own bound, and the
+    assessment of a test run conforms within the tolerances for a split."""
     train = hsa.simulate("normal", duration=DURATION, noise_std=NOISE, seed=1)
-    model = pipeline.fit(train.r, train.y)
+    model = with_problems(pipeline.fit(train.r, train.y), train.r, train.y)
     a = hsa.Assessor().fit(train.r, train.y)
-    assert list(a.observer_.selected_) == model["observer"]["selected"]
+    assert_mse_history(a.observer_, model["observer"], rtol=1e-8)
     same_inputs = hsa.RBFNetwork(goal=0.001, spread=2.0, max_neurons=30).fit(
         model["threshold_inputs"], model["threshold_target"]
     )
-    assert list(same_inputs.selected_) == model["threshold_net"]["selected"]
-    own = list(a.threshold_net_.selected_)
-    expected = model["threshold_net"]["selected"]
-    assert [own[i] for i in (0, 1, 3)] == [expected[i] for i in (0, 1, 3)]
+    assert_mse_history(same_inputs, model["threshold_net"], rtol=1e-8)
+    own = threshold_problem(a, train.r, train.y)
+    assert_mse_history(a.threshold_net_, model["threshold_net"], rtol=1e-8, trained_on=own)
+    # the tie is real: hsa reports candidates tied with its third pick, and
+    # their accurate scores are within hsa's bound of the pick's
+    ties = a.threshold_net_.pick_ties_[2]
+    assert len(ties) > 0
+    picks = list(a.threshold_net_.selected_)
+    accurate = ref.exact_scores(*own, picks[:2], [picks[2], ties[0]])
+    assert abs(accurate[0] - accurate[1]) <= 2 * a.threshold_net_.pick_tolerances_[2]
+    tol = tolerances(a, model, train.r, train.y)
     test = hsa.simulate("leakage", duration=DURATION, noise_std=NOISE, seed=2)
     got, want = a.assess(test.r, test.y), pipeline.assess(model, test.r, test.y)
-    np.testing.assert_allclose(got.cv, want["cv"], rtol=0, atol=2e-3)
+    assert_conforms(got, want, model["space"]["std"], AFTER_THRESHOLD_TIE if tol is STRICT else tol)

@@ -15,6 +15,7 @@ import pandas as pd
 import pytest
 
 import hsa
+from conformance import PREDICT_RTOL_AFTER_TIE, assert_mse_history
 from reference import method as ref
 
 RTOL = 1e-8  # on mse_history and predictions
@@ -36,21 +37,21 @@ def fit_both(X, t, **kw):
     s = settings(**kw)
     net = hsa.RBFNetwork(**s).fit(X, t)
     expected = ref.newrb(X, t, **s)
+    expected["problem"] = (X, t, s["spread"])
     return net, expected
 
 
 def assert_conforms(net, expected, X, mse_atol=0.0):
-    """Same picks, same MSE per neuron, centres = chosen training rows."""
+    """The same picks (or a near-tie split the other way, checked against
+    the selection's own rounding bound; see tests/conformance.py), the same
+    MSE per neuron, centres = chosen training rows."""
     X2 = np.asarray(X, dtype=float)
     if X2.ndim == 1:
         X2 = X2[:, None]
-    assert list(net.selected_) == expected["selected"], (
-        f"hsa picked {list(net.selected_)}, reference {expected['selected']} "
-        f"(stop reason of the reference: {expected['stop_reason']})")
     assert all(isinstance(i, int) for i in net.selected_)
     history = net.mse_history_
-    assert isinstance(history, np.ndarray) and history.shape == (len(expected["selected"]),)
-    np.testing.assert_allclose(history, expected["mse_history"], rtol=RTOL, atol=mse_atol)
+    assert isinstance(history, np.ndarray) and history.shape == (len(net.selected_),)
+    expected["split"] = assert_mse_history(net, expected, rtol=RTOL, atol=mse_atol)
     np.testing.assert_array_equal(net.centers_, X2[net.selected_])
     assert net.centers_.shape == (len(net.selected_), X2.shape[1])
     assert net.n_features_in_ == X2.shape[1]
@@ -62,7 +63,8 @@ def assert_predicts_like_reference(net, expected, X_new):
     want = ref.rbf_predict(expected, X_new)
     assert got.shape == want.shape
     scale = np.max(np.abs(want))
-    np.testing.assert_allclose(got, want, rtol=RTOL, atol=RTOL * scale)
+    rtol = RTOL if expected.get("split") is None else PREDICT_RTOL_AFTER_TIE
+    np.testing.assert_allclose(got, want, rtol=rtol, atol=rtol * scale)
 
 
 def problem_1d():
@@ -310,10 +312,12 @@ def paper(request):
     X_obs = np.column_stack([r, lagged(r, 1), lagged(y, 1), lagged(y, 2)])
     t_obs = 1000.0 * y  # millimetres
     obs = ref.newrb(X_obs, t_obs, goal=0.08, spread=2.0, max_neurons=50)
+    obs["problem"] = (X_obs, t_obs, 2.0)
     yhat = ref.rbf_predict(obs, X_obs)  # mm
     X_thr = np.column_stack([r, yhat / 1000.0])
     t_thr = np.abs(t_obs - yhat) + 0.2
     thr = ref.newrb(X_thr, t_thr, goal=0.001, spread=2.0, max_neurons=30)
+    thr["problem"] = (X_thr, t_thr, 2.0)
     return dict(X_obs=X_obs, t_obs=t_obs, obs=obs, X_thr=X_thr, t_thr=t_thr, thr=thr)
 
 

@@ -9,10 +9,10 @@ pieces of the bi-step RBF / Burg AR / Mahalanobis assessment of its health
 
 from hsa._core import (
     SCENARIOS,
-    Assessment,
     Command,
     DataError,
     Fault,
+    FileError,
     HsaError,
     IntegrationError,
     ParameterError,
@@ -26,8 +26,11 @@ from hsa._core import (
     burg,
     calibrate_shape,
     reflection_coefficients,
+    simd_level,
+    simd_levels,
     simulate,
 )
+from hsa.assessment import Assessment
 from hsa._estimators import Assessor, MahalanobisSpace, NotFittedError, RBFNetwork, confidence_value
 from hsa.experiment import reproduce
 
@@ -38,6 +41,7 @@ __all__ = [
     "Command",
     "DataError",
     "Fault",
+    "FileError",
     "HsaError",
     "IntegrationError",
     "MahalanobisSpace",
@@ -56,6 +60,8 @@ __all__ = [
     "confidence_value",
     "reflection_coefficients",
     "reproduce",
+    "simd_level",
+    "simd_levels",
     "simulate",
 ]
 

@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import inspect
 import json
+import os
 from typing import Any
 
 import numpy as np
 
 from hsa import _core
+from hsa.assessment import Assessment
 
 
 class NotFittedError(_core.HsaError, AttributeError):
@@ -56,15 +58,6 @@ class _Estimator:
         return f"{type(self).__name__}({settings})"
 
 
-def _as_2d(values: Any, name: str) -> np.ndarray:
-    array = np.asarray(values, dtype=np.float64)
-    if array.ndim == 1:
-        return array[:, np.newaxis]
-    if array.ndim != 2:
-        raise _core.DataError(f"{name} must be 1-D or 2-D, got {array.ndim}-D")
-    return array
-
-
 class RBFNetwork(_Estimator):
     """RBF network trained by forward OLS with MATLAB ``newrb`` semantics
     (spec method.md section 1).
@@ -89,21 +82,20 @@ class RBFNetwork(_Estimator):
         self.rank_tol = rank_tol
 
     def fit(self, X: Any, t: Any) -> "RBFNetwork":
-        targets = np.asarray(t, dtype=np.float64)
         self.model_ = _core.train_rbf(
-            _as_2d(X, "X"),
-            _as_2d(targets, "t"),
+            X,
+            t,
             goal=self.goal,
             spread=self.spread,
             max_neurons=self.max_neurons,
             goal_metric=self.goal_metric,
             rank_tol=self.rank_tol,
         )
-        self.single_output_ = targets.ndim == 1
+        self.single_output_ = np.ndim(t) == 1
         return self
 
     def predict(self, X: Any) -> np.ndarray:
-        y = self._fitted("model_").predict(_as_2d(X, "X"))
+        y = self._fitted("model_").predict(X)
         return y[:, 0] if self.single_output_ else y
 
     @property
@@ -137,6 +129,23 @@ class RBFNetwork(_Estimator):
         return self._fitted("model_").stop_reason
 
     @property
+    def pick_scores_(self) -> np.ndarray:
+        """The error-reduction score of each pick (spec method.md section 1, step 2)."""
+        return self._fitted("model_").pick_scores
+
+    @property
+    def pick_tolerances_(self) -> np.ndarray:
+        """The bound on the floating-point error of each pick's score."""
+        return self._fitted("model_").pick_tolerances
+
+    @property
+    def pick_ties_(self) -> list[list[int]]:
+        """Per pick, the candidate rows whose scores could not be told apart from
+        the pick's within those bounds (a near-tie another implementation may
+        split the other way), closest first, at most 8."""
+        return self._fitted("model_").pick_ties
+
+    @property
     def n_features_in_(self) -> int:
         return self._fitted("model_").n_inputs
 
@@ -149,14 +158,14 @@ class MahalanobisSpace(_Estimator):
         pass
 
     def fit(self, F: Any) -> "MahalanobisSpace":
-        self.space_ = _core.fit_mahalanobis(_as_2d(F, "F"))
+        self.space_ = _core.fit_mahalanobis(F)
         return self
 
     def distance(self, F: Any) -> np.ndarray:
-        return self._fitted("space_").distance(_as_2d(F, "F"))
+        return self._fitted("space_").distance(F)
 
     def contributions(self, F: Any) -> np.ndarray:
-        return self._fitted("space_").contributions(_as_2d(F, "F"))
+        return self._fitted("space_").contributions(F)
 
     @property
     def mean_(self) -> np.ndarray:
@@ -181,10 +190,6 @@ def confidence_value(d: Any, a: float) -> Any:
     values = np.asarray(d, dtype=np.float64)
     cv = _core.confidence_values(values.reshape(-1), float(a))
     return float(cv[0]) if values.ndim == 0 else cv.reshape(values.shape)
-
-
-def _signal(values: Any) -> np.ndarray:
-    return np.asarray(values, dtype=np.float64).reshape(-1)
 
 
 class Assessor(_Estimator):
@@ -233,11 +238,16 @@ class Assessor(_Estimator):
         self.sample_time = sample_time
 
     def fit(self, r: Any, y: Any) -> "Assessor":
-        self.model_, self.training_ = _core.fit_assessor(_signal(r), _signal(y), **self.get_params())
+        model, training = _core.fit_assessor(r, y, **self.get_params())
+        self.model_, self.training_ = model, Assessment._from_core(training)
         return self
 
-    def assess(self, r: Any, y: Any) -> "_core.Assessment":
-        return self._fitted("model_").assess(_signal(r), _signal(y))
+    def assess(self, r: Any, y: Any, strict: bool = False) -> Assessment:
+        """Assesses a run (r, y: 1-D, SI). Spots holding non-finite samples
+        are reported ``"invalid"`` (NaN MD and CV) and the next spot starts
+        clean, as the stream does; ``strict=True`` raises ``DataError``
+        instead."""
+        return Assessment._from_core(self._fitted("model_").assess(r, y, strict))
 
     def stream(self) -> "_core.Stream":
         """A streaming assessor: ``push(r, y)`` one sample at a time, a Spot
@@ -245,16 +255,15 @@ class Assessor(_Estimator):
         return self._fitted("model_").stream()
 
     def save(self, path: Any) -> None:
-        """Writes the versioned JSON model file (every setting and the fitted model)."""
-        with open(path, "w", encoding="utf-8") as f:
-            f.write(self._fitted("model_").to_json())
+        """Writes the versioned JSON model file (every setting and the fitted
+        model) atomically: ``path`` holds the old file or the whole new one,
+        never a part (an unfitted assessor raises before touching it)."""
+        self._fitted("model_").save(os.fspath(path))
 
     @classmethod
     def load(cls, path: Any) -> "Assessor":
         """Reads a model file written by ``save`` (or by the Rust crate)."""
-        with open(path, encoding="utf-8") as f:
-            model = _core.Assessor(f.read())
-        return cls._from_model(model)
+        return cls._from_model(_core.Assessor.load(os.fspath(path)))
 
     @classmethod
     def _from_model(cls, model: "_core.Assessor") -> "Assessor":

@@ -32,6 +32,7 @@ __all__ = [
     "rbf_width",
     "rbf_design",
     "newrb",
+    "exact_scores",
     "rbf_predict",
     "burg",
     "burg_reflection",
@@ -149,7 +150,9 @@ def newrb(X, T, goal, spread, max_neurons, rank_tol=1e-12, goal_metric="mse") ->
     -------
     dict with "centers" (K, R), "weights" (K, S) or (K,), "bias" (S,) or float,
     "width" b, "selected" (row indices, pick order), "mse_history" (one per
-    neuron), plus "perf_history", "goal_metric", "stop_reason".
+    neuron), plus "perf_history", "goal_metric", "stop_reason", and "scores":
+    per pick, every candidate's score at that step (-inf where not eligible),
+    so that a test can tell a near-tie from a wrong pick.
     """
     X = _as_inputs(X, "X")
     T = _finite_array(T, "T")
@@ -187,7 +190,7 @@ def newrb(X, T, goal, spread, max_neurons, rank_tol=1e-12, goal_metric="mse") ->
     W = []                               # chosen orthogonalized columns (w_k)
 
     iterations = min(max_neurons, Q)     # step 5: MN clipped to Q
-    mse_history, perf_history = [], []
+    mse_history, perf_history, score_history = [], [], []
     stop_reason = "max_neurons"
     block = 512                          # columns per block, only to bound temporaries
 
@@ -227,6 +230,7 @@ def newrb(X, T, goal, spread, max_neurons, rank_tol=1e-12, goal_metric="mse") ->
             stop_reason = "no_eligible_candidate"
             break
         score = np.where(eligible, score, -np.inf)
+        score_history.append(score.copy())
 
         # Step 3: best score; np.argmax returns the first maximum, i.e. the
         # lowest row index among the candidates (newrb: ``i = i(1)`` over the
@@ -273,7 +277,33 @@ def newrb(X, T, goal, spread, max_neurons, rank_tol=1e-12, goal_metric="mse") ->
         "perf_history": perf_history,
         "goal_metric": goal_metric,
         "stop_reason": stop_reason,
+        "scores": score_history,
     }
+
+
+def exact_scores(X, T, spread, picks, candidates) -> np.ndarray:
+    """Spec §1 step 2's score of each candidate after ``picks``, computed as
+    accurately as float64 allows: p~_j is p_j minus its projection on the
+    chosen columns, by Householder QR (numpy's) and a second projection
+    ("twice is enough"), not by the running Gram-Schmidt of newrb.  Used
+    to tell a near-tie from a wrong pick, and to check an implementation's
+    stated rounding bounds."""
+    X = _as_inputs(X, "X")
+    T = _finite_array(T, "T")
+    T2 = T[:, None] if T.ndim == 1 else T
+    b = rbf_width(spread)
+    candidates = [int(j) for j in candidates]
+    P = rbf_design(X, X[candidates], b)
+    if len(picks):
+        Qb, _ = np.linalg.qr(rbf_design(X, X[list(picks)], b))
+        P = P - Qb @ (Qb.T @ P)
+        P = P - Qb @ (Qb.T @ P)
+    norm = np.einsum("ij,ij->j", P, P)
+    dd = np.sum(T2 * T2, axis=0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        e = ((P.T @ T2).T ** 2) / np.outer(dd, norm)
+    e = np.where(np.isnan(e), 0.0, e)
+    return np.sum(e ** 2, axis=0)
 
 
 def rbf_predict(net, X) -> np.ndarray:

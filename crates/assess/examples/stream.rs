@@ -29,7 +29,7 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let mut stream = model.stream();
+    let mut stream = model.stream().unwrap();
     let stdout = std::io::stdout();
     let mut out = BufWriter::new(stdout.lock());
     if writeln!(out, "spot,time_s,md,cv").is_err() {

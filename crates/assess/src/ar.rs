@@ -25,7 +25,10 @@ pub struct BurgWorkspace {
     polynomial: Vec<f64>,
     previous: Vec<f64>,
     reflection: Vec<f64>,
+    /// E_n of the series scaled by 2^-e; `unscaled` = 2^2e, `log_scale` = ln 2^2e.
     energies: Vec<f64>,
+    unscaled: f64,
+    log_scale: f64,
 }
 
 impl BurgWorkspace {
@@ -39,6 +42,8 @@ impl BurgWorkspace {
             previous: vec![0.0; order + 1],
             reflection: vec![0.0; order],
             energies: vec![0.0; order + 1],
+            unscaled: 1.0,
+            log_scale: 0.0,
         }
     }
 
@@ -65,19 +70,29 @@ impl BurgWorkspace {
             });
         }
         check_finite("series for Burg's method", x, |i| format!("sample {i}"))?;
-        let energy: f64 = x.iter().map(|v| v * v).sum();
-        if energy == 0.0 {
+        // Burg's coefficients do not change when the series is scaled:
+        // work on x * 2^-e, with 2^e near the largest |x|, so that no sum of
+        // squares overflows or underflows (scaling by a power of two is
+        // exact, so ordinary series give the same bits as unscaled).
+        let largest = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if largest == 0.0 {
             return Err(AssessError::ZeroEnergy {
                 location: location(),
             });
         }
+        let exponent = crate::math::binary_exponent(largest);
+        let scale = 2f64.powi(-exponent);
         let (ef, eb) = (&mut self.forward[..n], &mut self.backward[..n]);
-        ef.copy_from_slice(x);
-        eb.copy_from_slice(x);
+        for ((f, b), v) in ef.iter_mut().zip(eb.iter_mut()).zip(x) {
+            *f = v * scale;
+            *b = *f;
+        }
+        let energy: f64 = ef.iter().map(|v| v * v).sum();
         let a = &mut self.polynomial;
         a.fill(0.0);
         a[0] = 1.0;
         self.energies[0] = energy / n as f64;
+        self.log_scale = 2.0 * f64::from(exponent) * std::f64::consts::LN_2;
         // At stage m the live errors are ef[m..n] (forward) and eb[0..n-m]
         // (backward), each n - m long.
         for m in 1..=p {
@@ -105,6 +120,7 @@ impl BurgWorkspace {
             self.reflection[m - 1] = k;
             self.energies[m] = (1.0 - k * k) * self.energies[m - 1];
         }
+        self.unscaled = 2f64.powi(2 * exponent);
         Ok(())
     }
 
@@ -118,24 +134,51 @@ impl BurgWorkspace {
         &self.reflection
     }
 
-    /// Noise variance E_n after stage n (0 ..= order) of the last fit.
-    pub fn energies(&self) -> &[f64] {
-        &self.energies
+    /// ln E_n, the log noise variance after stage n (0 ..= order) of the
+    /// last fit (-inf where E_n is 0): finite however large or small the
+    /// series was.
+    pub fn log_energy(&self, n: usize) -> f64 {
+        crate::math::ln(self.energies[n]) + self.log_scale
     }
 
-    /// Noise variance E_p of the last fit.
+    /// Noise variance E_p of the last fit (may overflow to inf or underflow
+    /// to 0 for series near the ends of the floating-point range).
     pub fn noise_variance(&self) -> f64 {
-        self.energies[self.order]
+        self.energies[self.order] * self.unscaled
     }
 }
 
-/// Burg's method, MATLAB `arburg(x, order)`: no mean removal.
+/// A workspace for `order` on `x`, after checking the order against the
+/// length (before anything is allocated).
+fn workspace(x: &[f64], order: usize) -> Result<BurgWorkspace> {
+    if order == 0 {
+        return Err(AssessError::setting("order", 0, "must be at least 1"));
+    }
+    if x.len() <= order {
+        return Err(AssessError::TooShort {
+            what: "series for Burg's method (more samples than the order)",
+            needed: order.saturating_add(1),
+            got: x.len(),
+        });
+    }
+    Ok(BurgWorkspace::new(order, x.len()))
+}
+
+/// Burg's method, MATLAB `arburg(x, order)`: no mean removal. A noise
+/// variance beyond the floating-point range is an error.
 pub fn burg(x: &[f64], order: usize) -> Result<ArModel> {
-    let mut ws = BurgWorkspace::new(order, x.len());
+    let mut ws = workspace(x, order)?;
     ws.fit(x, || "series".to_owned())?;
+    let noise_variance = ws.noise_variance();
+    if !noise_variance.is_finite() {
+        return Err(AssessError::Numerical(format!(
+            "the noise variance of the series overflows (ln E_p = {})",
+            ws.log_energy(order)
+        )));
+    }
     Ok(ArModel {
         coefficients: ws.coefficients().collect(),
-        noise_variance: ws.noise_variance(),
+        noise_variance,
         reflection: ws.reflection().to_vec(),
     })
 }
@@ -143,7 +186,11 @@ pub fn burg(x: &[f64], order: usize) -> Result<ArModel> {
 /// Burg's method on `x - mean(x)`.
 pub fn burg_demeaned(x: &[f64], order: usize) -> Result<ArModel> {
     check_finite("series for Burg's method", x, |i| format!("sample {i}"))?;
-    let mean = x.iter().sum::<f64>() / x.len().max(1) as f64;
+    workspace(x, order)?;
+    // the mean of x 2^-e (exact scaling), so that no sum overflows
+    let largest = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let scale = crate::math::unit_scale(largest);
+    let mean = x.iter().map(|v| v * scale).sum::<f64>() / x.len() as f64 / scale;
     let centred: Vec<f64> = x.iter().map(|v| v - mean).collect();
     burg(&centred, order)
 }
@@ -151,17 +198,16 @@ pub fn burg_demeaned(x: &[f64], order: usize) -> Result<ArModel> {
 /// AIC(n) = N ln sigma^2(n) + 2n for n = 1 ..= max_order (Eq. 9), with
 /// sigma^2(n) Burg's noise variance of order n.
 pub fn aic(x: &[f64], max_order: usize) -> Result<Vec<f64>> {
-    let mut ws = BurgWorkspace::new(max_order, x.len());
+    let mut ws = workspace(x, max_order)?;
     ws.fit(x, || "series".to_owned())?;
     let n = x.len() as f64;
-    ws.energies()[1..]
-        .iter()
-        .enumerate()
-        .map(|(i, &e)| {
-            if e > 0.0 {
-                Ok(n * e.ln() + 2.0 * (i + 1) as f64)
+    (1..=max_order)
+        .map(|order| {
+            let log_e = ws.log_energy(order);
+            if log_e.is_finite() {
+                Ok(n * log_e + 2.0 * order as f64)
             } else {
-                Err(AssessError::Degenerate { order: i + 1 })
+                Err(AssessError::Degenerate { order })
             }
         })
         .collect()

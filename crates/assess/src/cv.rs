@@ -2,11 +2,48 @@
 
 use crate::error::{AssessError, Result, check_finite};
 
+use crate::math::atan;
+
 /// `CV = 1 - (atan(d + a) - atan(a)) / (pi/2 - atan(a))` (Eq. 17): 1 at
 /// d = 0, decreasing towards 0, 0.5 at d = sqrt(1 + a^2).
+///
+/// For a > 0 it is evaluated in the equivalent form
+/// `1 - atan(x) / atan(1/a)`, `x = (1/a) / (1 + 1/(a d) + a/d)`
+/// (atan u - atan v = atan((u - v)/(1 + uv)), pi/2 - atan a = atan(1/a)),
+/// which neither cancels nor overflows: it stays in [0, 1] for every
+/// distance in [0, inf] and every finite shape (Eq. 17 as written is NaN
+/// from a = 1e16 on). A distance below 0 (only rounding can make an MD
+/// negative) counts as 0; NaN gives NaN.
 pub fn confidence_value(distance: f64, shape: f64) -> f64 {
-    let atan_a = shape.atan();
-    1.0 - ((distance + shape).atan() - atan_a) / (std::f64::consts::FRAC_PI_2 - atan_a)
+    let d = if distance < 0.0 { 0.0 } else { distance };
+    if shape > 0.0 {
+        let x = (1.0 / shape) / (1.0 + 1.0 / (shape * d) + shape / d);
+        (1.0 - atan(x) / atan(1.0 / shape)).clamp(0.0, 1.0)
+    } else if shape == 0.0 {
+        1.0 - atan(d) / std::f64::consts::FRAC_PI_2
+    } else {
+        let atan_a = atan(shape);
+        1.0 - (atan(d + shape) - atan_a) / (std::f64::consts::FRAC_PI_2 - atan_a)
+    }
+}
+
+/// [`confidence_value`] of every distance, checked: distances must be
+/// non-negative (or +inf, CV 0) and the shape finite.
+pub fn confidence_values(distances: &[f64], shape: f64) -> Result<Vec<f64>> {
+    if !shape.is_finite() {
+        return Err(AssessError::setting("shape", shape, "must be finite"));
+    }
+    if let Some(i) = distances.iter().position(|d| d.is_nan() || *d < 0.0) {
+        return Err(AssessError::NonFinite {
+            what: "distances (a Mahalanobis distance is >= 0)",
+            position: format!("index {i}"),
+            value: distances[i],
+        });
+    }
+    Ok(distances
+        .iter()
+        .map(|d| confidence_value(*d, shape))
+        .collect())
 }
 
 /// The median, averaging the middle two of an even count.
@@ -81,10 +118,40 @@ mod tests {
 
     #[test]
     fn fixed_points() {
-        for a in [0.0, 0.5, 3.0, 20.0] {
+        for a in [0.0, 0.5, 3.0, 20.0, -0.7] {
             assert_eq!(confidence_value(0.0, a), 1.0);
             assert!((confidence_value((1.0f64 + a * a).sqrt(), a) - 0.5).abs() < 1e-14);
+            assert_eq!(confidence_value(f64::INFINITY, a), 0.0);
         }
+    }
+
+    #[test]
+    fn the_stable_form_is_eq_17() {
+        let eq17 = |d: f64, a: f64| {
+            1.0 - ((d + a).atan() - a.atan()) / (std::f64::consts::FRAC_PI_2 - a.atan())
+        };
+        for a in [0.0, 0.3, 2.0, 5.255, 40.0] {
+            for d in [1e-6, 0.1, 0.9, 3.0, 50.0, 1e4] {
+                assert!(
+                    (confidence_value(d, a) - eq17(d, a)).abs() < 1e-13,
+                    "{d} {a}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn extreme_shapes_stay_in_range() {
+        // Eq. 17 as written gives NaN here (pi/2 - atan(1e16) is 0)
+        for a in [1e16, 1e200, f64::MAX] {
+            let c = confidence_value(a, a);
+            assert!((0.0..=1.0).contains(&c), "{a}: {c}");
+            assert!((c - 0.5).abs() < 1e-6, "{a}: CV(a) tends to 1/2, got {c}");
+        }
+        assert!(confidence_values(&[-1.0], 1.0).is_err());
+        assert!(confidence_values(&[f64::NAN], 1.0).is_err());
+        assert!(confidence_values(&[1.0], f64::NAN).is_err());
+        assert_eq!(confidence_values(&[f64::INFINITY], 1.0).unwrap(), vec![0.0]);
     }
 
     #[test]

@@ -40,9 +40,15 @@ pub enum AssessError {
     /// A model file that cannot be read or does not hold a valid model.
     #[error("invalid model file: {0}")]
     ModelFile(String),
+    /// A file that cannot be read or written.
+    #[error("cannot access {path}: {reason}")]
+    Io { path: String, reason: String },
     /// The progress monitor asked training to stop.
     #[error("cancelled")]
     Cancelled,
+    /// A request whose memory or work exceeds what can be provided.
+    #[error("{what} is too large: {detail}")]
+    TooLarge { what: &'static str, detail: String },
     /// A numerical routine failed (SVD not converged, calibration impossible, ...).
     #[error("numerical failure: {0}")]
     Numerical(String),

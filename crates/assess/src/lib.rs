@@ -4,20 +4,33 @@
 //! the confidence value ([`cv`]), the whole method ([`method`]) and its
 //! sample-by-sample form ([`stream`]).
 //!
-//! The default feature `train` brings the training code (faer, nalgebra,
-//! rayon). Without it the crate loads model files, assesses and streams.
+//! The default feature `train` brings the training code (pulp for the
+//! vector kernels, rayon). Without it the crate loads model files,
+//! assesses and streams.
+//!
+//! A fit gives the same model, bit for bit, on every machine, at every
+//! vector level ([`simd`]) and thread count: see [`math`], [`linalg`] and
+//! the RBF kernel's notes.
 
 pub mod ar;
 pub mod cv;
 pub mod error;
+#[cfg(feature = "train")]
+pub mod linalg;
+pub mod math;
 pub mod matrix;
 pub mod method;
+pub mod model_file;
 pub mod mts;
 pub mod rbf;
+#[cfg(feature = "train")]
+pub mod simd;
+pub mod spot;
 pub mod stream;
 
 pub use error::{AssessError, Result};
 pub use matrix::Matrix;
 pub use method::{Assessment, Assessor, AssessorConfig, Fitted};
 pub use rbf::{GoalMetric, RbfConfig, RbfNetwork, StopReason};
+pub use spot::SpotStatus;
 pub use stream::{Spot, SpotOutcome, Stream};

@@ -31,6 +31,19 @@ impl TryFrom<RawMatrix> for Matrix {
     }
 }
 
+/// A zeroed vector of `len` numbers; an error instead of an abort when
+/// memory runs out (`what` names it).
+pub(crate) fn zeros(len: usize, what: &'static str) -> Result<Vec<f64>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(len)
+        .map_err(|_| AssessError::TooLarge {
+            what,
+            detail: format!("{len} numbers do not fit in memory"),
+        })?;
+    v.resize(len, 0.0);
+    Ok(v)
+}
+
 impl Matrix {
     /// A matrix from row-major `data`; its length must be `rows * cols`.
     pub fn new(rows: usize, cols: usize, data: Vec<f64>) -> Result<Self> {

@@ -12,9 +12,10 @@ use serde::{Deserialize, Serialize};
 use crate::ar::BurgWorkspace;
 use crate::cv;
 use crate::error::{AssessError, Result, check_finite};
-use crate::matrix::Matrix;
+use crate::matrix::{Matrix, zeros};
 use crate::mts::MahalanobisSpace;
 use crate::rbf::{GoalMetric, RbfConfig, RbfNetwork};
+use crate::spot::SpotStatus;
 
 /// Every setting of the method; the defaults are the spec's.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -105,6 +106,10 @@ pub struct Assessment {
     pub spot_time: Vec<f64>,
     /// Per-feature terms of each spot's MD (spots x p).
     pub contributions: Matrix,
+    /// What each spot gave.
+    pub status: Vec<SpotStatus>,
+    /// Non-finite samples in each spot.
+    pub bad_samples: Vec<usize>,
 }
 
 /// A fitted assessor and the assessment of its own training run.
@@ -126,8 +131,34 @@ fn positive(name: &'static str, value: f64) -> Result<()> {
     }
 }
 
+/// Largest `input_lags` or `output_lags`: a NARX model of a servo axis
+/// looks back a few samples, and the stream holds this many per lag.
+pub const MAX_LAGS: usize = 1000;
+/// Largest `window` (samples per spot) and AR `order`.
+pub const MAX_WINDOW: usize = 1 << 20;
+
+fn at_least_one(name: &'static str, value: usize) -> Result<()> {
+    if value == 0 {
+        Err(AssessError::setting(name, 0, "must be at least 1"))
+    } else {
+        Ok(())
+    }
+}
+
+fn not_negative(name: &'static str, value: f64) -> Result<()> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(())
+    } else {
+        Err(AssessError::setting(
+            name,
+            value,
+            "must be finite and not negative",
+        ))
+    }
+}
+
 impl AssessorConfig {
-    /// Checks every setting.
+    /// Checks every setting; an error names the setting as the user wrote it.
     pub fn validate(&self) -> Result<()> {
         if self.input_lags == 0 {
             return Err(AssessError::setting(
@@ -136,10 +167,23 @@ impl AssessorConfig {
                 "must be at least 1 (r(k))",
             ));
         }
+        for (name, lags) in [
+            ("input_lags", self.input_lags),
+            ("output_lags", self.output_lags),
+        ] {
+            if lags > MAX_LAGS {
+                return Err(AssessError::setting(name, lags, "must be at most 1000"));
+            }
+        }
         positive("output_scale", self.output_scale)?;
         positive("sample_time", self.sample_time)?;
-        if self.order == 0 {
-            return Err(AssessError::setting("order", 0, "must be at least 1"));
+        at_least_one("order", self.order)?;
+        if self.window > MAX_WINDOW {
+            return Err(AssessError::setting(
+                "window",
+                self.window,
+                "must be at most 1048576 samples",
+            ));
         }
         if self.window <= self.order {
             return Err(AssessError::setting(
@@ -148,13 +192,7 @@ impl AssessorConfig {
                 "must exceed the AR order",
             ));
         }
-        if !(self.beta.is_finite() && self.beta >= 0.0) {
-            return Err(AssessError::setting(
-                "beta",
-                self.beta,
-                "must be finite and not negative",
-            ));
-        }
+        not_negative("beta", self.beta)?;
         if let Some(a) = self.shape
             && !a.is_finite()
         {
@@ -167,6 +205,12 @@ impl AssessorConfig {
                 "must be in (0, 1)",
             ));
         }
+        not_negative("observer_goal", self.observer_goal)?;
+        not_negative("threshold_goal", self.threshold_goal)?;
+        positive("observer_spread", self.observer_spread)?;
+        positive("threshold_spread", self.threshold_spread)?;
+        at_least_one("observer_neurons", self.observer_neurons)?;
+        at_least_one("threshold_neurons", self.threshold_neurons)?;
         self.observer_net().validate()?;
         self.threshold_net().validate()
     }
@@ -201,9 +245,10 @@ impl AssessorConfig {
         (spot * self.window) as f64 * self.sample_time
     }
 
-    /// Samples needed to fit: features + 1 spots.
+    /// Samples needed to fit: features + 1 spots (the settings' limits
+    /// keep the product far from overflow).
     pub fn samples_needed(&self) -> usize {
-        (self.order + 1) * self.window
+        self.order.saturating_add(1).saturating_mul(self.window)
     }
 
     /// The observer's regressors at sample k (spec section 2): r(k) ..
@@ -221,7 +266,11 @@ impl AssessorConfig {
 
     fn regressors(&self, r: &[f64], y: &[f64]) -> Result<Matrix> {
         let width = self.n_regressors();
-        let mut data = vec![0.0; r.len() * width];
+        let len = r.len().checked_mul(width).ok_or(AssessError::TooLarge {
+            what: "observer regressors",
+            detail: format!("{} samples x {width} lags", r.len()),
+        })?;
+        let mut data = zeros(len, "observer regressors")?;
         for (k, row) in data.chunks_mut(width.max(1)).enumerate() {
             self.regressors_into(r, y, k, row);
         }
@@ -269,8 +318,9 @@ impl AssessorConfig {
             monitor,
         )?;
         let signals = Signals::compute(self, &observer, &threshold, r, y)?;
-        let features = signals.features(self)?;
-        let space = MahalanobisSpace::fit(&features)?;
+        let spots = SpotFeatures::compute(self, &signals, vec![0; r.len() / self.window], true)?;
+        let features = &spots.features;
+        let space = MahalanobisSpace::fit(features)?;
         let md = (0..features.rows())
             .map(|i| space.distance(features.row(i)))
             .collect::<Result<Vec<f64>>>()?;
@@ -285,38 +335,45 @@ impl AssessorConfig {
             space,
             shape,
         };
-        let training = assessor.finish(signals, features)?;
+        let training = assessor.finish(signals, spots)?;
         Ok(Fitted { assessor, training })
     }
 }
 
-fn check_signals(r: &[f64], y: &[f64]) -> Result<()> {
+fn check_lengths(r: &[f64], y: &[f64]) -> Result<()> {
     if r.len() != y.len() {
         return Err(AssessError::Shape {
             what: "signals",
             detail: format!("r has {} samples, y has {}", r.len(), y.len()),
         });
     }
+    Ok(())
+}
+
+fn check_signals(r: &[f64], y: &[f64]) -> Result<()> {
+    check_lengths(r, y)?;
     check_finite("command r", r, |i| format!("sample {i}"))?;
     check_finite("position y", y, |i| format!("sample {i}"))
 }
 
 fn threshold_inputs(r: &[f64], estimate: &[f64], scale: f64) -> Result<Matrix> {
-    let data = r
-        .iter()
-        .zip(estimate)
-        .flat_map(|(rk, e)| [*rk, e / scale])
-        .collect();
+    let mut data = zeros(r.len().saturating_mul(2), "threshold inputs")?;
+    for ((row, rk), e) in data.chunks_exact_mut(2).zip(r).zip(estimate) {
+        row[0] = *rk;
+        row[1] = e / scale;
+    }
     Matrix::new(r.len(), 2, data)
 }
 
-/// Residual and threshold of a run.
+/// Residual and threshold of a run, in output units (spec sections 2, 3).
 struct Signals {
     residual: Vec<f64>,
     threshold: Vec<f64>,
 }
 
 impl Signals {
+    /// The signals of one stretch of clean samples, its lags starting at
+    /// its first sample (spec section 2: a run starts at rest).
     fn compute(
         config: &AssessorConfig,
         observer: &RbfNetwork,
@@ -339,27 +396,57 @@ impl Signals {
             threshold,
         })
     }
+}
 
-    /// phi(residual window) - phi(threshold window) per spot (spec
-    /// section 5); a trailing partial window is dropped.
-    fn features(&self, config: &AssessorConfig) -> Result<Matrix> {
+/// The feature of every spot and what became of it.
+struct SpotFeatures {
+    /// phi(residual window) - phi(threshold window), NaN if not assessed.
+    features: Matrix,
+    status: Vec<SpotStatus>,
+    bad_samples: Vec<usize>,
+}
+
+impl SpotFeatures {
+    /// Spots with bad samples are invalid; a window where Burg breaks down
+    /// is degenerate, or an error if `strict`.
+    fn compute(
+        config: &AssessorConfig,
+        signals: &Signals,
+        bad_samples: Vec<usize>,
+        strict: bool,
+    ) -> Result<Self> {
         let (m, p) = (config.window, config.order);
-        let spots = self.residual.len() / m;
+        let n = bad_samples.len();
         let mut burg = BurgWorkspace::new(p, m);
         let mut psi = vec![0.0; p];
-        let mut data = vec![0.0; spots * p];
-        for (i, feature) in data.chunks_mut(p).enumerate() {
+        let mut features = vec![f64::NAN; n * p];
+        let mut status = vec![SpotStatus::Invalid; n];
+        for (i, feature) in features.chunks_mut(p).enumerate() {
+            if bad_samples[i] > 0 {
+                continue;
+            }
             let window = i * m..(i + 1) * m;
-            spot_feature(
+            match spot_feature(
                 &mut burg,
-                &self.residual[window.clone()],
-                &self.threshold[window],
+                &signals.residual[window.clone()],
+                &signals.threshold[window],
                 i,
                 &mut psi,
                 feature,
-            )?;
+            ) {
+                Ok(()) => status[i] = SpotStatus::Assessed,
+                Err(err) if strict => return Err(err),
+                Err(_) => {
+                    feature.fill(f64::NAN);
+                    status[i] = SpotStatus::Degenerate;
+                }
+            }
         }
-        Matrix::new(spots, p, data)
+        Ok(Self {
+            features: Matrix::new(n, p, features)?,
+            status,
+            bad_samples,
+        })
     }
 }
 
@@ -386,97 +473,111 @@ pub(crate) fn spot_feature(
     Ok(())
 }
 
-/// Identifies a model file.
-pub const FORMAT: &str = "hsa-assessor";
-/// The model-file version this build writes and reads.
-pub const VERSION: u32 = 1;
-
-#[derive(Serialize, Deserialize)]
-struct ModelFile {
-    format: String,
-    version: u32,
-    #[serde(flatten)]
-    model: Assessor,
-}
-
-#[derive(Deserialize)]
-struct Header {
-    format: Option<String>,
-    version: Option<u32>,
-}
-
 impl Assessor {
-    /// Assesses a run (r, y in SI).
+    /// Assesses a run (r, y in SI), as the stream does: a spot holding
+    /// non-finite samples is [`SpotStatus::Invalid`] and the next spot
+    /// starts clean, its lags restarting at its first sample; a window
+    /// where Burg's recursion breaks down is [`SpotStatus::Degenerate`].
+    /// Such spots have NaN features, MD and CV (and NaN residual and
+    /// threshold over invalid spots). A trailing partial spot is not
+    /// assessed.
     pub fn assess(&self, r: &[f64], y: &[f64]) -> Result<Assessment> {
-        check_signals(r, y)?;
+        self.assess_checked(r, y, false)
+    }
+
+    /// [`Self::assess`], but a non-finite sample or a degenerate window is
+    /// an error naming where it is.
+    pub fn assess_strict(&self, r: &[f64], y: &[f64]) -> Result<Assessment> {
+        self.assess_checked(r, y, true)
+    }
+
+    fn assess_checked(&self, r: &[f64], y: &[f64], strict: bool) -> Result<Assessment> {
+        check_lengths(r, y)?;
+        if strict {
+            check_signals(r, y)?;
+        }
         let config = &self.config;
-        if r.len() < config.window {
+        let m = config.window;
+        if r.len() < m {
             return Err(AssessError::TooShort {
                 what: "run (samples for one spot)",
-                needed: config.window,
+                needed: m,
                 got: r.len(),
             });
         }
-        let signals = Signals::compute(config, &self.observer, &self.threshold, r, y)?;
-        let features = signals.features(config)?;
-        self.finish(signals, features)
+        let spots = r.len() / m;
+        let bad = |k: usize| !(r[k].is_finite() && y[k].is_finite());
+        let bad_samples: Vec<usize> = (0..spots)
+            .map(|i| (i * m..(i + 1) * m).filter(|&k| bad(k)).count())
+            .collect();
+        // Stretches of consecutive valid spots; the last one runs on into
+        // the trailing partial window up to its first bad sample.
+        let mut residual = vec![f64::NAN; r.len()];
+        let mut threshold = vec![f64::NAN; r.len()];
+        let mut i = 0;
+        while i < spots {
+            if bad_samples[i] > 0 {
+                i += 1;
+                continue;
+            }
+            let start = i;
+            while i < spots && bad_samples[i] == 0 {
+                i += 1;
+            }
+            let mut end = i * m;
+            if i == spots {
+                while end < r.len() && !bad(end) {
+                    end += 1;
+                }
+            }
+            let stretch = start * m..end;
+            let signals = Signals::compute(
+                config,
+                &self.observer,
+                &self.threshold,
+                &r[stretch.clone()],
+                &y[stretch.clone()],
+            )?;
+            residual[stretch.clone()].copy_from_slice(&signals.residual);
+            threshold[stretch].copy_from_slice(&signals.threshold);
+        }
+        let signals = Signals {
+            residual,
+            threshold,
+        };
+        let spots = SpotFeatures::compute(config, &signals, bad_samples, strict)?;
+        self.finish(signals, spots)
     }
 
-    fn finish(&self, signals: Signals, features: Matrix) -> Result<Assessment> {
-        let p = self.config.order;
-        let spots = features.rows();
-        let mut md = Vec::with_capacity(spots);
-        let mut contributions = vec![0.0; spots * p];
-        for (i, terms) in contributions.chunks_mut(p).enumerate() {
-            md.push(self.space.distance(features.row(i))?);
-            self.space.contributions_into(features.row(i), terms)?;
+    /// MD and CV of every spot with a feature (spec sections 5, 6).
+    fn finish(&self, signals: Signals, spots: SpotFeatures) -> Result<Assessment> {
+        let config = &self.config;
+        let p = config.order;
+        let n = spots.status.len();
+        let mut contributions = vec![f64::NAN; n * p];
+        let mut md = vec![f64::NAN; n];
+        let mut cv = vec![f64::NAN; n];
+        for i in 0..n {
+            if spots.status[i] != SpotStatus::Assessed {
+                continue;
+            }
+            let feature = spots.features.row(i);
+            md[i] = self.space.distance(feature)?;
+            cv[i] = cv::confidence_value(md[i], self.shape);
+            self.space
+                .contributions_into(feature, &mut contributions[i * p..(i + 1) * p])?;
         }
-        let cv = md
-            .iter()
-            .map(|d| cv::confidence_value(*d, self.shape))
-            .collect();
-        let spot_time = (0..spots).map(|i| self.config.spot_time(i)).collect();
         Ok(Assessment {
             residual: signals.residual,
             threshold: signals.threshold,
-            features,
+            features: spots.features,
             md,
             cv,
-            spot_time,
-            contributions: Matrix::new(spots, p, contributions)?,
+            spot_time: (0..n).map(|i| config.spot_time(i)).collect(),
+            contributions: Matrix::new(n, p, contributions)?,
+            status: spots.status,
+            bad_samples: spots.bad_samples,
         })
-    }
-
-    /// The versioned JSON model file.
-    pub fn to_json(&self) -> Result<String> {
-        serde_json::to_string_pretty(&ModelFile {
-            format: FORMAT.to_owned(),
-            version: VERSION,
-            model: self.clone(),
-        })
-        .map_err(|e| AssessError::ModelFile(e.to_string()))
-    }
-
-    /// Reads and validates a model file.
-    pub fn from_json(text: &str) -> Result<Self> {
-        let header: Header = serde_json::from_str(text)
-            .map_err(|e| AssessError::ModelFile(format!("not a JSON model file: {e}")))?;
-        if header.format.as_deref() != Some(FORMAT) {
-            return Err(AssessError::ModelFile(format!(
-                "format is {:?}, expected {FORMAT:?}",
-                header.format
-            )));
-        }
-        if header.version != Some(VERSION) {
-            return Err(AssessError::ModelFile(format!(
-                "version {:?} is not supported (this build reads version {VERSION})",
-                header.version
-            )));
-        }
-        let file: ModelFile =
-            serde_json::from_str(text).map_err(|e| AssessError::ModelFile(e.to_string()))?;
-        file.model.validate()?;
-        Ok(file.model)
     }
 
     /// Checks that the parts fit together and every number is usable.

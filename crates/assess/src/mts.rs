@@ -1,8 +1,6 @@
 //! The Mahalanobis space of the Mahalanobis-Taguchi system (spec `method.md`
 //! section 5; the paper's Eqs. 10-14).
 
-#[cfg(feature = "train")]
-use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{AssessError, Result};
@@ -58,34 +56,25 @@ impl MahalanobisSpace {
             )));
         }
         let z = |i: usize, j: usize| (features.get(i, j) - mean[j]) / std[j];
-        let c = DMatrix::from_fn(k, k, |a, b| {
-            (0..n).map(|i| z(i, a) * z(i, b)).sum::<f64>() / (nf - 1.0)
-        });
-        let inverse = c.clone().cholesky().map(|ch| ch.inverse()).ok_or_else(|| {
-            AssessError::Singular(
-                "the correlation matrix is not positive definite (linearly dependent features)"
-                    .into(),
-            )
-        })?;
-        if inverse.iter().any(|v| !v.is_finite()) {
-            return Err(AssessError::Singular(
-                "the inverse correlation is not finite".into(),
-            ));
+        let mut c = vec![0.0; k * k];
+        for a in 0..k {
+            for b in 0..k {
+                c[a * k + b] = (0..n).map(|i| z(i, a) * z(i, b)).sum::<f64>() / (nf - 1.0);
+            }
         }
-        let to_matrix = |m: &DMatrix<f64>| {
-            Matrix::new(
-                k,
-                k,
-                (0..k)
-                    .flat_map(|a| (0..k).map(move |b| m[(a, b)]))
-                    .collect(),
-            )
-        };
+        let inverse = crate::linalg::inverse_spd(k, &c)
+            .filter(|inv| inv.iter().all(|v| v.is_finite()))
+            .ok_or_else(|| {
+                AssessError::Singular(
+                    "the correlation matrix is not positive definite (linearly dependent features)"
+                        .into(),
+                )
+            })?;
         Ok(Self {
             mean,
             std,
-            correlation: to_matrix(&c)?,
-            inverse: to_matrix(&inverse)?,
+            correlation: Matrix::new(k, k, c)?,
+            inverse: Matrix::new(k, k, inverse)?,
         })
     }
 

@@ -88,16 +88,36 @@ pub struct RbfNetwork {
     pub mse_history: Vec<f64>,
     /// Why training stopped.
     pub stop_reason: StopReason,
+    /// Error-reduction score of each pick (spec step 2), as computed exactly.
+    #[serde(default)]
+    pub pick_scores: Vec<f64>,
+    /// The typical rounding of each pick's score (the score minus its lower
+    /// bound, from a sqrt(Q) eps rounding of p~'p~ and p~'t): a candidate
+    /// whose score could reach the pick's within such bounds cannot be told
+    /// apart from it in floating point (a near-tie, which another
+    /// implementation may split the other way).
+    #[serde(default)]
+    pub pick_tolerances: Vec<f64>,
+    /// Per pick, the candidates (training rows) tied with it within the
+    /// bounds, closest first, at most [`MAX_TIES`].
+    #[serde(default)]
+    pub pick_ties: Vec<Vec<usize>>,
 }
 
+/// Candidates recorded per pick in [`RbfNetwork::pick_ties`].
+pub const MAX_TIES: usize = 8;
+
+#[cfg(feature = "train")]
+pub(crate) mod kernel;
 #[cfg(feature = "train")]
 mod ols;
 
-/// Gaussian of the distance as newrb computes it: `radbas(dist * b)`.
-#[inline]
+/// The network's Gaussian of a squared distance, `exp(-b^2 d^2)` (newrb's
+/// `radbas(dist * b)` without the square root; [`crate::math::exp`], so
+/// the same bits everywhere). Training and prediction both use it.
+#[inline(always)]
 pub(crate) fn gaussian(squared_distance: f64, width: f64) -> f64 {
-    let n = squared_distance.sqrt() * width;
-    (-(n * n)).exp()
+    crate::math::exp(-(width * width) * squared_distance)
 }
 
 impl RbfConfig {
@@ -132,11 +152,20 @@ impl RbfConfig {
 }
 
 impl RbfNetwork {
-    /// Checks a network read from a file: R inputs, S outputs, consistent
-    /// shapes, finite numbers, a positive width.
+    /// Checks a network read from a file or built by hand: consistent
+    /// shapes, finite numbers, a positive width, picks and histories that
+    /// fit the neurons.
+    pub fn check(&self, name: &str) -> Result<()> {
+        self.validate(name, self.centers.cols(), self.bias.len())
+    }
+
+    /// [`Self::check`], and R inputs, S outputs.
     pub fn validate(&self, name: &str, inputs: usize, outputs: usize) -> Result<()> {
         let bad = |what: String| Err(AssessError::ModelFile(format!("{name}: {what}")));
         let k = self.centers.rows();
+        if outputs == 0 {
+            return bad("no outputs".into());
+        }
         if k == 0 {
             return bad("no neurons".into());
         }
@@ -162,6 +191,23 @@ impl RbfNetwork {
         {
             return bad("non-finite centre, weight or bias".into());
         }
+        if self.selected.len() != k || self.mse_history.len() != k {
+            return bad(format!(
+                "{} picks and {} MSEs for {k} neurons",
+                self.selected.len(),
+                self.mse_history.len()
+            ));
+        }
+        let diagnostics = [
+            self.pick_scores.len(),
+            self.pick_tolerances.len(),
+            self.pick_ties.len(),
+        ];
+        if diagnostics.iter().any(|&n| n != 0 && n != k) {
+            return bad(format!(
+                "pick records {diagnostics:?} do not fit {k} neurons"
+            ));
+        }
         Ok(())
     }
 
@@ -181,9 +227,12 @@ impl RbfNetwork {
     }
 
     /// The network at one input vector, written into `out` (S values).
-    /// Allocation-free, for streaming; `x` and `out` must have R and S entries.
+    /// Allocation-free, for streaming; `x` and `out` must have R and S
+    /// entries (extra entries are ignored, missing ones read as absent).
     pub fn predict_into(&self, x: &[f64], out: &mut [f64]) {
-        out.copy_from_slice(&self.bias);
+        for (o, b) in out.iter_mut().zip(&self.bias) {
+            *o = *b;
+        }
         for k in 0..self.n_neurons() {
             let squared: f64 = self
                 .centers
@@ -232,8 +281,8 @@ impl RbfNetwork {
 
 #[cfg(all(test, feature = "train"))]
 mod tests {
-    use super::ols::dot;
     use super::*;
+    use crate::linalg::dot;
 
     fn line(q: usize) -> (Matrix, Matrix) {
         let x: Vec<f64> = (0..q).map(|i| i as f64 / (q - 1) as f64).collect();

@@ -15,8 +15,9 @@ use crate::ar::BurgWorkspace;
 use crate::cv;
 use crate::error::Result;
 use crate::method::{Assessor, spot_feature};
+use crate::spot::SpotStatus;
 
-/// What a spot gave.
+/// What a spot gave (its [`SpotStatus`] with the values).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum SpotOutcome {
     /// Mahalanobis distance and confidence value (Eq. 17).
@@ -26,6 +27,17 @@ pub enum SpotOutcome {
     /// A window with zero energy or an exactly predictable one (Burg's
     /// recursion breaks down): no AR model, no value.
     Degenerate,
+}
+
+impl SpotOutcome {
+    /// The status without the values.
+    pub fn status(&self) -> SpotStatus {
+        match self {
+            SpotOutcome::Assessed { .. } => SpotStatus::Assessed,
+            SpotOutcome::Invalid { .. } => SpotStatus::Invalid,
+            SpotOutcome::Degenerate => SpotStatus::Degenerate,
+        }
+    }
 }
 
 /// One spot of a stream.
@@ -61,10 +73,12 @@ pub struct Stream {
 }
 
 impl Stream {
-    /// A stream over `model` (cloned into the stream).
-    pub fn new(model: &Assessor) -> Self {
+    /// A stream over `model` (cloned into the stream), after checking that
+    /// its parts fit together.
+    pub fn new(model: &Assessor) -> Result<Self> {
+        model.validate()?;
         let c = &model.config;
-        Self {
+        Ok(Self {
             r_history: vec![0.0; c.input_lags.max(1)],
             y_history: vec![0.0; c.output_lags + 1],
             primed: false,
@@ -78,7 +92,7 @@ impl Stream {
             bad_samples: 0,
             spot: 0,
             model: model.clone(),
-        }
+        })
     }
 
     /// The model the stream assesses with.
@@ -173,7 +187,7 @@ impl Stream {
 
 impl Assessor {
     /// A streaming assessor over this model.
-    pub fn stream(&self) -> Stream {
+    pub fn stream(&self) -> Result<Stream> {
         Stream::new(self)
     }
 }

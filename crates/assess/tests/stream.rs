@@ -31,7 +31,7 @@ fn stream_equals_batch_on_every_scenario() {
     for (i, scenario) in Scenario::ALL.into_iter().enumerate() {
         let run = simulate(scenario, 2 + i as u64);
         let batch = model().assess(&run.r, &run.y).unwrap();
-        let mut stream = model().stream();
+        let mut stream = model().stream().unwrap();
         let spots: Vec<_> = run
             .r
             .iter()
@@ -61,7 +61,7 @@ fn bad_samples_invalidate_their_spot_only() {
     let (mut r, y) = (run.r.clone(), run.y.clone());
     r[1010] = f64::NAN;
     r[1020] = f64::INFINITY;
-    let mut stream = model().stream();
+    let mut stream = model().stream().unwrap();
     let spots: Vec<_> = r
         .iter()
         .zip(&y)

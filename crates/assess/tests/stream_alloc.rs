@@ -40,7 +40,7 @@ fn push_allocates_nothing() {
         .fit(&run.r, &run.y)
         .unwrap()
         .assessor;
-    let mut stream = model.stream();
+    let mut stream = model.stream().unwrap();
     let before = ALLOCATIONS.load(Ordering::SeqCst);
     let mut assessed = 0;
     for (k, (r, y)) in run.r.iter().zip(&run.y).enumerate() {

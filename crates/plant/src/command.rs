@@ -47,11 +47,16 @@ impl Default for Command {
 }
 
 impl Command {
+    /// The amplitude of the paper's command (Eq. 18), m.
+    pub const PAPER_AMPLITUDE: f64 = 0.1;
+    /// The angular frequency of the paper's command (Eq. 18), rad/s.
+    pub const PAPER_ANGULAR_FREQUENCY: f64 = 1.0 / (2.0 * std::f64::consts::PI);
+
     /// The paper's command, Eq. 18: `r(t) = 0.1 sin(t / (2 pi))` m.
     pub fn paper() -> Self {
         Self::Sine {
-            amplitude: 0.1,
-            angular_frequency: 1.0 / (2.0 * std::f64::consts::PI),
+            amplitude: Self::PAPER_AMPLITUDE,
+            angular_frequency: Self::PAPER_ANGULAR_FREQUENCY,
         }
     }
 
@@ -116,7 +121,7 @@ impl Command {
             Self::Sine {
                 amplitude,
                 angular_frequency,
-            } => amplitude * (angular_frequency * t).sin(),
+            } => amplitude * libm::sin(angular_frequency * t),
             Self::Sampled {
                 values,
                 start_time,

@@ -26,6 +26,18 @@ pub enum PlantError {
         dt: f64,
         state: &'static str,
     },
+    /// The integration left the physical range (a state far beyond what
+    /// the parameters allow): the step is too large for the dynamics.
+    #[error(
+        "the integration diverged ({state} = {value:e}, far outside the physical range) \
+         at t = {time} s; try a smaller step than dt = {dt} s"
+    )]
+    Diverged {
+        time: f64,
+        dt: f64,
+        state: &'static str,
+        value: f64,
+    },
     /// The progress monitor asked the run to stop.
     #[error("simulation cancelled at t = {time} s")]
     Cancelled { time: f64 },

@@ -77,6 +77,43 @@ impl State {
     }
 }
 
+/// Bounds no physical state of a plant comes near; a state beyond them
+/// means the integration diverged (a step too large for the dynamics).
+#[derive(Debug, Clone, Copy)]
+struct PhysicalRange {
+    /// |pA|, |pB| below 100 x the largest pressure of the parameters.
+    pressure: f64,
+    /// |v| below 1000 m/s (beyond the speed of sound in oil).
+    velocity: f64,
+    /// |vs| below 1000 x the valve's angular frequency (full strokes per
+    /// second).
+    spool_velocity: f64,
+}
+
+impl PhysicalRange {
+    fn of(p: &PlantParams) -> Self {
+        Self {
+            pressure: 100.0 * p.supply_pressure.max(p.rated_pressure_drop),
+            velocity: 1000.0,
+            spool_velocity: 1000.0 * 2.0 * std::f64::consts::PI * p.valve_natural_frequency,
+        }
+    }
+
+    /// The first state outside the range (or non-finite), with its value.
+    fn violated_by(&self, s: &State) -> Option<(&'static str, f64)> {
+        let checks = [
+            ("pa", s.pa, self.pressure),
+            ("pb", s.pb, self.pressure),
+            ("v", s.v, self.velocity),
+            ("vs", s.vs, self.spool_velocity),
+        ];
+        checks
+            .into_iter()
+            .find(|(_, value, limit)| value.abs() > *limit)
+            .map(|(name, value, _)| (name, value))
+    }
+}
+
 /// The plant with the constants derived from its parameters.
 #[derive(Debug, Clone)]
 pub struct Plant {
@@ -209,8 +246,23 @@ struct TimeBase {
     first_step: u64,
 }
 
+/// Most integration steps in one run (about 20 minutes of computing at 10
+/// million steps a second; the paper's 600 s run takes 1.2e7).
+pub const MAX_STEPS: u64 = 10_000_000_000;
+/// Most samples in one run (six signals of this length take 4.8 GB).
+pub const MAX_SAMPLES: usize = 100_000_000;
+/// Step indices stay below 2^53, where `n * dt` is exact.
+const MAX_STEP_INDEX: f64 = 9_007_199_254_740_992.0;
+
 fn multiple_of(name: &str, value: f64, unit: f64, unit_name: &str) -> Result<u64> {
     let n = (value / unit).round();
+    if n.is_nan() || n >= MAX_STEP_INDEX {
+        return Err(PlantError::invalid(
+            name,
+            value,
+            "is too large for the time base (more than 2^53 steps)",
+        ));
+    }
     if (n * unit - value).abs() > 1e-9 * unit.max(value.abs()) {
         let reason = match unit_name {
             "dt" => "must be a whole multiple of dt",
@@ -257,13 +309,54 @@ impl SimulationConfig {
                 "must be finite",
             ));
         }
+        let steps_per_sample = multiple_of("sample_time", self.sample_time, self.dt, "dt")?;
+        let samples = multiple_of("duration", self.duration, self.sample_time, "sample_time")?;
+        let first_step = multiple_of("start_time", self.start_time, self.dt, "dt")?;
+        if samples > MAX_SAMPLES as u64 {
+            return Err(PlantError::invalid(
+                "duration",
+                self.duration,
+                "gives more than 100 million samples (duration / sample_time)",
+            ));
+        }
+        let steps = samples.saturating_mul(steps_per_sample);
+        if steps > MAX_STEPS {
+            return Err(PlantError::invalid(
+                "dt",
+                self.dt,
+                "gives more than 1e10 integration steps (duration / dt): use a larger step or a shorter run",
+            ));
+        }
+        if (first_step + steps) as f64 >= MAX_STEP_INDEX {
+            return Err(PlantError::invalid(
+                "start_time",
+                self.start_time,
+                "is too large: step times past 2^53 steps lose precision",
+            ));
+        }
         Ok(TimeBase {
-            steps_per_sample: multiple_of("sample_time", self.sample_time, self.dt, "dt")?,
-            samples: multiple_of("duration", self.duration, self.sample_time, "sample_time")?
-                as usize,
-            first_step: multiple_of("start_time", self.start_time, self.dt, "dt")?,
+            steps_per_sample,
+            samples: samples as usize,
+            first_step,
         })
     }
+}
+
+/// Integration steps between two calls of the monitor within a sample.
+const STEPS_PER_BEAT: u64 = 4096;
+
+/// An empty record for `n` samples; an error instead of an abort when
+/// memory runs out.
+fn record(n: usize) -> Result<Vec<f64>> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n).map_err(|_| {
+        PlantError::invalid(
+            "duration",
+            n as f64,
+            "samples do not fit in memory (duration / sample_time)",
+        )
+    })?;
+    Ok(v)
 }
 
 /// A recorded run: one entry per sample.
@@ -285,7 +378,8 @@ pub struct Run {
     pub final_state: State,
 }
 
-/// How far a run has got, reported once per sample.
+/// How far a run has got, reported once per sample and every few thousand
+/// integration steps in between.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Progress {
     /// Samples recorded so far.
@@ -310,16 +404,21 @@ pub struct Simulation {
     pub config: SimulationConfig,
 }
 
-/// First integration step n with `n * dt >= time`, exactly in floating point.
-fn first_step_at_or_after(time: f64, dt: f64) -> u64 {
-    let mut n = (time / dt).ceil().max(0.0) as u64;
+/// First integration step n with `n * dt >= time`, exactly in floating
+/// point; `None` past every step a run can have.
+fn first_step_at_or_after(time: f64, dt: f64) -> Option<u64> {
+    let steps = (time / dt).ceil().max(0.0);
+    if steps.is_nan() || steps >= MAX_STEP_INDEX {
+        return None;
+    }
+    let mut n = steps as u64;
     while n > 0 && (n - 1) as f64 * dt >= time {
         n -= 1;
     }
     while (n as f64) * dt < time {
         n += 1;
     }
-    n
+    Some(n)
 }
 
 impl Simulation {
@@ -371,11 +470,10 @@ impl Simulation {
                 },
                 other => other,
             })?;
-            let step = first_step_at_or_after(fault.time, dt);
-            if step < base.first_step {
-                plant = changed;
-            } else {
-                schedule.push((step, changed));
+            match first_step_at_or_after(fault.time, dt) {
+                Some(step) if step < base.first_step => plant = changed,
+                Some(step) => schedule.push((step, changed)),
+                None => {} // beyond any run: never applies
             }
         }
         let mut schedule = schedule.into_iter().peekable();
@@ -391,18 +489,19 @@ impl Simulation {
 
         let n = base.samples;
         let mut run = Run {
-            t: Vec::with_capacity(n),
-            r: Vec::with_capacity(n),
-            y: Vec::with_capacity(n),
-            x: Vec::with_capacity(n),
-            force: Vec::with_capacity(n),
-            current: Vec::with_capacity(n),
+            t: record(n)?,
+            r: record(n)?,
+            y: record(n)?,
+            x: record(n)?,
+            force: record(n)?,
+            current: record(n)?,
             final_state: cfg
                 .initial_state
                 .unwrap_or_else(|| State::at_rest(plant.params())),
         };
         let mut state = run.final_state;
         let mut step = base.first_step;
+        let mut range = PhysicalRange::of(plant.params());
         for k in 0..n {
             // Record sample k with the parameters in force before this step.
             let t = step as f64 * dt;
@@ -428,9 +527,10 @@ impl Simulation {
             if k + 1 == n {
                 break;
             }
-            for _ in 0..base.steps_per_sample {
+            for within in 1..=base.steps_per_sample {
                 while let Some((_, changed)) = schedule.next_if(|(at, _)| *at <= step) {
                     plant = changed;
+                    range = PhysicalRange::of(plant.params());
                 }
                 let time = step as f64 * dt;
                 state = plant.step(&state, time, dt, self.command.at(time));
@@ -441,6 +541,17 @@ impl Simulation {
                         dt,
                         state: name,
                     });
+                }
+                if let Some((name, value)) = range.violated_by(&state) {
+                    return Err(PlantError::Diverged {
+                        time: step as f64 * dt,
+                        dt,
+                        state: name,
+                        value,
+                    });
+                }
+                if within % STEPS_PER_BEAT == 0 && monitor(progress).is_break() {
+                    return Err(PlantError::Cancelled { time });
                 }
             }
         }
@@ -491,9 +602,11 @@ mod tests {
 
     #[test]
     fn fault_step_is_exact() {
-        assert_eq!(first_step_at_or_after(200.0, 5e-5), 4_000_000);
-        assert_eq!(first_step_at_or_after(0.0, 5e-5), 0);
-        let n = first_step_at_or_after(0.1, 3e-2);
+        assert_eq!(first_step_at_or_after(200.0, 5e-5), Some(4_000_000));
+        assert_eq!(first_step_at_or_after(0.0, 5e-5), Some(0));
+        assert_eq!(first_step_at_or_after(1e300, 5e-5), None);
+        assert_eq!(first_step_at_or_after(1e15, 5e-5), None);
+        let n = first_step_at_or_after(0.1, 3e-2).unwrap();
         assert!((n - 1) as f64 * 3e-2 < 0.1 && n as f64 * 3e-2 >= 0.1);
     }
 
@@ -551,12 +664,76 @@ mod tests {
         sim.config.dt = 1e-2; // far beyond the valve's stability limit
         let err = sim.run().unwrap_err();
         match err {
-            PlantError::NonFinite { time, dt, .. } => {
+            PlantError::NonFinite { time, dt, .. } | PlantError::Diverged { time, dt, .. } => {
                 assert!(time > 0.0 && time <= 1.0);
                 assert_eq!(dt, 1e-2);
             }
             other => panic!("{other}"),
         }
+    }
+
+    #[test]
+    fn a_finite_but_unphysical_state_is_divergence() {
+        // a 1e12 Hz valve at dt = 5e-5: RK4 is unstable, the states grow
+        // without becoming non-finite for a while
+        let mut sim = short(1.0);
+        sim.params.valve_natural_frequency = 1e12;
+        assert!(matches!(sim.run(), Err(PlantError::Diverged { .. })));
+        let mut sim = short(10.0);
+        sim.config.dt = 0.1;
+        let err = sim.run().unwrap_err();
+        assert!(
+            matches!(
+                err,
+                PlantError::Diverged { .. } | PlantError::NonFinite { .. }
+            ),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn runs_too_long_for_the_time_base_are_errors_before_any_work() {
+        for (duration, dt, start) in [(1e9, 5e-5, 0.0), (1e300, 5e-5, 0.0), (100.0, 1e-9, 0.0)] {
+            let mut sim = short(duration);
+            sim.config.dt = dt;
+            sim.config.start_time = start;
+            let err = sim.run().unwrap_err();
+            assert!(matches!(err, PlantError::InvalidParameter { .. }), "{err}");
+        }
+        let mut sim = short(1.0);
+        sim.config.dt = 1e-300;
+        assert!(sim.run().unwrap_err().to_string().contains("too large"));
+        let mut sim = short(1.0);
+        sim.config.start_time = 1e15;
+        assert!(sim.run().unwrap_err().to_string().contains("start_time"));
+    }
+
+    #[test]
+    fn a_fault_beyond_the_run_never_applies() {
+        let mut sim = short(1.0);
+        sim.faults = vec![Fault {
+            time: 1e300,
+            change: crate::ParameterChange {
+                sensor_gain: Some(0.5),
+                ..Default::default()
+            },
+        }];
+        let run = sim.run().unwrap();
+        assert_eq!(run.y, short(1.0).run().unwrap().y);
+    }
+
+    #[test]
+    fn the_monitor_is_called_within_long_samples() {
+        // 0.1 s samples at dt = 1e-6: 100 000 steps between the two samples
+        let mut sim = short(0.2);
+        sim.config.dt = 1e-6;
+        let mut calls = 0;
+        sim.run_with(|_| {
+            calls += 1;
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+        assert!(calls >= 100_000 / STEPS_PER_BEAT as usize, "{calls}");
     }
 
     #[test]

@@ -43,7 +43,7 @@ impl ValveSizing {
 /// where `speed` = sqrt(2|dp|/rho).
 fn flow_coefficient(p: &PlantParams, hydraulic_diameter: f64, speed: f64) -> f64 {
     let flow_number = hydraulic_diameter * speed / p.kinematic_viscosity;
-    p.flow_coefficient_max * (2.0 * flow_number / p.critical_flow_number).tanh()
+    p.flow_coefficient_max * libm::tanh(2.0 * flow_number / p.critical_flow_number)
 }
 
 /// Flow through one metering edge with opening `opening` (fraction of full

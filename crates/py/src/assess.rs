@@ -3,22 +3,13 @@
 
 use hsa_assess::mts::MahalanobisSpace;
 use hsa_assess::{GoalMetric, Matrix, RbfConfig, RbfNetwork, ar, cv};
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2};
+use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use crate::errors::{DataError, ParameterError, assess_error, interruptible};
-
-fn matrix(a: &PyArrayLike2<'_, f64, AllowTypeChange>) -> PyResult<Matrix> {
-    let view = a.as_array();
-    let (rows, cols) = view.dim();
-    Matrix::new(rows, cols, view.iter().copied().collect()).map_err(assess_error)
-}
-
-fn vector(a: &PyArrayLike1<'_, f64, AllowTypeChange>) -> Vec<f64> {
-    a.as_array().iter().copied().collect()
-}
+use crate::convert::{count, matrix, real, signal};
+use crate::errors::{DataError, ParameterError, assess_error, guard, interruptible};
 
 pub fn to_pyarray2<'py>(py: Python<'py>, m: &Matrix) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let rows: Vec<Vec<f64>> = (0..m.rows()).map(|i| m.row(i).to_vec()).collect();
@@ -43,19 +34,22 @@ pub struct PyRbfNetwork(pub RbfNetwork);
 
 #[pymethods]
 impl PyRbfNetwork {
+    /// A network from its JSON form, checked (shapes, finite numbers).
     #[new]
     fn new(json: &str) -> PyResult<Self> {
-        from_json("RBF network", json).map(Self)
+        let network: RbfNetwork = from_json("RBF network", json)?;
+        network.check("RBF network").map_err(assess_error)?;
+        Ok(Self(network))
     }
 
     /// The network on every row of X (Q x R), giving Q x S.
     fn predict<'py>(
         &self,
         py: Python<'py>,
-        x: PyArrayLike2<'py, f64, AllowTypeChange>,
+        x: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let x = matrix(&x)?;
-        let y = py.detach(|| self.0.predict(&x)).map_err(assess_error)?;
+        let x = matrix(x, "X")?;
+        let y = py.detach(|| guard(|| self.0.predict(&x).map_err(assess_error)))?;
         to_pyarray2(py, &y)
     }
 
@@ -82,6 +76,21 @@ impl PyRbfNetwork {
     #[getter]
     fn mse_history<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.0.mse_history.clone().into_pyarray(py)
+    }
+    /// The error-reduction score of each pick.
+    #[getter]
+    fn pick_scores<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.0.pick_scores.clone().into_pyarray(py)
+    }
+    /// Bound on the error of each pick's score.
+    #[getter]
+    fn pick_tolerances<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.0.pick_tolerances.clone().into_pyarray(py)
+    }
+    /// Per pick, the candidates tied with it within the bounds.
+    #[getter]
+    fn pick_ties(&self) -> Vec<Vec<usize>> {
+        self.0.pick_ties.clone()
     }
     #[getter]
     fn stop_reason(&self) -> PyResult<String> {
@@ -116,13 +125,13 @@ impl PyRbfNetwork {
 #[allow(clippy::too_many_arguments)]
 pub fn train_rbf(
     py: Python<'_>,
-    x: PyArrayLike2<'_, f64, AllowTypeChange>,
-    t: PyArrayLike2<'_, f64, AllowTypeChange>,
-    goal: f64,
-    spread: f64,
-    max_neurons: Option<usize>,
+    x: &Bound<'_, PyAny>,
+    t: &Bound<'_, PyAny>,
+    goal: &Bound<'_, PyAny>,
+    spread: &Bound<'_, PyAny>,
+    max_neurons: Option<&Bound<'_, PyAny>>,
     goal_metric: &str,
-    rank_tol: f64,
+    rank_tol: &Bound<'_, PyAny>,
 ) -> PyResult<PyRbfNetwork> {
     let goal_metric = match goal_metric {
         "mse" => GoalMetric::Mse,
@@ -134,13 +143,16 @@ pub fn train_rbf(
         }
     };
     let config = RbfConfig {
-        goal,
-        spread,
-        max_neurons,
+        goal: real(goal, "goal")?,
+        spread: real(spread, "spread")?,
+        max_neurons: match max_neurons.filter(|v| !v.is_none()) {
+            None => None,
+            Some(v) => Some(count(v, "max_neurons")?),
+        },
         goal_metric,
-        rank_tol,
+        rank_tol: real(rank_tol, "rank_tol")?,
     };
-    let (x, t) = (matrix(&x)?, matrix(&t)?);
+    let (x, t) = (matrix(x, "X")?, matrix(t, "t")?);
     interruptible(py, |monitor| config.fit_with(&x, &t, monitor))?
         .map(PyRbfNetwork)
         .map_err(assess_error)
@@ -151,17 +163,19 @@ pub fn train_rbf(
 #[pyo3(signature = (x, order, demean = false))]
 pub fn burg<'py>(
     py: Python<'py>,
-    x: PyArrayLike1<'py, f64, AllowTypeChange>,
-    order: usize,
+    x: &Bound<'py, PyAny>,
+    order: &Bound<'py, PyAny>,
     demean: bool,
 ) -> PyResult<(Bound<'py, PyArray1<f64>>, f64)> {
-    let x = vector(&x);
-    let model = if demean {
-        ar::burg_demeaned(&x, order)
-    } else {
-        ar::burg(&x, order)
-    }
-    .map_err(assess_error)?;
+    let (x, order) = (signal(x, "x")?, count(order, "order")?);
+    let model = guard(|| {
+        if demean {
+            ar::burg_demeaned(&x, order)
+        } else {
+            ar::burg(&x, order)
+        }
+        .map_err(assess_error)
+    })?;
     Ok((model.coefficients.into_pyarray(py), model.noise_variance))
 }
 
@@ -169,10 +183,11 @@ pub fn burg<'py>(
 #[pyfunction]
 pub fn reflection_coefficients<'py>(
     py: Python<'py>,
-    x: PyArrayLike1<'py, f64, AllowTypeChange>,
-    order: usize,
+    x: &Bound<'py, PyAny>,
+    order: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let model = ar::burg(&vector(&x), order).map_err(assess_error)?;
+    let (x, order) = (signal(x, "x")?, count(order, "order")?);
+    let model = guard(|| ar::burg(&x, order).map_err(assess_error))?;
     Ok(model.reflection.into_pyarray(py))
 }
 
@@ -180,17 +195,19 @@ pub fn reflection_coefficients<'py>(
 #[pyfunction]
 pub fn aic<'py>(
     py: Python<'py>,
-    x: PyArrayLike1<'py, f64, AllowTypeChange>,
-    max_order: usize,
+    x: &Bound<'py, PyAny>,
+    max_order: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-    let values = ar::aic(&vector(&x), max_order).map_err(assess_error)?;
+    let (x, order) = (signal(x, "x")?, count(max_order, "max_order")?);
+    let values = guard(|| ar::aic(&x, order).map_err(assess_error))?;
     Ok(values.into_pyarray(py))
 }
 
 /// The order of AIC's global minimum.
 #[pyfunction]
-pub fn aic_order(x: PyArrayLike1<'_, f64, AllowTypeChange>, max_order: usize) -> PyResult<usize> {
-    ar::aic_order(&vector(&x), max_order).map_err(assess_error)
+pub fn aic_order(x: &Bound<'_, PyAny>, max_order: &Bound<'_, PyAny>) -> PyResult<usize> {
+    let (x, order) = (signal(x, "x")?, count(max_order, "max_order")?);
+    guard(|| ar::aic_order(&x, order).map_err(assess_error))
 }
 
 /// A fitted Mahalanobis space (immutable); pickles through its JSON form.
@@ -198,12 +215,12 @@ pub fn aic_order(x: PyArrayLike1<'_, f64, AllowTypeChange>, max_order: usize) ->
 pub struct PyMahalanobisSpace(pub MahalanobisSpace);
 
 impl PyMahalanobisSpace {
-    fn per_spot<'py>(
+    fn per_spot(
         &self,
-        spots: &PyArrayLike2<'py, f64, AllowTypeChange>,
+        spots: &Bound<'_, PyAny>,
         mut f: impl FnMut(&[f64], &mut Vec<f64>) -> hsa_assess::Result<()>,
     ) -> PyResult<Matrix> {
-        let spots = matrix(spots)?;
+        let spots = matrix(spots, "spots")?;
         let mut out = Vec::new();
         for i in 0..spots.rows() {
             f(spots.row(i), &mut out).map_err(assess_error)?;
@@ -215,18 +232,22 @@ impl PyMahalanobisSpace {
 
 #[pymethods]
 impl PyMahalanobisSpace {
+    /// A space from its JSON form, checked (shapes, finite numbers, an
+    /// inverse that inverts the correlation).
     #[new]
     fn new(json: &str) -> PyResult<Self> {
-        from_json("Mahalanobis space", json).map(Self)
+        let space: MahalanobisSpace = from_json("Mahalanobis space", json)?;
+        space.validate(space.n_features()).map_err(assess_error)?;
+        Ok(Self(space))
     }
 
     /// Scaled distance z'C^-1 z / k of every spot (rows of F).
     fn distance<'py>(
         &self,
         py: Python<'py>,
-        spots: PyArrayLike2<'py, f64, AllowTypeChange>,
+        spots: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let d = self.per_spot(&spots, |spot, out| {
+        let d = self.per_spot(spots, |spot, out| {
             out.push(self.0.distance(spot)?);
             Ok(())
         })?;
@@ -237,10 +258,10 @@ impl PyMahalanobisSpace {
     fn contributions<'py>(
         &self,
         py: Python<'py>,
-        spots: PyArrayLike2<'py, f64, AllowTypeChange>,
+        spots: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let k = self.0.n_features();
-        let terms = self.per_spot(&spots, |spot, out| {
+        let terms = self.per_spot(spots, |spot, out| {
             let start = out.len();
             out.resize(start + k, 0.0);
             self.0.contributions_into(spot, &mut out[start..])
@@ -280,35 +301,35 @@ impl PyMahalanobisSpace {
 
 /// Builds the Mahalanobis space of reference spots F (n x k).
 #[pyfunction]
-pub fn fit_mahalanobis(
-    spots: PyArrayLike2<'_, f64, AllowTypeChange>,
-) -> PyResult<PyMahalanobisSpace> {
-    MahalanobisSpace::fit(&matrix(&spots)?)
-        .map(PyMahalanobisSpace)
-        .map_err(assess_error)
+pub fn fit_mahalanobis(spots: &Bound<'_, PyAny>) -> PyResult<PyMahalanobisSpace> {
+    let spots = matrix(spots, "F")?;
+    guard(|| {
+        MahalanobisSpace::fit(&spots)
+            .map(PyMahalanobisSpace)
+            .map_err(assess_error)
+    })
 }
 
-/// Eq. 17 on every distance.
+/// Eq. 17 on every distance (checked: distances >= 0, shape finite).
 #[pyfunction]
 pub fn confidence_values<'py>(
     py: Python<'py>,
-    distances: PyArrayLike1<'py, f64, AllowTypeChange>,
-    shape: f64,
-) -> Bound<'py, PyArray1<f64>> {
-    let cv: Vec<f64> = distances
-        .as_array()
-        .iter()
-        .map(|&d| cv::confidence_value(d, shape))
-        .collect();
-    cv.into_pyarray(py)
+    distances: &Bound<'py, PyAny>,
+    shape: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    let (d, a) = (signal(distances, "d")?, real(shape, "a")?);
+    let cv = cv::confidence_values(&d, a).map_err(assess_error)?;
+    Ok(cv.into_pyarray(py))
 }
 
 /// The shape a with CV(median(d_ref), a) = level.
 #[pyfunction]
-#[pyo3(signature = (reference_distances, level = 0.9))]
+#[pyo3(signature = (reference_distances, level = None))]
 pub fn calibrate_shape(
-    reference_distances: PyArrayLike1<'_, f64, AllowTypeChange>,
-    level: f64,
+    reference_distances: &Bound<'_, PyAny>,
+    level: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<f64> {
-    cv::calibrate_shape(&vector(&reference_distances), level).map_err(assess_error)
+    let d = signal(reference_distances, "reference_distances")?;
+    let level = crate::convert::real_or(level, "level", 0.9)?;
+    guard(|| cv::calibrate_shape(&d, level).map_err(assess_error))
 }

@@ -5,16 +5,20 @@
 //! ValueError
 //! └── HsaError              every error raised by hsa
 //!     ├── ParameterError    a setting or parameter out of range
-//!     ├── DataError         input data unusable: non-finite, too short, degenerate
-//!     ├── IntegrationError  the simulation went non-finite
+//!     ├── DataError         input data unusable: non-finite, too short, too large, degenerate
+//!     ├── IntegrationError  the simulation went non-finite or left the physical range
+//!     ├── FileError         (also an OSError) a file could not be read or written
 //!     └── NotFittedError    (python/hsa: also an AttributeError) use before fit
 //! ```
+//!
+//! A panic in the core (a bug) does not reach Python as `PanicException`:
+//! [`guard`] turns it into an `HsaError` with its message.
 
 use hsa_assess::AssessError;
 use hsa_plant::PlantError;
-use pyo3::PyErr;
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
+use pyo3::{PyErr, PyResult};
 
 create_exception!(
     hsa,
@@ -41,6 +45,13 @@ create_exception!(
     "The simulation went non-finite; the message gives the time and suggests a smaller step."
 );
 
+create_exception!(
+    hsa,
+    FileError,
+    HsaError,
+    "A file could not be read or written (also an OSError); the message names it."
+);
+
 /// Maps a plant error onto its Python exception.
 pub fn plant_error(err: PlantError) -> PyErr {
     let message = err.to_string();
@@ -48,7 +59,9 @@ pub fn plant_error(err: PlantError) -> PyErr {
         PlantError::InvalidParameter { .. }
         | PlantError::UnknownScenario(_)
         | PlantError::InvalidCommand(_) => ParameterError::new_err(message),
-        PlantError::NonFinite { .. } => IntegrationError::new_err(message),
+        PlantError::NonFinite { .. } | PlantError::Diverged { .. } => {
+            IntegrationError::new_err(message)
+        }
         PlantError::Cancelled { .. } => HsaError::new_err(message),
     }
 }
@@ -64,33 +77,85 @@ pub fn assess_error(err: AssessError) -> PyErr {
         | AssessError::ZeroEnergy { .. }
         | AssessError::Degenerate { .. }
         | AssessError::Singular(_)
+        | AssessError::TooLarge { .. }
         | AssessError::ModelFile(_) => DataError::new_err(message),
+        AssessError::Io { .. } => FileError::new_err(message),
         AssessError::Numerical(_) | AssessError::Cancelled => HsaError::new_err(message),
     }
 }
 
-/// Runs `work` without the GIL, handing it a monitor that takes the GIL
-/// back between steps to let Ctrl-C through: a pending KeyboardInterrupt
-/// stops the work and is raised instead of its result.
+/// Runs `work`, turning a panic into an `HsaError` (the last line of
+/// defence: the core returns errors, a panic is a bug).
+pub fn guard<T>(work: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(work)) {
+        Ok(result) => result,
+        Err(payload) => {
+            let message = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            Err(HsaError::new_err(format!(
+                "internal error in hsa (please report it): {message}"
+            )))
+        }
+    }
+}
+
+/// Interval between two checks for Ctrl-C in long work.
+const SIGNAL_INTERVAL: std::time::Duration = std::time::Duration::from_millis(50);
+
+/// A monitor for long work without the GIL: takes the GIL back to look for
+/// a pending KeyboardInterrupt at most every [`SIGNAL_INTERVAL`], however
+/// often it is called; remembers the interrupt to raise it afterwards.
+pub struct SignalCheck {
+    last: std::time::Instant,
+    pub interrupt: Option<PyErr>,
+}
+
+impl Default for SignalCheck {
+    fn default() -> Self {
+        Self {
+            last: std::time::Instant::now(),
+            interrupt: None,
+        }
+    }
+}
+
+impl SignalCheck {
+    /// `Break` once Ctrl-C was pressed.
+    pub fn check(&mut self) -> std::ops::ControlFlow<()> {
+        if self.interrupt.is_some() {
+            return std::ops::ControlFlow::Break(());
+        }
+        if self.last.elapsed() < SIGNAL_INTERVAL {
+            return std::ops::ControlFlow::Continue(());
+        }
+        self.last = std::time::Instant::now();
+        match pyo3::Python::attach(|py| py.check_signals()) {
+            Ok(()) => std::ops::ControlFlow::Continue(()),
+            Err(err) => {
+                self.interrupt = Some(err);
+                std::ops::ControlFlow::Break(())
+            }
+        }
+    }
+}
+
+/// Runs `work` without the GIL, handing it a monitor that looks for Ctrl-C
+/// (see [`SignalCheck`]): a pending KeyboardInterrupt stops the work and is
+/// raised instead of its result. Panics become `HsaError` ([`guard`]).
 pub fn interruptible<T: Send>(
     py: pyo3::Python<'_>,
     work: impl FnOnce(&mut dyn FnMut(usize) -> std::ops::ControlFlow<()>) -> T + Send,
 ) -> Result<T, PyErr> {
     let (result, interrupt) = py.detach(|| {
-        let mut interrupt = None;
-        let result = work(
-            &mut |_| match pyo3::Python::attach(|py| py.check_signals()) {
-                Ok(()) => std::ops::ControlFlow::Continue(()),
-                Err(err) => {
-                    interrupt = Some(err);
-                    std::ops::ControlFlow::Break(())
-                }
-            },
-        );
-        (result, interrupt)
+        let mut signals = SignalCheck::default();
+        let result = guard(|| Ok(work(&mut |_| signals.check())));
+        (result, signals.interrupt)
     });
     match interrupt {
         Some(err) => Err(err),
-        None => Ok(result),
+        None => result,
     }
 }

@@ -3,6 +3,7 @@
 //! crates.
 
 mod assess;
+mod convert;
 mod errors;
 mod method;
 mod plant;
@@ -10,6 +11,22 @@ mod settings;
 mod stream;
 
 use pyo3::prelude::*;
+
+/// The vector levels this CPU runs ("baseline", "avx2", "avx512"), lowest
+/// first; every level gives bit-identical models.
+#[pyfunction]
+fn simd_levels() -> Vec<&'static str> {
+    hsa_assess::simd::Level::available()
+        .into_iter()
+        .map(|l| l.name())
+        .collect()
+}
+
+/// The vector level in force (the best available, or `HSA_SIMD`).
+#[pyfunction]
+fn simd_level() -> &'static str {
+    hsa_assess::simd::Level::active().name()
+}
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -22,6 +39,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "IntegrationError",
         py.get_type::<errors::IntegrationError>(),
     )?;
+    m.add("FileError", py.get_type::<errors::FileError>())?;
     m.add(
         "SCENARIOS",
         pyo3::types::PyTuple::new(py, hsa_plant::Scenario::NAMES)?,
@@ -42,7 +60,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(assess::confidence_values, m)?)?;
     m.add_function(wrap_pyfunction!(assess::calibrate_shape, m)?)?;
     m.add_class::<method::PyAssessor>()?;
-    m.add_class::<method::PyAssessment>()?;
+    m.add_function(wrap_pyfunction!(simd_levels, m)?)?;
+    m.add_function(wrap_pyfunction!(simd_level, m)?)?;
     m.add_function(wrap_pyfunction!(method::fit_assessor, m)?)?;
     m.add_class::<stream::PyStream>()?;
     m.add_class::<stream::PySpot>()?;

@@ -1,98 +1,36 @@
 //! Bindings of the whole method: `fit_assessor`, the fitted `Assessor` and
-//! its `Assessment`.
+//! its assessments.
+
+use std::path::PathBuf;
 
 use hsa_assess::{Assessment, Assessor, AssessorConfig};
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLike1};
+use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::assess::{PyMahalanobisSpace, PyRbfNetwork, to_pyarray2};
-use crate::errors::{assess_error, interruptible};
+use crate::convert::signal;
+use crate::errors::{DataError, assess_error, guard, interruptible};
 use crate::settings::with_overrides;
 
-/// The result of assessing one run: float64 arrays (output units, i.e. mm
-/// by default, for residual and threshold; one entry per spot for the rest).
-#[pyclass(frozen, get_all, module = "hsa._core", name = "Assessment")]
-pub struct PyAssessment {
-    residual: Py<PyArray1<f64>>,
-    threshold: Py<PyArray1<f64>>,
-    features: Py<PyArray2<f64>>,
-    md: Py<PyArray1<f64>>,
-    cv: Py<PyArray1<f64>>,
-    spot_time: Py<PyArray1<f64>>,
-    contributions: Py<PyArray2<f64>>,
-}
-
-impl PyAssessment {
-    fn from_core(py: Python<'_>, a: Assessment) -> PyResult<Self> {
-        Ok(Self {
-            residual: a.residual.into_pyarray(py).unbind(),
-            threshold: a.threshold.into_pyarray(py).unbind(),
-            features: to_pyarray2(py, &a.features)?.unbind(),
-            md: a.md.into_pyarray(py).unbind(),
-            cv: a.cv.into_pyarray(py).unbind(),
-            spot_time: a.spot_time.into_pyarray(py).unbind(),
-            contributions: to_pyarray2(py, &a.contributions)?.unbind(),
-        })
-    }
-}
-
-#[pymethods]
-impl PyAssessment {
-    /// Rebuilds a result from its arrays (used by pickle).
-    #[new]
-    #[allow(clippy::too_many_arguments)]
-    fn new(
-        residual: Py<PyArray1<f64>>,
-        threshold: Py<PyArray1<f64>>,
-        features: Py<PyArray2<f64>>,
-        md: Py<PyArray1<f64>>,
-        cv: Py<PyArray1<f64>>,
-        spot_time: Py<PyArray1<f64>>,
-        contributions: Py<PyArray2<f64>>,
-    ) -> Self {
-        Self {
-            residual,
-            threshold,
-            features,
-            md,
-            cv,
-            spot_time,
-            contributions,
-        }
-    }
-
-    #[allow(clippy::type_complexity)]
-    fn __getnewargs__(
-        &self,
-        py: Python<'_>,
-    ) -> (
-        Py<PyArray1<f64>>,
-        Py<PyArray1<f64>>,
-        Py<PyArray2<f64>>,
-        Py<PyArray1<f64>>,
-        Py<PyArray1<f64>>,
-        Py<PyArray1<f64>>,
-        Py<PyArray2<f64>>,
-    ) {
-        (
-            self.residual.clone_ref(py),
-            self.threshold.clone_ref(py),
-            self.features.clone_ref(py),
-            self.md.clone_ref(py),
-            self.cv.clone_ref(py),
-            self.spot_time.clone_ref(py),
-            self.contributions.clone_ref(py),
-        )
-    }
-
-    fn __len__(&self, py: Python<'_>) -> usize {
-        self.cv.bind(py).len().unwrap_or(0)
-    }
-
-    fn __repr__(&self, py: Python<'_>) -> String {
-        format!("Assessment(<{} spots>)", self.__len__(py))
-    }
+/// The one place that lists an assessment's fields for Python: a dict of
+/// float64 arrays (status: an array of str), which the facade turns into
+/// its frozen `hsa.Assessment` dataclass.
+fn assessment_dict<'py>(py: Python<'py>, a: Assessment) -> PyResult<Bound<'py, PyDict>> {
+    let dict = PyDict::new(py);
+    dict.set_item("residual", a.residual.into_pyarray(py))?;
+    dict.set_item("threshold", a.threshold.into_pyarray(py))?;
+    dict.set_item("features", to_pyarray2(py, &a.features)?)?;
+    dict.set_item("md", a.md.into_pyarray(py))?;
+    dict.set_item("cv", a.cv.into_pyarray(py))?;
+    dict.set_item("spot_time", a.spot_time.into_pyarray(py))?;
+    dict.set_item("contributions", to_pyarray2(py, &a.contributions)?)?;
+    let status: Vec<&str> = a.status.iter().map(|s| s.name()).collect();
+    let numpy = py.import("numpy")?;
+    dict.set_item("status", numpy.call_method1("array", (status, "U10"))?)?;
+    let bad: Vec<u64> = a.bad_samples.iter().map(|&n| n as u64).collect();
+    dict.set_item("bad_samples", bad.into_pyarray(py))?;
+    Ok(dict)
 }
 
 /// A fitted assessor (immutable): observer, threshold network, Mahalanobis
@@ -100,28 +38,42 @@ impl PyAssessment {
 #[pyclass(frozen, module = "hsa._core", name = "Assessor")]
 pub struct PyAssessor(pub Assessor);
 
-fn signal(a: PyArrayLike1<'_, f64, AllowTypeChange>) -> Vec<f64> {
-    a.as_array().iter().copied().collect()
-}
-
 #[pymethods]
 impl PyAssessor {
     /// Reads a model file's JSON text (validated).
     #[new]
     fn new(json: &str) -> PyResult<Self> {
-        Assessor::from_json(json).map(Self).map_err(assess_error)
+        guard(|| Assessor::from_json(json).map(Self).map_err(assess_error))
     }
 
-    /// Assesses a run (r, y in SI); GIL released.
-    fn assess(
+    /// Reads a model file (validated).
+    #[staticmethod]
+    fn load(path: PathBuf) -> PyResult<Self> {
+        guard(|| Assessor::load(&path).map(Self).map_err(assess_error))
+    }
+
+    /// Assesses a run (r, y in SI); GIL released. Spots with non-finite
+    /// samples are reported invalid unless `strict`, which raises.
+    #[pyo3(signature = (r, y, strict = false))]
+    fn assess<'py>(
         &self,
-        py: Python<'_>,
-        r: PyArrayLike1<'_, f64, AllowTypeChange>,
-        y: PyArrayLike1<'_, f64, AllowTypeChange>,
-    ) -> PyResult<PyAssessment> {
-        let (r, y) = (signal(r), signal(y));
-        let result = py.detach(|| self.0.assess(&r, &y)).map_err(assess_error)?;
-        PyAssessment::from_core(py, result)
+        py: Python<'py>,
+        r: &Bound<'py, PyAny>,
+        y: &Bound<'py, PyAny>,
+        strict: bool,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let (r, y) = (signal(r, "r")?, signal(y, "y")?);
+        let result = py.detach(|| {
+            guard(|| {
+                if strict {
+                    self.0.assess_strict(&r, &y)
+                } else {
+                    self.0.assess(&r, &y)
+                }
+                .map_err(assess_error)
+            })
+        })?;
+        assessment_dict(py, result)
     }
 
     /// The versioned model-file JSON.
@@ -129,10 +81,14 @@ impl PyAssessor {
         self.0.to_json().map_err(assess_error)
     }
 
+    /// Writes the model file atomically (the old file or the whole new one).
+    fn save(&self, path: PathBuf) -> PyResult<()> {
+        guard(|| self.0.save(&path).map_err(assess_error))
+    }
+
     /// The settings as a JSON object text.
     fn settings_json(&self) -> PyResult<String> {
-        serde_json::to_string(&self.0.config)
-            .map_err(|e| crate::errors::DataError::new_err(e.to_string()))
+        serde_json::to_string(&self.0.config).map_err(|e| DataError::new_err(e.to_string()))
     }
 
     #[getter]
@@ -160,27 +116,30 @@ impl PyAssessor {
     }
 
     /// A streaming assessor over this model.
-    fn stream(&self) -> crate::stream::PyStream {
-        crate::stream::PyStream(self.0.stream())
+    fn stream(&self) -> PyResult<crate::stream::PyStream> {
+        self.0
+            .stream()
+            .map(crate::stream::PyStream)
+            .map_err(assess_error)
     }
 }
 
 /// Fits the method on a normal run; returns the fitted assessor and the
-/// assessment of the training run. GIL released.
+/// assessment of the training run (a dict, see `assess`). GIL released.
 #[pyfunction]
 #[pyo3(signature = (r, y, **settings))]
-pub fn fit_assessor(
-    py: Python<'_>,
-    r: PyArrayLike1<'_, f64, AllowTypeChange>,
-    y: PyArrayLike1<'_, f64, AllowTypeChange>,
-    settings: Option<&Bound<'_, PyDict>>,
-) -> PyResult<(PyAssessor, PyAssessment)> {
+pub fn fit_assessor<'py>(
+    py: Python<'py>,
+    r: &Bound<'py, PyAny>,
+    y: &Bound<'py, PyAny>,
+    settings: Option<&Bound<'py, PyDict>>,
+) -> PyResult<(PyAssessor, Bound<'py, PyDict>)> {
     let config: AssessorConfig = with_overrides("Assessor", &AssessorConfig::default(), settings)?;
-    let (r, y) = (signal(r), signal(y));
+    let (r, y) = (signal(r, "r")?, signal(y, "y")?);
     let fitted =
         interruptible(py, |monitor| config.fit_with(&r, &y, monitor))?.map_err(assess_error)?;
     Ok((
         PyAssessor(fitted.assessor),
-        PyAssessment::from_core(py, fitted.training)?,
+        assessment_dict(py, fitted.training)?,
     ))
 }

@@ -1,17 +1,16 @@
 //! Bindings of `hsa-plant`: parameters, faults, commands, runs, `simulate`.
 
-use std::ops::ControlFlow;
-
 use hsa_plant::{
     Command, Fault, Interpolation, ParameterChange, PlantParams, Scenario, Simulation,
     SimulationConfig, State,
 };
 use indicatif::{ProgressBar, ProgressStyle};
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArrayLike1};
+use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyTuple};
+use pyo3::types::{PyBool, PyDict, PyTuple};
 
-use crate::errors::{ParameterError, plant_error};
+use crate::convert::{real, real_or, seed as seed_value, signal};
+use crate::errors::{ParameterError, SignalCheck, guard, plant_error};
 use crate::settings::{to_dict, to_map, with_overrides};
 
 /// Plant parameters (SI units, currents in mA); every keyword is a field of
@@ -83,7 +82,8 @@ pub struct PyFault(pub Fault);
 impl PyFault {
     #[new]
     #[pyo3(signature = (time, **changes))]
-    fn new(time: f64, changes: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+    fn new(time: &Bound<'_, PyAny>, changes: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+        let time = real(time, "Fault: time")?;
         if !(time.is_finite() && time >= 0.0) {
             return Err(ParameterError::new_err(format!(
                 "Fault: time must be finite and not negative, got {time}"
@@ -150,11 +150,18 @@ impl PyCommand {
 
     /// amplitude * sin(angular_frequency * t).
     #[staticmethod]
-    #[pyo3(signature = (amplitude = 0.1, angular_frequency = 1.0 / (2.0 * std::f64::consts::PI)))]
-    fn sine(amplitude: f64, angular_frequency: f64) -> PyResult<Self> {
+    #[pyo3(signature = (amplitude = None, angular_frequency = None))]
+    fn sine(
+        amplitude: Option<&Bound<'_, PyAny>>,
+        angular_frequency: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
         let command = Command::Sine {
-            amplitude,
-            angular_frequency,
+            amplitude: real_or(amplitude, "amplitude", Command::PAPER_AMPLITUDE)?,
+            angular_frequency: real_or(
+                angular_frequency,
+                "angular_frequency",
+                Command::PAPER_ANGULAR_FREQUENCY,
+            )?,
         };
         command.validate().map_err(plant_error)?;
         Ok(Self(command))
@@ -162,13 +169,15 @@ impl PyCommand {
 
     /// Samples at start_time + k * interval, read with "hold" or "linear".
     #[staticmethod]
-    #[pyo3(signature = (values, interval, start_time = 0.0, interpolation = "hold"))]
+    #[pyo3(signature = (values, interval, start_time = None, interpolation = "hold"))]
     fn sampled(
-        values: PyArrayLike1<'_, f64, AllowTypeChange>,
-        interval: f64,
-        start_time: f64,
+        values: &Bound<'_, PyAny>,
+        interval: &Bound<'_, PyAny>,
+        start_time: Option<&Bound<'_, PyAny>>,
         interpolation: &str,
     ) -> PyResult<Self> {
+        let interval = real(interval, "interval")?;
+        let start_time = real_or(start_time, "start_time", 0.0)?;
         let interpolation = match interpolation {
             "hold" => Interpolation::Hold,
             "linear" => Interpolation::Linear,
@@ -178,15 +187,19 @@ impl PyCommand {
                 )));
             }
         };
-        let values = values.as_array().iter().copied().collect();
-        Command::sampled(values, start_time, interval, interpolation)
-            .map(Self)
-            .map_err(plant_error)
+        Command::sampled(
+            signal(values, "values")?,
+            start_time,
+            interval,
+            interpolation,
+        )
+        .map(Self)
+        .map_err(plant_error)
     }
 
     /// The command at time t, m.
-    fn at(&self, t: f64) -> f64 {
-        self.0.at(t)
+    fn at(&self, t: &Bound<'_, PyAny>) -> PyResult<f64> {
+        Ok(self.0.at(real(t, "t")?))
     }
 
     fn __repr__(&self) -> String {
@@ -249,10 +262,9 @@ fn command_from(py_command: &Bound<'_, PyAny>, config: &SimulationConfig) -> PyR
     if let Ok(command) = py_command.cast::<PyCommand>() {
         return Ok(command.get().0.clone());
     }
-    let values: PyArrayLike1<'_, f64, AllowTypeChange> = py_command.extract().map_err(|_| {
+    let values = signal(py_command, "command").map_err(|_| {
         ParameterError::new_err("command must be an hsa.Command or a 1-D array of samples")
     })?;
-    let values = values.as_array().iter().copied().collect();
     Command::sampled(
         values,
         config.start_time,
@@ -265,67 +277,55 @@ fn command_from(py_command: &Bound<'_, PyAny>, config: &SimulationConfig) -> PyR
 /// Simulates the servo axis; see the Python docstring in `_core.pyi`.
 #[pyfunction]
 #[pyo3(signature = (
-    scenario = None, *, duration = 600.0, dt = 5e-5, sample_time = 0.1, noise_std = 0.0,
-    seed = None, params = None, faults = None, command = None, progress = false,
-    start_time = 0.0, initial_state = None,
+    scenario = None, *, duration = None, dt = None, sample_time = None, noise_std = None,
+    seed = None, params = None, faults = None, command = None, progress = None,
+    start_time = None, initial_state = None,
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate(
     py: Python<'_>,
-    scenario: Option<&str>,
-    duration: f64,
-    dt: f64,
-    sample_time: f64,
-    noise_std: f64,
-    seed: Option<u64>,
-    params: Option<Bound<'_, PyPlantParams>>,
-    faults: Option<Vec<Bound<'_, PyFault>>>,
+    scenario: Option<&Bound<'_, PyAny>>,
+    duration: Option<&Bound<'_, PyAny>>,
+    dt: Option<&Bound<'_, PyAny>>,
+    sample_time: Option<&Bound<'_, PyAny>>,
+    noise_std: Option<&Bound<'_, PyAny>>,
+    seed: Option<&Bound<'_, PyAny>>,
+    params: Option<&Bound<'_, PyAny>>,
+    faults: Option<&Bound<'_, PyAny>>,
     command: Option<&Bound<'_, PyAny>>,
-    progress: bool,
-    start_time: f64,
-    initial_state: Option<PyArrayLike1<'_, f64, AllowTypeChange>>,
+    progress: Option<&Bound<'_, PyAny>>,
+    start_time: Option<&Bound<'_, PyAny>>,
+    initial_state: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyRun> {
-    let initial_state = match initial_state {
-        None => None,
-        Some(values) => {
-            let values: Vec<f64> = values.as_array().iter().copied().collect();
-            let array: [f64; 6] = values.try_into().map_err(|v: Vec<f64>| {
-                ParameterError::new_err(format!(
-                    "initial_state needs 6 values [x, v, pa, pb, xs, vs], got {}",
-                    v.len()
-                ))
-            })?;
-            Some(State::from_array(array))
-        }
-    };
-    let config = SimulationConfig {
+    let simulation = simulation_from(
+        scenario,
         duration,
         dt,
         sample_time,
         noise_std,
         seed,
+        params,
+        faults,
+        command,
         start_time,
         initial_state,
+    )?;
+    let progress = match progress {
+        None => false,
+        Some(flag) => flag
+            .cast::<PyBool>()
+            .map(|b| b.is_true())
+            .map_err(|_| ParameterError::new_err("progress must be True or False"))?,
     };
-    let mut schedule = match scenario {
-        Some(name) => name.parse::<Scenario>().map_err(plant_error)?.faults(),
-        None => Vec::new(),
-    };
-    schedule.extend(faults.unwrap_or_default().iter().map(|f| f.get().0.clone()));
-    let simulation = Simulation {
-        params: params.map(|p| p.get().0.clone()).unwrap_or_default(),
-        faults: schedule,
-        command: match command {
-            Some(c) => command_from(c, &config)?,
-            None => Command::paper(),
-        },
-        config,
-    };
-    let (result, interrupt) = py.detach(|| run_interruptible(&simulation, progress));
+    let (result, interrupt) = py.detach(|| {
+        let mut interrupt = None;
+        let result = guard(|| Ok(run_interruptible(&simulation, progress, &mut interrupt)));
+        (result, interrupt)
+    });
     if let Some(err) = interrupt {
         return Err(err);
     }
-    let run = result.map_err(plant_error)?;
+    let run = result?.map_err(plant_error)?;
     Ok(PyRun {
         t: array(py, run.t),
         r: array(py, run.r),
@@ -337,14 +337,98 @@ pub fn simulate(
     })
 }
 
-/// Runs without the GIL, taking it back every 50 samples to let Ctrl-C
-/// through; draws a progress bar on stderr if asked.
+/// The simulation that `simulate`'s arguments describe (defaults: the
+/// core's [`SimulationConfig::default`] and the paper's command).
+#[allow(clippy::too_many_arguments)]
+fn simulation_from(
+    scenario: Option<&Bound<'_, PyAny>>,
+    duration: Option<&Bound<'_, PyAny>>,
+    dt: Option<&Bound<'_, PyAny>>,
+    sample_time: Option<&Bound<'_, PyAny>>,
+    noise_std: Option<&Bound<'_, PyAny>>,
+    seed: Option<&Bound<'_, PyAny>>,
+    params: Option<&Bound<'_, PyAny>>,
+    faults: Option<&Bound<'_, PyAny>>,
+    command: Option<&Bound<'_, PyAny>>,
+    start_time: Option<&Bound<'_, PyAny>>,
+    initial_state: Option<&Bound<'_, PyAny>>,
+) -> PyResult<Simulation> {
+    let defaults = SimulationConfig::default();
+    let initial_state = match initial_state.filter(|v| !v.is_none()) {
+        None => None,
+        Some(values) => {
+            let values = signal(values, "initial_state")?;
+            let array: [f64; 6] = values.try_into().map_err(|v: Vec<f64>| {
+                ParameterError::new_err(format!(
+                    "initial_state needs 6 values [x, v, pa, pb, xs, vs], got {}",
+                    v.len()
+                ))
+            })?;
+            Some(State::from_array(array))
+        }
+    };
+    let config = SimulationConfig {
+        duration: real_or(duration, "duration", defaults.duration)?,
+        dt: real_or(dt, "dt", defaults.dt)?,
+        sample_time: real_or(sample_time, "sample_time", defaults.sample_time)?,
+        noise_std: real_or(noise_std, "noise_std", defaults.noise_std)?,
+        seed: match seed.filter(|v| !v.is_none()) {
+            None => None,
+            Some(value) => Some(seed_value(value, "seed")?),
+        },
+        start_time: real_or(start_time, "start_time", defaults.start_time)?,
+        initial_state,
+    };
+    let mut schedule = match scenario.filter(|v| !v.is_none()) {
+        Some(name) => {
+            let name: String = name.extract().map_err(|_| {
+                ParameterError::new_err(format!(
+                    "scenario must be one of {:?} or None",
+                    Scenario::NAMES
+                ))
+            })?;
+            name.parse::<Scenario>().map_err(plant_error)?.faults()
+        }
+        None => Vec::new(),
+    };
+    if let Some(faults) = faults.filter(|v| !v.is_none()) {
+        let bad = || ParameterError::new_err("faults must be a list of hsa.Fault");
+        for fault in faults.try_iter().map_err(|_| bad())? {
+            let fault = fault?;
+            let fault = fault.cast::<PyFault>().map_err(|_| bad())?;
+            schedule.push(fault.get().0.clone());
+        }
+    }
+    let params = match params.filter(|v| !v.is_none()) {
+        None => PlantParams::default(),
+        Some(p) => p
+            .cast::<PyPlantParams>()
+            .map_err(|_| ParameterError::new_err("params must be an hsa.PlantParams"))?
+            .get()
+            .0
+            .clone(),
+    };
+    Ok(Simulation {
+        params,
+        faults: schedule,
+        command: match command.filter(|v| !v.is_none()) {
+            Some(c) => command_from(c, &config)?,
+            None => Command::paper(),
+        },
+        config,
+    })
+}
+
+/// Runs without the GIL, looking for Ctrl-C every 50 ms ([`SignalCheck`];
+/// the core calls the monitor every sample and every 4096 steps); draws a
+/// progress bar on stderr if asked.
 fn run_interruptible(
     simulation: &Simulation,
     progress: bool,
-) -> (hsa_plant::Result<hsa_plant::Run>, Option<PyErr>) {
+    interrupt: &mut Option<PyErr>,
+) -> hsa_plant::Result<hsa_plant::Run> {
     let mut bar: Option<ProgressBar> = None;
-    let mut interrupt = None;
+    let mut signals = SignalCheck::default();
     let result = simulation.run_with(|p| {
         if progress {
             let bar = bar.get_or_insert_with(|| {
@@ -358,16 +442,11 @@ fn run_interruptible(
             });
             bar.set_position(p.samples_done as u64);
         }
-        if p.samples_done % 50 == 0 {
-            if let Err(err) = Python::attach(|py| py.check_signals()) {
-                interrupt = Some(err);
-                return ControlFlow::Break(());
-            }
-        }
-        ControlFlow::Continue(())
+        signals.check()
     });
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
-    (result, interrupt)
+    *interrupt = signals.interrupt.take();
+    result
 }

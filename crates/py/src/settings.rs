@@ -10,19 +10,30 @@ use serde_json::{Map, Value};
 
 use crate::errors::ParameterError;
 
-/// `base` with `kwargs` laid over it (numbers, None, strings). Unknown
-/// names, wrong types and non-finite numbers are a `ParameterError` naming
-/// them.
+/// `base` with `kwargs` laid over it (numbers, booleans, None, strings).
+/// Unknown names, wrong types (a boolean where a number belongs, a
+/// negative count, ...) and non-finite numbers are a `ParameterError`
+/// naming them.
 pub fn with_overrides<T: Serialize + DeserializeOwned>(
     what: &str,
     base: &T,
     kwargs: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<T> {
-    let mut map = to_map(base);
+    let base = to_map(base);
+    let mut map = base.clone();
     if let Some(kwargs) = kwargs {
         for (key, value) in kwargs.iter() {
-            let key: String = key.extract()?;
-            map.insert(key.clone(), to_json_value(what, &key, &value)?);
+            let key: String = key.extract().map_err(|_| {
+                ParameterError::new_err(format!("{what}: setting names are strings"))
+            })?;
+            let value = to_json_value(what, &key, &value)?;
+            // each setting alone on the base, so that an error names it
+            let mut alone = base.clone();
+            alone.insert(key.clone(), value.clone());
+            if let Err(e) = serde_json::from_value::<T>(Value::Object(alone)) {
+                return Err(ParameterError::new_err(format!("{what}: `{key}`: {e}")));
+            }
+            map.insert(key, value);
         }
     }
     serde_json::from_value(Value::Object(map))
@@ -33,13 +44,22 @@ fn to_json_value(what: &str, key: &str, value: &Bound<'_, PyAny>) -> PyResult<Va
     if value.is_none() {
         return Ok(Value::Null);
     }
+    if let Ok(flag) = value.cast::<pyo3::types::PyBool>() {
+        return Ok(Value::Bool(flag.is_true()));
+    }
     if let Ok(text) = value.extract::<String>() {
         return Ok(Value::from(text));
     }
-    if !value.is_instance_of::<pyo3::types::PyBool>()
-        && let Ok(integer) = value.extract::<i64>()
-    {
-        return Ok(Value::from(integer));
+    if value.is_instance_of::<pyo3::types::PyInt>() || value.hasattr("__index__")? {
+        if let Ok(integer) = value.extract::<i64>() {
+            return Ok(Value::from(integer));
+        }
+        if let Ok(integer) = value.extract::<u64>() {
+            return Ok(Value::from(integer));
+        }
+        return Err(ParameterError::new_err(format!(
+            "{what}: `{key}` = {value} is out of range"
+        )));
     }
     let number: f64 = value.extract().map_err(|_| {
         ParameterError::new_err(format!("{what}: `{key}` must be a number, got {value}"))

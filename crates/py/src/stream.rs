@@ -1,10 +1,10 @@
 //! Bindings of the streaming assessor.
 
 use hsa_assess::{Spot, SpotOutcome, Stream};
-use numpy::{AllowTypeChange, PyArrayLike1};
 use pyo3::prelude::*;
 
-use crate::errors::DataError;
+use crate::convert::{real, signal};
+use crate::errors::{DataError, guard};
 
 /// One spot of a stream. `status` is "assessed", "invalid" (non-finite
 /// samples, counted in `bad_samples`) or "degenerate"; md and cv are NaN
@@ -21,10 +21,11 @@ pub struct PySpot {
 
 impl From<Spot> for PySpot {
     fn from(spot: Spot) -> Self {
-        let (md, cv, status, bad_samples) = match spot.outcome {
-            SpotOutcome::Assessed { md, cv } => (md, cv, "assessed", 0),
-            SpotOutcome::Invalid { bad_samples } => (f64::NAN, f64::NAN, "invalid", bad_samples),
-            SpotOutcome::Degenerate => (f64::NAN, f64::NAN, "degenerate", 0),
+        let status = spot.outcome.status().name();
+        let (md, cv, bad_samples) = match spot.outcome {
+            SpotOutcome::Assessed { md, cv } => (md, cv, 0),
+            SpotOutcome::Invalid { bad_samples } => (f64::NAN, f64::NAN, bad_samples),
+            SpotOutcome::Degenerate => (f64::NAN, f64::NAN, 0),
         };
         Self {
             index: spot.index,
@@ -53,19 +54,21 @@ pub struct PyStream(pub Stream);
 
 #[pymethods]
 impl PyStream {
-    /// One sample (SI); a Spot every `window` samples, else None.
-    fn push(&mut self, r: f64, y: f64) -> Option<PySpot> {
-        self.0.push(r, y).map(PySpot::from)
+    /// One sample (SI); a Spot every `window` samples, else None. A
+    /// non-finite sample makes its spot invalid.
+    fn push(&mut self, r: &Bound<'_, PyAny>, y: &Bound<'_, PyAny>) -> PyResult<Option<PySpot>> {
+        let (r, y) = (real(r, "r")?, real(y, "y")?);
+        guard(|| Ok(self.0.push(r, y).map(PySpot::from)))
     }
 
     /// Many samples; the spots they complete, in order. GIL released.
     fn push_many(
         &mut self,
         py: Python<'_>,
-        r: PyArrayLike1<'_, f64, AllowTypeChange>,
-        y: PyArrayLike1<'_, f64, AllowTypeChange>,
+        r: &Bound<'_, PyAny>,
+        y: &Bound<'_, PyAny>,
     ) -> PyResult<Vec<PySpot>> {
-        let (r, y) = (r.as_array(), y.as_array());
+        let (r, y) = (signal(r, "r")?, signal(y, "y")?);
         if r.len() != y.len() {
             return Err(DataError::new_err(format!(
                 "r has {} samples, y has {}",
@@ -73,15 +76,15 @@ impl PyStream {
                 y.len()
             )));
         }
-        let (r, y): (Vec<f64>, Vec<f64>) =
-            (r.iter().copied().collect(), y.iter().copied().collect());
         let stream = &mut self.0;
         let spots = py.detach(|| {
-            r.iter()
-                .zip(&y)
-                .filter_map(|(r, y)| stream.push(*r, *y))
-                .collect::<Vec<_>>()
-        });
+            guard(|| {
+                Ok(r.iter()
+                    .zip(&y)
+                    .filter_map(|(r, y)| stream.push(*r, *y))
+                    .collect::<Vec<_>>())
+            })
+        })?;
         Ok(spots.into_iter().map(PySpot::from).collect())
     }
 }

@@ -1,60 +1,23 @@
 //! Training by forward orthogonal least squares (the `train` feature): the
 //! O(Q * MN) form of newrb's selection described in the parent module.
+//!
+//! Every number here is the same on every machine (spec `method.md`,
+//! "Reproducibility"): the kernel products come from [`Kernel`] (fixed
+//! lanes, tiles and sum order), dot products from [`linalg::dot`], the
+//! output layer from [`linalg`]'s QR and Jacobi SVD; the parallel loops
+//! only split work whose parts are computed independently, and the one
+//! parallel reduction (the best candidate) is a total order.
 
 use std::ops::ControlFlow;
 
-use faer::Mat;
 use rayon::prelude::*;
 
-use super::{GoalMetric, RbfConfig, RbfNetwork, StopReason, gaussian};
+use super::kernel::Kernel;
+use super::{GoalMetric, MAX_TIES, RbfConfig, RbfNetwork, StopReason};
 use crate::error::{AssessError, Result};
-use crate::matrix::Matrix;
-
-/// Inputs stored column by column, for the kernel loops.
-struct Inputs {
-    columns: Vec<Vec<f64>>,
-    rows: usize,
-    width: f64,
-}
-
-impl Inputs {
-    fn new(x: &Matrix, width: f64) -> Self {
-        let columns = (0..x.cols())
-            .map(|c| (0..x.rows()).map(|i| x.get(i, c)).collect())
-            .collect();
-        Self {
-            columns,
-            rows: x.rows(),
-            width,
-        }
-    }
-
-    /// Candidate column p_j: the Gaussian of every row's distance to row j.
-    fn kernel_column(&self, j: usize, out: &mut [f64]) {
-        out.fill(0.0);
-        for col in &self.columns {
-            let centre = col[j];
-            for (o, &v) in out.iter_mut().zip(col) {
-                let d = v - centre;
-                *o += d * d;
-            }
-        }
-        for o in out.iter_mut() {
-            *o = gaussian(*o, self.width);
-        }
-    }
-}
-
-pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-/// Target columns, one Vec per output.
-fn target_columns(t: &Matrix) -> Vec<Vec<f64>> {
-    (0..t.cols())
-        .map(|s| (0..t.rows()).map(|i| t.get(i, s)).collect())
-        .collect()
-}
+use crate::linalg::{self, Qr, dot};
+use crate::matrix::{Matrix, zeros};
+use crate::simd::Level;
 
 /// newrb's findLargeColumn score of one candidate: sum over outputs of the
 /// squared error-reduction ratio `e_s = (p~'t_s)^2 / (t_s't_s p~'p~)`, NaN
@@ -69,9 +32,60 @@ fn score(pt: &[f64], norm: f64, tt: &[f64]) -> f64 {
         .sum()
 }
 
+/// Bounds [lo, hi] on a score whose p~'p~ is `norm` and p~'t is `pt`, each
+/// uncertain by `tolerance` relative to p'p and |p||t| respectively.
+fn score_bounds(pt: &[f64], norm: f64, pp: f64, tt: &[f64], tolerance: f64) -> (f64, f64) {
+    let dn = tolerance * pp;
+    let (mut hi, mut lo) = (0.0, 0.0);
+    for (a, t2) in pt.iter().zip(tt) {
+        if *t2 == 0.0 {
+            continue;
+        }
+        let da = tolerance * (pp * t2).sqrt();
+        let e_hi = if norm - dn > 0.0 {
+            (a.abs() + da).powi(2) / (t2 * (norm - dn))
+        } else {
+            f64::INFINITY
+        };
+        let e_lo = (a.abs() - da).max(0.0).powi(2) / (t2 * (norm + dn));
+        hi += e_hi * e_hi;
+        lo += e_lo * e_lo;
+    }
+    (lo, hi)
+}
+
+/// Rounding of one Q-term dot product relative to its magnitude: the worst
+/// case, Q eps, with a margin. (The statistical sqrt(Q) eps is not enough:
+/// on the paper's threshold network it lets a wrong third neuron through.)
+fn dot_tolerance(q: usize) -> f64 {
+    2.0 * f64::EPSILON * (q + 16) as f64
+}
+
+/// The typical rounding of an exact score's p~'p~ and p~'t (relative to
+/// p'p and |p||t|): a Q-term dot product rounds by about sqrt(Q) eps, with
+/// a factor 4. Two correct implementations (other summation orders, other
+/// BLAS kernels) give scores about this far apart, so candidates whose
+/// scores lie within it of the pick's are reported as ties
+/// ([`RbfNetwork::pick_ties`]). The selection itself uses the worst case
+/// ([`dot_tolerance`]): the picks are exact for the computed kernel.
+fn tie_tolerance(q: usize) -> f64 {
+    4.0 * f64::EPSILON * ((q + 16) as f64).sqrt()
+}
+
+/// One pick: the candidate, its exact score, the typical rounding of that
+/// score (score minus its lower bound, [`tie_tolerance`]), and the
+/// candidates whose scores' upper bounds reach the pick's lower bound.
+struct Pick {
+    index: usize,
+    score: f64,
+    tolerance: f64,
+    ties: Vec<usize>,
+}
+
 /// The orthogonal basis of the chosen columns and the running values.
 struct Selection<'a> {
-    inputs: &'a Inputs,
+    kernel: &'a Kernel,
+    /// Target columns (padded with zeros), one per output.
     targets: Vec<Vec<f64>>,
     /// t_s't_s per output.
     tt: Vec<f64>,
@@ -83,48 +97,46 @@ struct Selection<'a> {
     pt: Vec<f64>,
     used: Vec<bool>,
     /// Bound on the error of the running values relative to p'p (norm) or
-    /// |p||t| (p~'t). Each basis vector w_m is orthogonal to the earlier ones
-    /// only to about eps Q |p_m| / |w_m| (modified Gram-Schmidt loses
-    /// orthogonality in proportion to the cancellation), and its update of
-    /// the running values inherits that relative error; the bound sums it
-    /// over the basis (spec: the running values lose about eps p'p / p~'p~).
+    /// |p||t| (p~'t), after k picks: `(2 + 5k) g + k eta`, g the worst-case
+    /// rounding of a Q-term dot product ([`dot_tolerance`]), eta the
+    /// largest measured |w_a'w_b| / (|w_a||w_b|) of the basis (plus g).
+    /// Each pick's c = w'p is off by at most g |w||p|, so its term c^2/w'w
+    /// by 2 g p'p (and c w't/w'w by 2 g |p||t|); the exact recompute's
+    /// Gram-Schmidt rounds by k g more; and Pythagoras, which the running
+    /// values assume, holds up to the cross terms sum c_a c_b w_a'w_b /
+    /// (w_a'w_a w_b'w_b) <= k eta p'p (Cauchy-Schwarz). The basis is
+    /// orthogonalized twice ("twice is enough"), so eta stays at rounding
+    /// level however ill-conditioned the chosen columns are.
     tolerance: f64,
-    /// Orthogonalized chosen columns w_m and their w_m'w_m.
+    /// The largest orthogonality loss of the basis measured so far, plus g.
+    eta: f64,
+    /// Orthogonalized chosen columns w_m (padded) and their w_m'w_m.
     basis: Vec<Vec<f64>>,
     basis_norm: Vec<f64>,
     rank_tol: f64,
 }
 
-/// Rounding of one Q-term dot product relative to its magnitude: the worst
-/// case, Q eps, with a margin. (The statistical sqrt(Q) eps is not enough:
-/// on the paper's threshold network it lets a wrong third neuron through.)
-fn dot_tolerance(q: usize) -> f64 {
-    2.0 * f64::EPSILON * (q + 16) as f64
-}
-
 impl<'a> Selection<'a> {
-    fn new(inputs: &'a Inputs, t: &Matrix, rank_tol: f64) -> Self {
-        let q = inputs.rows;
-        let targets = target_columns(t);
-        let s = targets.len();
+    fn new(
+        kernel: &'a Kernel,
+        targets: Vec<Vec<f64>>,
+        rank_tol: f64,
+        beat: &mut dyn FnMut() -> ControlFlow<()>,
+    ) -> Result<Self> {
+        let q = kernel.rows();
         let tt: Vec<f64> = targets.iter().map(|c| dot(c, c)).collect();
-        let mut pp = vec![0.0; q];
-        let mut pt = vec![0.0; q * s];
-        pp.par_iter_mut()
-            .zip(pt.par_chunks_mut(s))
-            .enumerate()
-            .for_each_init(
-                || vec![0.0; q],
-                |column, (j, (pp_j, pt_j))| {
-                    inputs.kernel_column(j, column);
-                    *pp_j = dot(column, column);
-                    for (a, target) in pt_j.iter_mut().zip(&targets) {
-                        *a = dot(column, target);
-                    }
-                },
-            );
-        Self {
-            inputs,
+        let vectors: Vec<&[f64]> = targets.iter().map(Vec::as_slice).collect();
+        let (products, mut pp) = kernel.products(&vectors, true, beat)?;
+        pp.truncate(q);
+        let s = targets.len();
+        let mut pt = zeros(q * s, "running p~'t")?;
+        for (j, pt_j) in pt.chunks_mut(s).enumerate() {
+            for (a, product) in pt_j.iter_mut().zip(&products) {
+                *a = product[j];
+            }
+        }
+        Ok(Self {
+            kernel,
             targets,
             tt,
             norm: pp.clone(),
@@ -132,19 +144,26 @@ impl<'a> Selection<'a> {
             pt,
             used: vec![false; q],
             tolerance: 2.0 * dot_tolerance(q),
+            eta: 0.0,
             basis: Vec::new(),
             basis_norm: Vec::new(),
             rank_tol,
-        }
+        })
     }
 
     fn outputs(&self) -> usize {
         self.tt.len()
     }
 
-    /// p~_j by modified Gram-Schmidt against the basis in pick order.
-    fn orthogonalized(&self, j: usize, column: &mut [f64]) {
-        self.inputs.kernel_column(j, column);
+    /// p_j, padded with zeros.
+    fn candidate(&self, j: usize, column: &mut [f64]) {
+        self.kernel.column(j, column);
+        let q = self.kernel.rows();
+        column[q..].fill(0.0);
+    }
+
+    /// One modified Gram-Schmidt pass of `column` against the basis.
+    fn project_out(&self, column: &mut [f64]) {
         for (w, ww) in self.basis.iter().zip(&self.basis_norm) {
             let coefficient = dot(w, column) / ww;
             for (c, wi) in column.iter_mut().zip(w) {
@@ -153,24 +172,39 @@ impl<'a> Selection<'a> {
         }
     }
 
-    /// Exact score of candidate j, `None` if not eligible.
-    fn exact_score(&self, j: usize, column: &mut [f64]) -> Option<f64> {
-        self.orthogonalized(j, column);
-        let norm = dot(column, column);
+    /// p~_j't_s and p~_j'p~_j of the column in `column`.
+    fn projections(&self, column: &[f64]) -> (Vec<f64>, f64) {
+        let pt = self.targets.iter().map(|t| dot(column, t)).collect();
+        (pt, dot(column, column))
+    }
+
+    /// The exact score of candidate j, p~_j by modified Gram-Schmidt in
+    /// pick order, twice ("twice is enough"), with its rounding bounds
+    /// (lower, upper) for the ties: the typical rounding
+    /// ([`tie_tolerance`]) plus the change the second pass made (what one
+    /// pass, as newrb does, gets wrong). `None` if not eligible.
+    fn exact_score(&self, j: usize, column: &mut [f64]) -> Option<(f64, f64, f64)> {
+        self.candidate(j, column);
+        self.project_out(column);
+        let (pt1, norm1) = self.projections(column);
+        self.project_out(column);
+        let (pt, norm) = self.projections(column);
         if self.rank_tol > 0.0 && norm <= self.rank_tol * self.pp[j] {
             return None;
         }
-        let pt: Vec<f64> = self.targets.iter().map(|t| dot(column, t)).collect();
-        Some(score(&pt, norm, &self.tt))
+        let e = score(&pt, norm, &self.tt);
+        let one_pass = (score(&pt1, norm1, &self.tt) - e).abs();
+        let rounding = tie_tolerance(self.kernel.rows());
+        let (lo, hi) = score_bounds(&pt, norm, self.pp[j], &self.tt, rounding);
+        Some((e, lo - one_pass, hi + one_pass))
     }
 
     /// Picks the next centre: bounds on every running score, exact scores
     /// for the shortlist that could be best. `None`: no eligible candidate.
-    fn pick(&self) -> Option<usize> {
+    fn pick(&self) -> Option<Pick> {
         let s = self.outputs();
         let tolerance = self.tolerance;
-        // (candidate, upper bound) of the possibly eligible, and the best
-        // lower bound among the certainly eligible
+        // (candidate, upper bound, lower bound, certainly eligible)
         let bounds: Vec<(usize, f64, f64, bool)> = (0..self.used.len())
             .into_par_iter()
             .filter(|&j| !self.used[j])
@@ -184,21 +218,7 @@ impl<'a> Selection<'a> {
                 }
                 let certain = norm - dn > threshold;
                 let pt = &self.pt[j * s..(j + 1) * s];
-                let (mut hi, mut lo) = (0.0, 0.0);
-                for (a, t2) in pt.iter().zip(&self.tt) {
-                    if *t2 == 0.0 {
-                        continue;
-                    }
-                    let da = tolerance * (pp * t2).sqrt();
-                    let e_hi = if norm - dn > 0.0 {
-                        (a.abs() + da).powi(2) / (t2 * (norm - dn))
-                    } else {
-                        f64::INFINITY
-                    };
-                    let e_lo = (a.abs() - da).max(0.0).powi(2) / (t2 * (norm + dn));
-                    hi += e_hi * e_hi;
-                    lo += e_lo * e_lo;
-                }
+                let (lo, hi) = score_bounds(pt, norm, pp, &self.tt, tolerance);
                 Some((j, hi, lo, certain))
             })
             .collect();
@@ -207,104 +227,94 @@ impl<'a> Selection<'a> {
             .filter(|b| b.3)
             .map(|b| b.2)
             .fold(0.0, f64::max);
-        let q = self.inputs.rows;
-        bounds
+        let padded = self.kernel.padded_rows();
+        // exact (candidate, score, lower, upper) of the shortlist
+        let exact: Vec<(usize, f64, f64, f64)> = bounds
             .par_iter()
             .filter(|b| b.1 >= best_lower)
             .map_init(
-                || vec![0.0; q],
-                |column, b| self.exact_score(b.0, column).map(|e| (b.0, e)),
+                || vec![0.0; padded],
+                |column, b| {
+                    self.exact_score(b.0, column)
+                        .map(|(e, lo, hi)| (b.0, e, lo, hi))
+                },
             )
             .flatten()
-            .reduce_with(|a, b| {
-                // highest score, ties to the lowest index
-                if b.1 > a.1 || (b.1 == a.1 && b.0 < a.0) {
-                    b
-                } else {
-                    a
-                }
-            })
-            .map(|(j, _)| j)
+            .collect();
+        // highest score, ties to the lowest index (a total order)
+        let best = exact.iter().copied().reduce(|a, b| {
+            if b.1 > a.1 || (b.1 == a.1 && b.0 < a.0) {
+                b
+            } else {
+                a
+            }
+        })?;
+        let mut ties: Vec<(usize, f64)> = exact
+            .iter()
+            .filter(|c| c.0 != best.0 && c.3 >= best.2)
+            .map(|c| (c.0, c.1))
+            .collect();
+        ties.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+        ties.truncate(MAX_TIES);
+        Some(Pick {
+            index: best.0,
+            score: best.1,
+            tolerance: best.1 - best.2,
+            ties: ties.into_iter().map(|t| t.0).collect(),
+        })
     }
 
     /// Adds candidate j to the basis and updates the running values with
     /// c_j = w'p_j for every remaining candidate.
-    fn add(&mut self, j: usize) {
-        let q = self.inputs.rows;
-        let mut w = vec![0.0; q];
-        self.orthogonalized(j, &mut w);
+    fn add(&mut self, j: usize, beat: &mut dyn FnMut() -> ControlFlow<()>) -> Result<()> {
+        let q = self.kernel.rows();
+        let g = dot_tolerance(q);
+        let mut w = zeros(self.kernel.padded_rows(), "basis vector")?;
+        self.candidate(j, &mut w);
+        self.project_out(&mut w);
+        self.project_out(&mut w);
         let ww = dot(&w, &w);
+        for (b, bb) in self.basis.iter().zip(&self.basis_norm) {
+            let loss = dot(&w, b).abs() / (ww * bb).sqrt();
+            self.eta = self.eta.max(loss + g);
+        }
         let wt: Vec<f64> = self.targets.iter().map(|t| dot(&w, t)).collect();
         self.used[j] = true;
+        let (products, _) = self.kernel.products(&[&w], false, beat)?;
+        let c = &products[0];
         let s = self.outputs();
-        let inputs = self.inputs;
         let used = &self.used;
         self.norm
             .par_iter_mut()
             .zip(self.pt.par_chunks_mut(s))
             .enumerate()
             .filter(|(i, _)| !used[*i])
-            .for_each_init(
-                || vec![0.0; q],
-                |column, (i, (norm, pt))| {
-                    inputs.kernel_column(i, column);
-                    let c = dot(&w, column);
-                    *norm -= c * c / ww;
-                    for (a, wt_s) in pt.iter_mut().zip(&wt) {
-                        *a -= c * wt_s / ww;
-                    }
-                },
-            );
-        self.tolerance += 4.0 * dot_tolerance(q) * (self.pp[j] / ww).sqrt();
+            .for_each(|(i, (norm, pt))| {
+                let ci = c[i];
+                *norm -= ci * ci / ww;
+                for (a, wt_s) in pt.iter_mut().zip(&wt) {
+                    *a -= ci * wt_s / ww;
+                }
+            });
         self.basis.push(w);
         self.basis_norm.push(ww);
+        let k = self.basis.len() as f64;
+        self.tolerance = (2.0 + 5.0 * k) * g + k * self.eta;
+        Ok(())
     }
 }
 
-/// Output layer by rank-revealing least squares on `[Phi, 1]` (newrb's
-/// solvelin2): thin SVD, singular values below eps * max(Q, K+1) * s_max
-/// dropped (numpy's lstsq default). Returns (weights K x S, bias S, SSE).
-fn solve_output_layer(phi: &[Vec<f64>], targets: &[Vec<f64>]) -> Result<(Matrix, Vec<f64>, f64)> {
-    let q = targets[0].len();
-    let k = phi.len();
-    let design = Mat::from_fn(q, k + 1, |i, c| if c < k { phi[c][i] } else { 1.0 });
-    let svd = design
-        .thin_svd()
-        .map_err(|e| AssessError::Numerical(format!("SVD of the RBF design failed: {e:?}")))?;
-    let (u, v, sv) = (svd.U(), svd.V(), svd.S().column_vector());
-    let n = k + 1;
-    let rank_max = sv.nrows(); // min(Q, K + 1)
-    let s_max = (0..rank_max).map(|i| sv[i]).fold(0.0, f64::max);
-    let cutoff = f64::EPSILON * q.max(n) as f64 * s_max;
-    let mut solution = vec![vec![0.0; n]; targets.len()];
-    for (target, x) in targets.iter().zip(solution.iter_mut()) {
-        for r in 0..rank_max {
-            if sv[r] <= cutoff {
-                continue;
-            }
-            let coefficient = (0..q).map(|i| u[(i, r)] * target[i]).sum::<f64>() / sv[r];
-            for (c, xc) in x.iter_mut().enumerate() {
-                *xc += v[(c, r)] * coefficient;
-            }
-        }
+/// Exact power-of-two scale that brings the largest |t| of a target column
+/// into [2^-400, 2^400] (1 when it is there already, or all zero): sums of
+/// squares cannot overflow or underflow, and the picks and the fit are
+/// unchanged since scaling by a power of two is exact.
+fn target_scale(column: &[f64]) -> f64 {
+    let largest = column.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let limit = 2f64.powi(400);
+    if largest == 0.0 || (largest > 1.0 / limit && largest < limit) {
+        return 1.0;
     }
-    let mut sse = 0.0;
-    for (target, x) in targets.iter().zip(&solution) {
-        for (i, ti) in target.iter().enumerate() {
-            let fit = x[k] + (0..k).map(|c| x[c] * phi[c][i]).sum::<f64>();
-            sse += (ti - fit).powi(2);
-        }
-    }
-    let s = targets.len();
-    let weights = Matrix::new(
-        k,
-        s,
-        (0..k)
-            .flat_map(|c| solution.iter().map(move |x| x[c]))
-            .collect(),
-    )?;
-    let bias = solution.iter().map(|x| x[k]).collect();
-    Ok((weights, bias, sse))
+    crate::math::unit_scale(largest)
 }
 
 impl RbfConfig {
@@ -314,11 +324,23 @@ impl RbfConfig {
     }
 
     /// [`Self::fit`], calling `monitor` with the neuron count after every
-    /// pick; a `Break` stops training with [`AssessError::Cancelled`].
+    /// pick and in between (at least every few milliseconds of work); a
+    /// `Break` stops training with [`AssessError::Cancelled`].
     pub fn fit_with(
         &self,
         x: &Matrix,
         t: &Matrix,
+        monitor: &mut dyn FnMut(usize) -> ControlFlow<()>,
+    ) -> Result<RbfNetwork> {
+        self.fit_at(x, t, Level::active(), monitor)
+    }
+
+    /// [`Self::fit_with`] with the kernels compiled for `level`.
+    pub(crate) fn fit_at(
+        &self,
+        x: &Matrix,
+        t: &Matrix,
+        level: Level,
         monitor: &mut dyn FnMut(usize) -> ControlFlow<()>,
     ) -> Result<RbfNetwork> {
         self.validate()?;
@@ -330,7 +352,7 @@ impl RbfConfig {
         }
         if x.rows() == 0 || x.cols() == 0 || t.cols() == 0 {
             return Err(AssessError::TooShort {
-                what: "RBF training data",
+                what: "RBF training data (rows, input columns and target columns)",
                 needed: 1,
                 got: 0,
             });
@@ -338,55 +360,149 @@ impl RbfConfig {
         x.check_finite("RBF inputs")?;
         t.check_finite("RBF targets")?;
         let q = x.rows();
-        let width = (-(0.5f64.ln())).sqrt() / self.spread;
+        // b = sqrt(-ln 0.5) / spread
+        let width = std::f64::consts::LN_2.sqrt() / self.spread;
         let limit = self.max_neurons.unwrap_or(q).min(q);
-        let inputs = Inputs::new(x, width);
-        let mut selection = Selection::new(&inputs, t, self.rank_tol);
+        let kernel = Kernel::new(x, width, level)?;
+        let padded = kernel.padded_rows();
+        let mut scales = Vec::with_capacity(t.cols());
+        let mut targets = Vec::with_capacity(t.cols());
+        for s in 0..t.cols() {
+            let mut column = zeros(padded, "RBF targets")?;
+            for (i, c) in column.iter_mut().take(q).enumerate() {
+                *c = t.get(i, s);
+            }
+            let scale = target_scale(&column);
+            for c in column.iter_mut() {
+                *c *= scale;
+            }
+            scales.push(scale);
+            targets.push(column);
+        }
+        let mut selection = Selection::new(&kernel, targets, self.rank_tol, &mut || monitor(0))?;
+        let real_targets: Vec<Vec<f64>> =
+            selection.targets.iter().map(|c| c[..q].to_vec()).collect();
+        let mut qr = Qr::new(q, real_targets.clone());
+        qr.push(&vec![1.0; q]);
         let mut phi: Vec<Vec<f64>> = Vec::new();
-        let mut mse_history = Vec::new();
-        let mut selected = Vec::new();
+        let mut history = History::default();
         let (mut weights, mut bias) = (Matrix::column(vec![]), vec![]);
         let entries = (q * t.cols()) as f64;
+        let mut picks = 0;
         let stop_reason = loop {
-            let Some(j) = selection.pick() else {
+            let Some(pick) = selection.pick() else {
                 break StopReason::NoIndependentCandidate;
             };
-            selection.add(j);
-            selected.push(j);
-            let mut column = vec![0.0; q];
-            inputs.kernel_column(j, &mut column);
+            let j = pick.index;
+            selection.add(j, &mut || monitor(picks))?;
+            let mut column = zeros(padded, "RBF design column")?;
+            kernel.column(j, &mut column);
+            column.truncate(q);
+            qr.push(&column);
             phi.push(column);
-            let (w, b, sse) = solve_output_layer(&phi, &selection.targets)?;
+            picks = phi.len();
+            let (w, b, sse) = output_layer(&qr, &phi, &real_targets, &scales)?;
             (weights, bias) = (w, b);
             let mse = sse / entries;
-            mse_history.push(mse);
-            if monitor(phi.len()).is_break() {
+            history.push(j, mse, pick);
+            if monitor(picks).is_break() {
                 return Err(AssessError::Cancelled);
             }
             let performance = match self.goal_metric {
                 GoalMetric::Mse => mse,
                 GoalMetric::Sse => sse,
             };
-            if phi.len() >= 2 && performance < self.goal {
+            if picks >= 2 && performance < self.goal {
                 break StopReason::Goal;
             }
-            if phi.len() >= limit {
+            if picks >= limit {
                 break StopReason::NeuronLimit;
             }
         };
         let centers = Matrix::new(
-            selected.len(),
+            history.selected.len(),
             x.cols(),
-            selected.iter().flat_map(|&j| x.row(j).to_vec()).collect(),
+            history
+                .selected
+                .iter()
+                .flat_map(|&j| x.row(j).to_vec())
+                .collect(),
         )?;
         Ok(RbfNetwork {
             centers,
             width,
             weights,
             bias,
-            selected,
-            mse_history,
+            selected: history.selected,
+            mse_history: history.mse,
             stop_reason,
+            pick_scores: history.scores,
+            pick_tolerances: history.tolerances,
+            pick_ties: history.ties,
         })
     }
+}
+
+/// What the network records of each pick.
+#[derive(Default)]
+struct History {
+    selected: Vec<usize>,
+    mse: Vec<f64>,
+    scores: Vec<f64>,
+    tolerances: Vec<f64>,
+    ties: Vec<Vec<usize>>,
+}
+
+impl History {
+    fn push(&mut self, j: usize, mse: f64, pick: Pick) {
+        self.selected.push(j);
+        self.mse.push(mse);
+        self.scores.push(pick.score);
+        self.tolerances.push(pick.tolerance);
+        self.ties.push(pick.ties);
+    }
+}
+
+/// Output layer on `[1, Phi]` by rank-revealing least squares (newrb's
+/// solvelin2; [`linalg::min_norm_solve`]), in the targets' original scale.
+/// Returns (weights K x S, bias S, SSE over all rows and outputs).
+fn output_layer(
+    qr: &Qr,
+    phi: &[Vec<f64>],
+    targets: &[Vec<f64>],
+    scales: &[f64],
+) -> Result<(Matrix, Vec<f64>, f64)> {
+    let solutions = linalg::min_norm_solve(qr)?;
+    let k = phi.len();
+    let mut sse = 0.0;
+    for ((target, x), scale) in targets.iter().zip(&solutions).zip(scales) {
+        let mut sse_s = 0.0;
+        for (i, ti) in target.iter().enumerate() {
+            let mut fit = x[0];
+            for (c, column) in phi.iter().enumerate() {
+                fit += x[c + 1] * column[i];
+            }
+            sse_s += (ti - fit).powi(2);
+        }
+        sse += sse_s / (scale * scale);
+    }
+    let s = targets.len();
+    let weights = Matrix::new(
+        k,
+        s,
+        (0..k)
+            .flat_map(|c| {
+                solutions
+                    .iter()
+                    .zip(scales)
+                    .map(move |(x, scale)| x[c + 1] / scale)
+            })
+            .collect(),
+    )?;
+    let bias = solutions
+        .iter()
+        .zip(scales)
+        .map(|(x, scale)| x[0] / scale)
+        .collect();
+    Ok((weights, bias, sse))
 }

@@ -1,0 +1,327 @@
+//! The few dense linear-algebra routines training needs, written out so
+//! that their results do not depend on the machine: plain loops with every
+//! sum in a fixed order and no runtime CPU dispatch (a BLAS or faer picks
+//! kernels by the CPU's vector width, and the order of their sums with it).
+//!
+//! - [`dot`]: 8 interleaved partial sums and a fixed tree;
+//! - [`Qr`]: Householder QR of a tall matrix built column by column, for
+//!   the RBF output layer (spec `method.md` section 1 step 4);
+//! - [`min_norm_solve`]: the minimum-norm least-squares solution from the QR
+//!   factor by a one-sided Jacobi SVD of R, singular values below
+//!   `eps * max(Q, n) * s_max` dropped (numpy's `lstsq` default);
+//! - [`inverse_spd`]: Cholesky inverse of the Mahalanobis correlation matrix.
+
+use crate::error::{AssessError, Result};
+use crate::rbf::kernel::{LANES, lane_sum};
+
+/// a'b with 8 partial sums (element i goes to sum i mod 8) added by a
+/// fixed tree: the same bits at every vector width.
+#[inline]
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; LANES];
+    let chunks = a.len().min(b.len()) / LANES * LANES;
+    for (ca, cb) in a[..chunks]
+        .chunks_exact(LANES)
+        .zip(b[..chunks].chunks_exact(LANES))
+    {
+        for ((s, x), y) in acc.iter_mut().zip(ca).zip(cb) {
+            *s += x * y;
+        }
+    }
+    for ((s, x), y) in acc.iter_mut().zip(&a[chunks..]).zip(&b[chunks..]) {
+        *s += x * y;
+    }
+    lane_sum(&acc)
+}
+
+/// Householder QR of a Q x n matrix whose columns arrive one at a time;
+/// also carries Q'b for a set of right-hand sides.
+#[derive(Debug, Clone)]
+pub struct Qr {
+    rows: usize,
+    /// Householder vectors v_k (length Q, zero above k) and 2 / v'v.
+    reflectors: Vec<(Vec<f64>, f64)>,
+    /// Column k of R: k + 1 entries.
+    r: Vec<Vec<f64>>,
+    /// Q'b for each right-hand side.
+    rhs: Vec<Vec<f64>>,
+}
+
+impl Qr {
+    /// An empty factorisation of Q-row columns with right-hand sides `rhs`.
+    pub fn new(rows: usize, rhs: Vec<Vec<f64>>) -> Self {
+        Self {
+            rows,
+            reflectors: Vec::new(),
+            r: Vec::new(),
+            rhs,
+        }
+    }
+
+    /// Number of columns so far.
+    pub fn columns(&self) -> usize {
+        self.r.len()
+    }
+
+    fn reflect(v: &[f64], beta: f64, from: usize, x: &mut [f64]) {
+        let s = beta * dot(&v[from..], &x[from..]);
+        for (xi, vi) in x[from..].iter_mut().zip(&v[from..]) {
+            *xi -= s * vi;
+        }
+    }
+
+    /// Appends a column (Q entries).
+    pub fn push(&mut self, column: &[f64]) {
+        let k = self.columns();
+        let mut a = column[..self.rows].to_vec();
+        for (m, (v, beta)) in self.reflectors.iter().enumerate() {
+            Self::reflect(v, *beta, m, &mut a);
+        }
+        let mut r_column = a[..k.min(self.rows)].to_vec();
+        if k < self.rows {
+            let norm = dot(&a[k..], &a[k..]).sqrt();
+            let alpha = if a[k] > 0.0 { -norm } else { norm };
+            let mut v = vec![0.0; self.rows];
+            v[k..].copy_from_slice(&a[k..]);
+            v[k] -= alpha;
+            let vv = dot(&v[k..], &v[k..]);
+            let beta = if vv > 0.0 { 2.0 / vv } else { 0.0 };
+            for b in self.rhs.iter_mut() {
+                Self::reflect(&v, beta, k, b);
+            }
+            self.reflectors.push((v, beta));
+            r_column.push(alpha);
+        }
+        self.r.push(r_column);
+    }
+
+    /// R as an n x n dense matrix (row-major), n = columns, and the first n
+    /// entries of each Q'b.
+    fn triangle(&self) -> (usize, Vec<f64>, Vec<Vec<f64>>) {
+        let n = self.columns();
+        let mut r = vec![0.0; n * n];
+        for (c, column) in self.r.iter().enumerate() {
+            for (row, value) in column.iter().enumerate() {
+                r[row * n + c] = *value;
+            }
+        }
+        let heads = self
+            .rhs
+            .iter()
+            .map(|b| b[..n.min(b.len())].to_vec())
+            .collect();
+        (n, r, heads)
+    }
+}
+
+/// Minimum-norm least-squares solutions of A x = b for each right-hand side
+/// of `qr` (A = QR), singular values of A at or below
+/// `eps * max(Q, n) * s_max` treated as zero.
+pub fn min_norm_solve(qr: &Qr) -> Result<Vec<Vec<f64>>> {
+    let (n, r, heads) = qr.triangle();
+    let (u, s, v) = jacobi_svd(n, r)?;
+    let s_max = s.iter().copied().fold(0.0, f64::max);
+    let cutoff = f64::EPSILON * qr.rows.max(n) as f64 * s_max;
+    Ok(heads
+        .iter()
+        .map(|c| {
+            let mut x = vec![0.0; n];
+            for j in 0..n {
+                if s[j] <= cutoff {
+                    continue;
+                }
+                let coefficient = (0..n.min(c.len()))
+                    .map(|i| u[i * n + j] * c[i])
+                    .sum::<f64>()
+                    / s[j];
+                for (row, xi) in x.iter_mut().enumerate() {
+                    *xi += v[row * n + j] * coefficient;
+                }
+            }
+            x
+        })
+        .collect())
+}
+
+/// One-sided Jacobi SVD of a square n x n matrix `a` (row-major):
+/// `a = U diag(s) V'`, U and V row-major n x n. Cyclic sweeps in a fixed
+/// order until every column pair is orthogonal to working precision.
+fn jacobi_svd(n: usize, mut a: Vec<f64>) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+    let mut v = vec![0.0; n * n];
+    for i in 0..n {
+        v[i * n + i] = 1.0;
+    }
+    let column_dot =
+        |a: &[f64], p: usize, q: usize| (0..n).map(|i| a[i * n + p] * a[i * n + q]).sum::<f64>();
+    // A pair counts as orthogonal when |a_p'a_q| <= n eps |a_p||a_q|; a
+    // column below eps of the largest is numerically zero (its singular
+    // value falls under the solver's cutoff anyway) and is not rotated.
+    let tol = f64::EPSILON * n.max(2) as f64;
+    let mut converged = n < 2;
+    for _sweep in 0..100 {
+        if converged {
+            break;
+        }
+        let largest = (0..n).map(|j| column_dot(&a, j, j)).fold(0.0, f64::max);
+        let negligible = largest * f64::EPSILON * f64::EPSILON;
+        let mut rotated = false;
+        for p in 0..n - 1 {
+            for q in p + 1..n {
+                let alpha = column_dot(&a, p, p);
+                let beta = column_dot(&a, q, q);
+                let gamma = column_dot(&a, p, q);
+                if alpha <= negligible
+                    || beta <= negligible
+                    || gamma.abs() <= tol * (alpha * beta).sqrt()
+                {
+                    continue;
+                }
+                rotated = true;
+                let zeta = (beta - alpha) / (2.0 * gamma);
+                let t = if zeta == 0.0 {
+                    1.0
+                } else {
+                    zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt())
+                };
+                let c = 1.0 / (1.0 + t * t).sqrt();
+                let s = c * t;
+                for m in [&mut a, &mut v] {
+                    for i in 0..n {
+                        let (x, y) = (m[i * n + p], m[i * n + q]);
+                        m[i * n + p] = c * x - s * y;
+                        m[i * n + q] = s * x + c * y;
+                    }
+                }
+            }
+        }
+        converged = !rotated;
+    }
+    if !converged {
+        return Err(AssessError::Numerical(
+            "the Jacobi SVD of the RBF output layer did not converge".into(),
+        ));
+    }
+    let mut s = vec![0.0; n];
+    let mut u = vec![0.0; n * n];
+    for j in 0..n {
+        let norm = column_dot(&a, j, j).sqrt();
+        s[j] = norm;
+        if norm > 0.0 {
+            for i in 0..n {
+                u[i * n + j] = a[i * n + j] / norm;
+            }
+        }
+    }
+    Ok((u, s, v))
+}
+
+/// The inverse of a symmetric positive definite k x k matrix (row-major)
+/// by Cholesky, `None` if it is not positive definite.
+pub fn inverse_spd(k: usize, c: &[f64]) -> Option<Vec<f64>> {
+    // C = L L'
+    let mut l = vec![0.0; k * k];
+    for j in 0..k {
+        let mut diagonal = c[j * k + j];
+        for m in 0..j {
+            diagonal -= l[j * k + m] * l[j * k + m];
+        }
+        if diagonal <= 0.0 || !diagonal.is_finite() {
+            return None;
+        }
+        let ljj = diagonal.sqrt();
+        l[j * k + j] = ljj;
+        for i in j + 1..k {
+            let mut value = c[i * k + j];
+            for m in 0..j {
+                value -= l[i * k + m] * l[j * k + m];
+            }
+            l[i * k + j] = value / ljj;
+        }
+    }
+    // C^-1 = L'^-1 L^-1, column by column: solve L y = e_c, then L' x = y
+    let mut inverse = vec![0.0; k * k];
+    for col in 0..k {
+        let mut y = vec![0.0; k];
+        for i in 0..k {
+            let mut value = if i == col { 1.0 } else { 0.0 };
+            for m in 0..i {
+                value -= l[i * k + m] * y[m];
+            }
+            y[i] = value / l[i * k + i];
+        }
+        for i in (0..k).rev() {
+            let mut value = y[i];
+            for m in i + 1..k {
+                value -= l[m * k + i] * inverse[m * k + col];
+            }
+            inverse[i * k + col] = value / l[i * k + i];
+        }
+    }
+    // symmetric by construction up to rounding: make it exactly so
+    for a in 0..k {
+        for b in a + 1..k {
+            let mean = 0.5 * (inverse[a * k + b] + inverse[b * k + a]);
+            inverse[a * k + b] = mean;
+            inverse[b * k + a] = mean;
+        }
+    }
+    Some(inverse)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dot_is_the_plain_sum_up_to_rounding() {
+        let a: Vec<f64> = (0..37).map(|i| (i as f64).sin()).collect();
+        let b: Vec<f64> = (0..37).map(|i| (i as f64 * 0.3).cos()).collect();
+        let plain: f64 = a.iter().zip(&b).map(|(x, y)| x * y).sum();
+        assert!((dot(&a, &b) - plain).abs() < 1e-14);
+        assert_eq!(dot(&[], &[]), 0.0);
+    }
+
+    #[test]
+    fn least_squares_matches_the_normal_equations() {
+        // fit b = 2 + 3 x - x^2 exactly from 20 points
+        let xs: Vec<f64> = (0..20).map(|i| i as f64 / 19.0).collect();
+        let b: Vec<f64> = xs.iter().map(|x| 2.0 + 3.0 * x - x * x).collect();
+        let mut qr = Qr::new(20, vec![b]);
+        qr.push(&[1.0; 20]);
+        qr.push(&xs);
+        qr.push(&xs.iter().map(|x| x * x).collect::<Vec<_>>());
+        let x = &min_norm_solve(&qr).unwrap()[0];
+        for (got, want) in x.iter().zip([2.0, 3.0, -1.0]) {
+            assert!((got - want).abs() < 1e-12, "{x:?}");
+        }
+    }
+
+    #[test]
+    fn a_dependent_column_gets_the_minimum_norm_solution() {
+        // columns 1 and x and x again: the two equal columns share the weight
+        let xs: Vec<f64> = (0..10).map(|i| i as f64).collect();
+        let b: Vec<f64> = xs.iter().map(|x| 1.0 + 4.0 * x).collect();
+        let mut qr = Qr::new(10, vec![b]);
+        qr.push(&[1.0; 10]);
+        qr.push(&xs);
+        qr.push(&xs);
+        let x = &min_norm_solve(&qr).unwrap()[0];
+        assert!(
+            (x[0] - 1.0).abs() < 1e-10 && (x[1] - 2.0).abs() < 1e-10 && (x[2] - 2.0).abs() < 1e-10,
+            "{x:?}"
+        );
+    }
+
+    #[test]
+    fn spd_inverse() {
+        let c = [4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0];
+        let inv = inverse_spd(3, &c).unwrap();
+        for a in 0..3 {
+            for b in 0..3 {
+                let p: f64 = (0..3).map(|m| c[a * 3 + m] * inv[m * 3 + b]).sum();
+                assert!((p - if a == b { 1.0 } else { 0.0 }).abs() < 1e-14);
+            }
+        }
+        assert!(inverse_spd(2, &[1.0, 2.0, 2.0, 1.0]).is_none());
+    }
+}

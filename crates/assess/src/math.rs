@@ -1,0 +1,191 @@
+//! Elementary functions that give the same bits on every machine.
+//!
+//! `f64::exp` and `f64::atan` call the C library, and glibc picks its
+//! implementation of `exp`, `atan`, `sin`, `log` at load time by the CPU
+//! (FMA and non-FMA variants that round differently in the last bit). A
+//! model must not depend on that (spec `method.md`, "Reproducibility"), so
+//! the method uses these instead:
+//!
+//! - [`exp`]: written here from IEEE basic operations only (+, -, x and bit
+//!   manipulation, no FMA, no table, no branch), so that it gives the same
+//!   result lane by lane whether the compiler vectorises it for SSE2, AVX2
+//!   or AVX-512 or not at all. It is the kernel of the RBF networks.
+//! - [`atan`] and [`ln`]: the `libm` crate (a Rust port of musl's libm),
+//!   compiled into the crate, never the system's.
+
+/// log2(e).
+const LOG2_E: f64 = std::f64::consts::LOG2_E;
+/// ln 2 split as in fdlibm: `LN2_HI` has 32 trailing zero bits, so `k *
+/// LN2_HI` is exact for |k| < 2^20.
+const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
+const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
+/// 1.5 * 2^52: adding it rounds to an integer held in the low mantissa bits.
+const SHIFTER: f64 = 6_755_399_441_055_744.0;
+/// Below this the result would be subnormal: [`exp`] gives 0 there.
+pub const EXP_MIN_ARGUMENT: f64 = -708.0;
+/// Above this the result overflows: [`exp`] gives +inf there.
+pub const EXP_MAX_ARGUMENT: f64 = 709.0;
+
+/// 1/(n+1)! for n = 0 ..= 12: the Taylor series of (e^r - 1) / r.
+const TAYLOR: [f64; 13] = [
+    1.0,
+    1.0 / 2.0,
+    1.0 / 6.0,
+    1.0 / 24.0,
+    1.0 / 120.0,
+    1.0 / 720.0,
+    1.0 / 5_040.0,
+    1.0 / 40_320.0,
+    1.0 / 362_880.0,
+    1.0 / 3_628_800.0,
+    1.0 / 39_916_800.0,
+    1.0 / 479_001_600.0,
+    1.0 / 6_227_020_800.0,
+];
+
+/// e^x, within 1 ulp of the correctly rounded value for x in
+/// [[`EXP_MIN_ARGUMENT`], [`EXP_MAX_ARGUMENT`]]; 0 below (where the true
+/// value is below 3.3e-308), +inf above. NaN gives NaN.
+///
+/// x = k ln 2 + r with |r| <= ln2 / 2 (Cody-Waite), e^r = 1 + r q(r) with
+/// the Taylor polynomial q of degree 12 (truncation below 1e-17) evaluated
+/// by Estrin's scheme (a short dependency chain, so that many lanes run in
+/// parallel), scaled by 2^k built from its bits. Branch-free: the range
+/// limits are selects.
+#[inline(always)]
+pub fn exp(x: f64) -> f64 {
+    let clamped = x.clamp(EXP_MIN_ARGUMENT, EXP_MAX_ARGUMENT);
+    let shifted = clamped * LOG2_E + SHIFTER;
+    let k = shifted - SHIFTER;
+    let r = (clamped - k * LN2_HI) - k * LN2_LO;
+    let c = &TAYLOR;
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let r8 = r4 * r4;
+    let p01 = c[0] + c[1] * r;
+    let p23 = c[2] + c[3] * r;
+    let p45 = c[4] + c[5] * r;
+    let p67 = c[6] + c[7] * r;
+    let p89 = c[8] + c[9] * r;
+    let p1011 = c[10] + c[11] * r;
+    let q0 = p01 + p23 * r2;
+    let q1 = p45 + p67 * r2;
+    let q2 = p89 + p1011 * r2;
+    let o0 = q0 + q1 * r4;
+    let o1 = q2 + c[12] * r4;
+    let q = o0 + o1 * r8;
+    let e_r = 1.0 + r * q;
+    // k as a two's-complement integer, then 2^k = bits (k + 1023) << 52
+    let k_int = shifted.to_bits().wrapping_sub(SHIFTER.to_bits());
+    let scale = f64::from_bits(k_int.wrapping_add(1023) << 52);
+    let y = e_r * scale;
+    let y = if x < EXP_MIN_ARGUMENT { 0.0 } else { y };
+    if x > EXP_MAX_ARGUMENT {
+        f64::INFINITY
+    } else {
+        y
+    }
+}
+
+/// The power-of-two scale 2^-e with e = [`binary_exponent`] of `x`:
+/// multiplying by it is exact and brings |x| into [1, 2).
+pub fn unit_scale(x: f64) -> f64 {
+    2f64.powi(-binary_exponent(x))
+}
+
+/// e with |x| in [2^e, 2^(e+1)), clamped to [-1000, 1000]; 0 for 0 and
+/// non-finite x. Read from the bits (no libm).
+pub fn binary_exponent(x: f64) -> i32 {
+    let x = x.abs();
+    if x == 0.0 || !x.is_finite() {
+        return 0;
+    }
+    // subnormals: scale up first (exactly) to read their exponent
+    let (x, extra) = if x < f64::MIN_POSITIVE {
+        (x * 2f64.powi(64), 64)
+    } else {
+        (x, 0)
+    };
+    let e = ((x.to_bits() >> 52) & 0x7ff) as i32 - 1023 - extra;
+    e.clamp(-1000, 1000)
+}
+
+/// Arc tangent (musl's, through the `libm` crate).
+#[inline]
+pub fn atan(x: f64) -> f64 {
+    libm::atan(x)
+}
+
+/// Natural logarithm (musl's, through the `libm` crate).
+#[inline]
+pub fn ln(x: f64) -> f64 {
+    libm::log(x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Distance in units in the last place between two positive finite numbers.
+    fn ulps(a: f64, b: f64) -> u64 {
+        a.to_bits().abs_diff(b.to_bits())
+    }
+
+    #[test]
+    fn exp_is_within_one_ulp_of_the_c_library() {
+        // a dense sweep over the whole normal range plus the kernel's range
+        let mut worst = 0;
+        let n = 400_000;
+        for i in 0..=n {
+            let x = EXP_MIN_ARGUMENT + (EXP_MAX_ARGUMENT - EXP_MIN_ARGUMENT) * i as f64 / n as f64;
+            worst = worst.max(ulps(exp(x), x.exp()));
+        }
+        for i in 0..=n {
+            let x = -30.0 * i as f64 / n as f64;
+            worst = worst.max(ulps(exp(x), x.exp()));
+        }
+        // the C library is itself within 1 ulp, so two such differ by <= 2
+        assert!(worst <= 2, "worst difference {worst} ulp");
+    }
+
+    #[test]
+    fn ln2_split_is_fdlibms() {
+        assert_eq!(LN2_HI + LN2_LO, std::f64::consts::LN_2);
+        assert_eq!(LN2_HI.to_bits() & 0xffff_ffff, 0, "32 trailing zero bits");
+    }
+
+    #[test]
+    fn exp_special_values() {
+        assert_eq!(exp(0.0), 1.0);
+        assert_eq!(exp(-0.0), 1.0);
+        assert!(ulps(exp(1.0), std::f64::consts::E) <= 1);
+        assert_eq!(exp(-800.0), 0.0);
+        assert_eq!(exp(f64::NEG_INFINITY), 0.0);
+        assert_eq!(exp(710.0), f64::INFINITY);
+        assert!(exp(f64::NAN).is_nan());
+        assert!(exp(EXP_MIN_ARGUMENT) > 0.0 && exp(EXP_MIN_ARGUMENT).is_normal());
+        assert!(exp(EXP_MAX_ARGUMENT).is_finite());
+    }
+
+    #[test]
+    fn unit_scale_is_a_power_of_two_near_one_over_x() {
+        for x in [1.0, 3.0, 0.75, 1e300, 1e-300, 1e-290, -8.0] {
+            let s = unit_scale(x);
+            let scaled = (x * s).abs();
+            assert!((1.0..2.0).contains(&scaled), "{x}: {scaled}");
+            assert_eq!(s, 2f64.powi(-binary_exponent(x)));
+            assert_eq!(s.to_bits() & ((1u64 << 52) - 1), 0, "a power of two");
+        }
+        assert_eq!(binary_exponent(5e-324), -1000, "clamped");
+        assert_eq!(binary_exponent(2e-310), -1000, "clamped");
+        assert_eq!(unit_scale(0.0), 1.0);
+        assert_eq!(unit_scale(f64::NAN), 1.0);
+    }
+
+    #[test]
+    fn exp_of_ln_half_is_a_half() {
+        // the RBF width is defined by exp(-(b spread)^2) = 0.5
+        let x = 0.5f64.ln();
+        assert!(ulps(exp(x), 0.5) <= 1);
+    }
+}

@@ -1,0 +1,28 @@
+//! What became of a spot, in the batch assessment and in the stream.
+
+use serde::{Deserialize, Serialize};
+
+/// The status of a spot.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum SpotStatus {
+    /// Features, MD and CV were computed.
+    Assessed,
+    /// The spot held non-finite samples: no value. The next spot starts
+    /// clean, its lags restarting at its first sample.
+    Invalid,
+    /// A window with zero energy or an exactly predictable one (Burg's
+    /// recursion breaks down): no AR model, no value.
+    Degenerate,
+}
+
+impl SpotStatus {
+    /// "assessed", "invalid" or "degenerate".
+    pub fn name(self) -> &'static str {
+        match self {
+            SpotStatus::Assessed => "assessed",
+            SpotStatus::Invalid => "invalid",
+            SpotStatus::Degenerate => "degenerate",
+        }
+    }
+}

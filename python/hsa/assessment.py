@@ -1,0 +1,65 @@
+"""The result of assessing a run: one frozen dataclass of NumPy arrays.
+
+The Rust core computes every field; ``hsa._core`` hands them over as a dict
+(the one place in the binding that lists them) and this class only names
+them, so a new output is one line here and one there. It pickles as a
+dataclass.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+
+@dataclass(frozen=True, eq=False)
+class Assessment:
+    """The assessment of one run: per sample (``residual``, ``threshold``)
+    and per spot of ``window`` samples (everything else).
+
+    Spots whose ``status`` is not ``"assessed"`` have NaN features, ``md``,
+    ``cv`` and ``contributions``: ``"invalid"`` spots held non-finite samples
+    (counted in ``bad_samples``; their residual and threshold are NaN too)
+    and the spot after one starts clean, as at the start of a run;
+    ``"degenerate"`` spots had a window where Burg's recursion breaks down.
+    """
+
+    #: y(k) - yhat(k), the observer's residual (Eq. 6), in output units
+    #: (mm with the default ``output_scale``), one per sample.
+    residual: np.ndarray
+    #: The adaptive threshold (Eq. 7), output units, one per sample.
+    threshold: np.ndarray
+    #: Per spot, phi(residual window) - phi(threshold window): the AR
+    #: coefficient differences (spots x order).
+    features: np.ndarray
+    #: Per spot, the scaled Mahalanobis distance to the training spots (Eq. 14).
+    md: np.ndarray
+    #: Per spot, the paper's confidence value in [0, 1] (Eq. 17).
+    cv: np.ndarray
+    #: Per spot, the time of its first sample, s.
+    spot_time: np.ndarray
+    #: Per spot and feature, the feature's term of the MD; a row sums to md.
+    contributions: np.ndarray
+    #: Per spot, "assessed", "invalid" or "degenerate".
+    status: np.ndarray
+    #: Per spot, the number of non-finite samples.
+    bad_samples: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.cv)
+
+    def __repr__(self) -> str:
+        assessed = self.status == "assessed"
+        summary = f"{len(self)} spots"
+        if assessed.any():
+            cv = self.cv[assessed]
+            summary += f", CV mean {float(cv.mean()):.3f} min {float(cv.min()):.3f}"
+        other = len(self) - int(assessed.sum())
+        if other:
+            summary += f", {other} not assessed"
+        return f"Assessment({summary})"
+
+    @classmethod
+    def _from_core(cls, values: dict) -> "Assessment":
+        return cls(**{f.name: values[f.name] for f in fields(cls)})
