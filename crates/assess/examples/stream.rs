@@ -1,57 +1,90 @@
 //! Assess a CSV stream of samples with a model file, one line per spot.
 //!
 //! ```sh
-//! cargo run --release -p hsa-assess --example stream -- MODEL.json < samples.csv
+//! cargo run --release -p hsa-assess --no-default-features --example stream -- MODEL.json < samples.csv
 //! ```
 //!
-//! stdin: a header `r,y`, then one sample per line (SI units). stdout:
+//! stdin: an optional header naming the columns (`r,y`, `t,r,y`, or any
+//! header with `r` and `y`, such as `hsa simulate --csv` writes), then one
+//! sample per line (SI units; without a header, `r,y`). stdout:
 //! `spot,time_s,md,cv`, one line per spot (an invalid or degenerate spot
 //! has empty md and cv and a note on stderr). A malformed line is reported
-//! on stderr with its line number and skipped.
+//! on stderr with its line number and skipped; if every line was
+//! malformed the exit status is 1.
 
 use std::io::{BufRead, BufWriter, Write};
 use std::process::ExitCode;
 
+use hsa_assess::samples::Columns;
 use hsa_assess::{Assessor, SpotOutcome};
 
+const USAGE: &str = "usage: stream MODEL.json < samples.csv
+
+Reads samples from stdin: an optional header naming the columns (r,y or
+t,r,y, or any header with r and y), then one sample per line, in SI units.
+Writes spot,time_s,md,cv to stdout, one line per spot. Malformed lines are
+reported on stderr and skipped; exit status 1 if no line was a sample,
+2 for a bad command line or model file.";
+
+/// A note on stderr; a closed stderr is not an error.
+fn note(message: std::fmt::Arguments<'_>) {
+    let _ = writeln!(std::io::stderr(), "stream: {message}");
+}
+
 fn main() -> ExitCode {
-    let Some(path) = std::env::args().nth(1) else {
-        eprintln!("usage: stream MODEL.json < samples.csv");
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if args.iter().any(|a| a == "-h" || a == "--help") {
+        let _ = writeln!(std::io::stdout(), "{USAGE}");
+        return ExitCode::SUCCESS;
+    }
+    let [path] = args.as_slice() else {
+        let _ = writeln!(std::io::stderr(), "{USAGE}");
         return ExitCode::from(2);
     };
-    let model = match std::fs::read_to_string(&path)
-        .map_err(|e| e.to_string())
-        .and_then(|text| Assessor::from_json(&text).map_err(|e| e.to_string()))
-    {
+    let model = match Assessor::load(std::path::Path::new(path)) {
         Ok(model) => model,
         Err(err) => {
-            eprintln!("stream: {path}: {err}");
+            note(format_args!("{path}: {err}"));
             return ExitCode::from(2);
         }
     };
-    let mut stream = model.stream().unwrap();
+    let mut stream = match model.stream() {
+        Ok(stream) => stream,
+        Err(err) => {
+            note(format_args!("{path}: {err}"));
+            return ExitCode::from(2);
+        }
+    };
     let stdout = std::io::stdout();
     let mut out = BufWriter::new(stdout.lock());
     if writeln!(out, "spot,time_s,md,cv").is_err() {
         return ExitCode::FAILURE;
     }
+    let mut columns = Columns::default();
+    let (mut samples, mut malformed) = (0usize, 0usize);
     for (number, line) in std::io::stdin().lock().lines().enumerate() {
         let number = number + 1;
         let Ok(line) = line else {
-            eprintln!("stream: line {number}: not text, skipped");
+            note(format_args!("line {number}: not text, skipped"));
+            malformed += 1;
             continue;
         };
-        if number == 1 && line.trim() == "r,y" {
+        if number == 1
+            && let Some(header) = Columns::from_header(&line)
+        {
+            columns = header;
             continue;
         }
-        let parsed: Option<(f64, f64)> = line
-            .split_once(',')
-            .and_then(|(r, y)| Some((r.trim().parse().ok()?, y.trim().parse().ok()?)));
-        let Some((r, y)) = parsed else {
-            eprintln!("stream: line {number}: malformed {line:?}, skipped");
-            continue;
+        let sample = match columns.parse(&line) {
+            Ok(sample) => sample,
+            Err(err) => {
+                note(format_args!("line {number}: {err}: {line:?}, skipped"));
+                malformed += 1;
+                continue;
+            }
         };
-        let Some(spot) = stream.push(r, y) else {
+        samples += 1;
+        let Some(spot) = stream.push(sample.r, sample.y) else {
             continue;
         };
         let written = match spot.outcome {
@@ -59,14 +92,14 @@ fn main() -> ExitCode {
                 writeln!(out, "{},{},{md},{cv}", spot.index, spot.time)
             }
             SpotOutcome::Invalid { bad_samples } => {
-                eprintln!(
-                    "stream: spot {}: {bad_samples} non-finite samples",
+                note(format_args!(
+                    "spot {}: {bad_samples} non-finite samples",
                     spot.index
-                );
+                ));
                 writeln!(out, "{},{},,", spot.index, spot.time)
             }
             SpotOutcome::Degenerate => {
-                eprintln!("stream: spot {}: degenerate window", spot.index);
+                note(format_args!("spot {}: degenerate window", spot.index));
                 writeln!(out, "{},{},,", spot.index, spot.time)
             }
         };
@@ -75,6 +108,10 @@ fn main() -> ExitCode {
         }
     }
     if out.flush().is_err() {
+        return ExitCode::FAILURE;
+    }
+    if samples == 0 && malformed > 0 {
+        note(format_args!("no line of the input was a sample"));
         return ExitCode::FAILURE;
     }
     ExitCode::SUCCESS

@@ -23,6 +23,7 @@ pub mod method;
 pub mod model_file;
 pub mod mts;
 pub mod rbf;
+pub mod samples;
 #[cfg(feature = "train")]
 pub mod simd;
 pub mod spot;
