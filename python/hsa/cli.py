@@ -3,16 +3,20 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 
 import numpy as np
 
 import hsa
+from hsa._paths import writable_folder
 
 
 def _simulate(args: argparse.Namespace) -> int:
     scenarios = args.scenario or list(hsa.SCENARIOS)
+    if args.csv:
+        writable_folder(os.path.dirname(args.csv) or ".", "folder of --csv")
     print(f"{'scenario':<10} {'samples':>7} {'peak |r-y| mm':>14} {'peak |x| mm':>12} {'wall s':>7}")
     for name in scenarios:
         start = time.perf_counter()
@@ -71,7 +75,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except hsa.HsaError as err:
+    except (hsa.HsaError, OSError) as err:
         print(f"hsa: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 import hsa
+from hsa._paths import writable_folder
 
 DURATION = 600.0
 TESTS = ("normal", "amplifier", "sensor", "leakage")
@@ -124,10 +125,9 @@ def _window_rms(signal: np.ndarray, window: int) -> np.ndarray:
 
 def reproduce(out: str | os.PathLike[str], seeds: int = 1, noise: float = 2e-4, progress: bool = True) -> Reproduction:
     """Runs the experiment for ``seeds`` seed pairs and writes the files into ``out``."""
-    if seeds < 1:
-        raise hsa.ParameterError(f"seeds must be at least 1, got {seeds}")
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
+        raise hsa.ParameterError(f"seeds must be an integer of at least 1, got {seeds!r}")
+    out = writable_folder(out)
     result = Reproduction()
     bar = _progress(seeds, progress)
     with ThreadPoolExecutor(max_workers=2) as pool:

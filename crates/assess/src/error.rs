@@ -17,6 +17,14 @@ pub enum AssessError {
         position: String,
         value: f64,
     },
+    /// A finite value the method cannot use.
+    #[error("{what} = {value} at {position} is out of range: {reason}")]
+    OutOfRange {
+        what: &'static str,
+        position: String,
+        value: f64,
+        reason: String,
+    },
     /// Array shapes that do not fit together.
     #[error("shape mismatch in {what}: {detail}")]
     Shape { what: &'static str, detail: String },

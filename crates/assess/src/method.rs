@@ -293,7 +293,7 @@ impl AssessorConfig {
         monitor: &mut dyn FnMut(usize) -> ControlFlow<()>,
     ) -> Result<Fitted> {
         self.validate()?;
-        check_signals(r, y)?;
+        check_signals(r, y, self.output_scale)?;
         if r.len() < self.samples_needed() {
             return Err(AssessError::TooShort {
                 what: "training run (samples for order + 1 spots of `window` samples)",
@@ -350,10 +350,20 @@ fn check_lengths(r: &[f64], y: &[f64]) -> Result<()> {
     Ok(())
 }
 
-fn check_signals(r: &[f64], y: &[f64]) -> Result<()> {
+/// Finite signals whose positions stay finite in output units.
+fn check_signals(r: &[f64], y: &[f64], scale: f64) -> Result<()> {
     check_lengths(r, y)?;
     check_finite("command r", r, |i| format!("sample {i}"))?;
-    check_finite("position y", y, |i| format!("sample {i}"))
+    check_finite("position y", y, |i| format!("sample {i}"))?;
+    match y.iter().position(|v| !(v * scale).is_finite()) {
+        Some(i) => Err(AssessError::OutOfRange {
+            what: "position y",
+            position: format!("sample {i}"),
+            value: y[i],
+            reason: format!("times output_scale = {scale} it overflows (is y in metres?)"),
+        }),
+        None => Ok(()),
+    }
 }
 
 fn threshold_inputs(r: &[f64], estimate: &[f64], scale: f64) -> Result<Matrix> {
@@ -475,7 +485,8 @@ pub(crate) fn spot_feature(
 
 impl Assessor {
     /// Assesses a run (r, y in SI), as the stream does: a spot holding
-    /// non-finite samples is [`SpotStatus::Invalid`] and the next spot
+    /// non-finite samples (or positions that overflow in output units) is
+    /// [`SpotStatus::Invalid`] and the next spot
     /// starts clean, its lags restarting at its first sample; a window
     /// where Burg's recursion breaks down is [`SpotStatus::Degenerate`].
     /// Such spots have NaN features, MD and CV (and NaN residual and
@@ -494,7 +505,7 @@ impl Assessor {
     fn assess_checked(&self, r: &[f64], y: &[f64], strict: bool) -> Result<Assessment> {
         check_lengths(r, y)?;
         if strict {
-            check_signals(r, y)?;
+            check_signals(r, y, self.config.output_scale)?;
         }
         let config = &self.config;
         let m = config.window;
@@ -506,7 +517,8 @@ impl Assessor {
             });
         }
         let spots = r.len() / m;
-        let bad = |k: usize| !(r[k].is_finite() && y[k].is_finite());
+        let scale = config.output_scale;
+        let bad = |k: usize| !(r[k].is_finite() && (y[k] * scale).is_finite());
         let bad_samples: Vec<usize> = (0..spots)
             .map(|i| (i * m..(i + 1) * m).filter(|&k| bad(k)).count())
             .collect();

@@ -369,6 +369,35 @@ mod tests {
     }
 
     #[test]
+    fn every_vector_level_gives_the_same_network() {
+        use crate::simd::Level;
+        let q = 700;
+        let x: Vec<f64> = (0..q * 3)
+            .map(|i| ((i as f64) * 0.618_033_988_75).fract() * 2.0 - 1.0)
+            .collect();
+        let t: Vec<f64> = (0..q)
+            .map(|i| (3.0 * x[3 * i]).sin() + x[3 * i + 1])
+            .collect();
+        let (x, t) = (Matrix::new(q, 3, x).unwrap(), Matrix::column(t));
+        let cfg = RbfConfig {
+            spread: 0.8,
+            max_neurons: Some(25),
+            ..Default::default()
+        };
+        let nets: Vec<RbfNetwork> = Level::available()
+            .into_iter()
+            .map(|level| {
+                cfg.fit_at(&x, &t, level, &mut |_| std::ops::ControlFlow::Continue(()))
+                    .unwrap()
+            })
+            .collect();
+        assert!(nets[0].n_neurons() > 10, "{}", nets[0].n_neurons());
+        for net in &nets[1..] {
+            assert!(net == &nets[0], "a vector level changed the network");
+        }
+    }
+
+    #[test]
     fn bad_settings_and_data_are_errors() {
         let (x, t) = line(5);
         for cfg in [

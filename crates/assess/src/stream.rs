@@ -6,7 +6,8 @@
 //! nothing. On clean data the results equal [`Assessor::assess`] on the
 //! same samples exactly.
 //!
-//! Non-finite samples do not stop the stream. The spot that contains them
+//! Non-finite samples (or positions that overflow in output units) do not
+//! stop the stream. The spot that contains them
 //! is reported as [`SpotOutcome::Invalid`] with the number of bad samples,
 //! and the next spot starts clean: its first sample restarts the observer's
 //! lags as at the start of a run (values before it repeat it).
@@ -103,7 +104,8 @@ impl Stream {
     /// Takes one sample (r, y in SI); every `window` samples returns the
     /// spot they make up.
     pub fn push(&mut self, r: f64, y: f64) -> Option<Spot> {
-        if r.is_finite() && y.is_finite() {
+        // as in the batch: a position that overflows in output units is bad too
+        if r.is_finite() && (y * self.model.config.output_scale).is_finite() {
             if self.bad_samples == 0 {
                 self.step(r, y);
             }

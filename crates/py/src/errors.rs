@@ -72,6 +72,7 @@ pub fn assess_error(err: AssessError) -> PyErr {
     match err {
         AssessError::InvalidSetting { .. } => ParameterError::new_err(message),
         AssessError::NonFinite { .. }
+        | AssessError::OutOfRange { .. }
         | AssessError::Shape { .. }
         | AssessError::TooShort { .. }
         | AssessError::ZeroEnergy { .. }
