@@ -289,10 +289,14 @@ def test_exactly_enough_samples_fit(data):
 # ---------------------------------------------------------------------------
 
 def test_init_stores_the_settings():
-    assert hsa.Assessor().get_params() == pipeline.DEFAULTS
+    # the method's settings are the spec's; kernel_cache_mb is hsa's own
+    # (memory for the training kernels, speed only)
+    params = hsa.Assessor().get_params()
+    assert params.pop("kernel_cache_mb") == 1024
+    assert params == pipeline.DEFAULTS
     a = hsa.Assessor(window=25, order=2, beta=0.3, shape=2.0)
     params = a.get_params()
-    assert set(params) == set(pipeline.DEFAULTS)
+    assert set(params) == set(pipeline.DEFAULTS) | {"kernel_cache_mb"}
     assert (params["window"], params["order"], params["beta"], params["shape"]) == (25, 2, 0.3, 2.0)
     assert a.set_params(window=40, reference_level=0.8) is a
     assert a.get_params()["window"] == 40 and a.get_params()["reference_level"] == 0.8

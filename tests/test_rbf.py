@@ -366,7 +366,7 @@ def test_lists_and_pandas_are_accepted():
 
 
 def test_init_stores_settings_and_get_set_params():
-    s = dict(goal=0.08, spread=2.0, max_neurons=40, goal_metric="sse", rank_tol=1e-10)
+    s = dict(goal=0.08, spread=2.0, max_neurons=40, goal_metric="sse", rank_tol=1e-10, kernel_cache_mb=64)
     net = hsa.RBFNetwork(**s)
     assert net.get_params() == s
     assert hsa.RBFNetwork(**net.get_params()).get_params() == s

@@ -64,7 +64,9 @@ class RBFNetwork(_Estimator):
 
     ``rank_tol`` excludes numerically dependent candidates (spec step 6);
     ``rank_tol=0`` gives newrb's behaviour, whose late picks then depend on
-    rounding noise and so on the implementation.
+    rounding noise and so on the implementation. ``kernel_cache_mb``: when
+    the whole kernel (about 4 Q^2 bytes) fits, it is computed once and kept
+    (faster); the network is the same either way.
     """
 
     def __init__(
@@ -74,12 +76,14 @@ class RBFNetwork(_Estimator):
         max_neurons: int | None = None,
         goal_metric: str = "mse",
         rank_tol: float = 1e-12,
+        kernel_cache_mb: int = 1024,
     ) -> None:
         self.goal = goal
         self.spread = spread
         self.max_neurons = max_neurons
         self.goal_metric = goal_metric
         self.rank_tol = rank_tol
+        self.kernel_cache_mb = kernel_cache_mb
 
     def fit(self, X: Any, t: Any) -> "RBFNetwork":
         self.model_ = _core.train_rbf(
@@ -90,6 +94,7 @@ class RBFNetwork(_Estimator):
             max_neurons=self.max_neurons,
             goal_metric=self.goal_metric,
             rank_tol=self.rank_tol,
+            kernel_cache_mb=self.kernel_cache_mb,
         )
         self.single_output_ = np.ndim(t) == 1
         return self
@@ -219,6 +224,7 @@ class Assessor(_Estimator):
         shape: float | None = None,
         reference_level: float = 0.9,
         sample_time: float = 0.1,
+        kernel_cache_mb: int = 1024,
     ) -> None:
         self.input_lags = input_lags
         self.output_lags = output_lags
@@ -236,6 +242,7 @@ class Assessor(_Estimator):
         self.shape = shape
         self.reference_level = reference_level
         self.sample_time = sample_time
+        self.kernel_cache_mb = kernel_cache_mb
 
     def fit(self, r: Any, y: Any) -> "Assessor":
         model, training = _core.fit_assessor(r, y, **self.get_params())
@@ -285,6 +292,7 @@ class Assessor(_Estimator):
             spread=getattr(self, f"{prefix}_spread"),
             max_neurons=getattr(self, f"{prefix}_neurons"),
             rank_tol=self.rank_tol,
+            kernel_cache_mb=self.kernel_cache_mb,
         )
         net.model_, net.single_output_ = model, True
         return net

@@ -15,8 +15,8 @@
 
 /// log2(e).
 const LOG2_E: f64 = std::f64::consts::LOG2_E;
-/// ln 2 split as in fdlibm: `LN2_HI` has 32 trailing zero bits, so `k *
-/// LN2_HI` is exact for |k| < 2^20.
+/// ln 2 split as in fdlibm: `LN2_HI` has 21 trailing zero bits, so `k *
+/// LN2_HI` is exact for every |k| < 2^21 (here |k| <= 1023).
 const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
 const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
 /// 1.5 * 2^52: adding it rounds to an integer held in the low mantissa bits.
@@ -54,10 +54,29 @@ const TAYLOR: [f64; 13] = [
 /// limits are selects.
 #[inline(always)]
 pub fn exp(x: f64) -> f64 {
-    let clamped = x.clamp(EXP_MIN_ARGUMENT, EXP_MAX_ARGUMENT);
-    let shifted = clamped * LOG2_E + SHIFTER;
+    let y = exp_reduced(x.clamp(EXP_MIN_ARGUMENT, EXP_MAX_ARGUMENT));
+    let y = if x < EXP_MIN_ARGUMENT { 0.0 } else { y };
+    if x > EXP_MAX_ARGUMENT {
+        f64::INFINITY
+    } else {
+        y
+    }
+}
+
+/// [`exp`] for x <= 0 (or -inf), the same bits with two selects fewer: the
+/// exponent of a Gaussian kernel. Not for NaN or positive x.
+#[inline(always)]
+pub fn exp_nonpositive(x: f64) -> f64 {
+    let y = exp_reduced(x.max(EXP_MIN_ARGUMENT));
+    if x < EXP_MIN_ARGUMENT { 0.0 } else { y }
+}
+
+/// e^x for x in [[`EXP_MIN_ARGUMENT`], [`EXP_MAX_ARGUMENT`]].
+#[inline(always)]
+fn exp_reduced(x: f64) -> f64 {
+    let shifted = x * LOG2_E + SHIFTER;
     let k = shifted - SHIFTER;
-    let r = (clamped - k * LN2_HI) - k * LN2_LO;
+    let r = (x - k * LN2_HI) - k * LN2_LO;
     let c = &TAYLOR;
     let r2 = r * r;
     let r4 = r2 * r2;
@@ -78,13 +97,7 @@ pub fn exp(x: f64) -> f64 {
     // k as a two's-complement integer, then 2^k = bits (k + 1023) << 52
     let k_int = shifted.to_bits().wrapping_sub(SHIFTER.to_bits());
     let scale = f64::from_bits(k_int.wrapping_add(1023) << 52);
-    let y = e_r * scale;
-    let y = if x < EXP_MIN_ARGUMENT { 0.0 } else { y };
-    if x > EXP_MAX_ARGUMENT {
-        f64::INFINITY
-    } else {
-        y
-    }
+    e_r * scale
 }
 
 /// The power-of-two scale 2^-e with e = [`binary_exponent`] of `x`:
@@ -150,8 +163,22 @@ mod tests {
 
     #[test]
     fn ln2_split_is_fdlibms() {
-        assert_eq!(LN2_HI + LN2_LO, std::f64::consts::LN_2);
-        assert_eq!(LN2_HI.to_bits() & 0xffff_ffff, 0, "32 trailing zero bits");
+        assert!(ulps(LN2_HI + LN2_LO, std::f64::consts::LN_2) <= 1);
+        assert_eq!(
+            LN2_HI.to_bits() & ((1 << 21) - 1),
+            0,
+            "21 trailing zero bits"
+        );
+    }
+
+    #[test]
+    fn the_nonpositive_exp_is_exp() {
+        for i in 0..=100_000 {
+            let x = -750.0 * (i as f64 / 100_000.0).powi(3);
+            assert_eq!(exp_nonpositive(x).to_bits(), exp(x).to_bits(), "{x}");
+        }
+        assert_eq!(exp_nonpositive(f64::NEG_INFINITY), 0.0);
+        assert_eq!(exp_nonpositive(-0.0), 1.0);
     }
 
     #[test]

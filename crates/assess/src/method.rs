@@ -49,6 +49,9 @@ pub struct AssessorConfig {
     pub reference_level: f64,
     /// Sample time of the signals, s (stamps the spots).
     pub sample_time: f64,
+    /// Memory for the RBF training kernels, MB (speed only: the model is
+    /// the same whatever it is).
+    pub kernel_cache_mb: usize,
 }
 
 impl Default for AssessorConfig {
@@ -70,6 +73,7 @@ impl Default for AssessorConfig {
             shape: None,
             reference_level: 0.9,
             sample_time: 0.1,
+            kernel_cache_mb: 1024,
         }
     }
 }
@@ -222,6 +226,7 @@ impl AssessorConfig {
             max_neurons: Some(self.observer_neurons),
             goal_metric: GoalMetric::Mse,
             rank_tol: self.rank_tol,
+            kernel_cache_mb: self.kernel_cache_mb,
         }
     }
 
@@ -232,6 +237,7 @@ impl AssessorConfig {
             max_neurons: Some(self.threshold_neurons),
             goal_metric: GoalMetric::Mse,
             rank_tol: self.rank_tol,
+            kernel_cache_mb: self.kernel_cache_mb,
         }
     }
 

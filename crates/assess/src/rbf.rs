@@ -56,6 +56,10 @@ pub struct RbfConfig {
     /// behaviour, whose late picks are then decided by rounding noise and
     /// differ between implementations.
     pub rank_tol: f64,
+    /// Memory for the kernel's entries, MB: when the whole kernel (about
+    /// 4 Q^2 bytes) fits, its entries are computed once and kept, else
+    /// computed again for every pick. The network is the same either way.
+    pub kernel_cache_mb: usize,
 }
 
 impl Default for RbfConfig {
@@ -66,6 +70,7 @@ impl Default for RbfConfig {
             max_neurons: None,
             goal_metric: GoalMetric::Mse,
             rank_tol: 1e-12,
+            kernel_cache_mb: 1024,
         }
     }
 }
@@ -117,7 +122,7 @@ mod ols;
 /// the same bits everywhere). Training and prediction both use it.
 #[inline(always)]
 pub(crate) fn gaussian(squared_distance: f64, width: f64) -> f64 {
-    crate::math::exp(-(width * width) * squared_distance)
+    crate::math::exp_nonpositive(-(width * width) * squared_distance)
 }
 
 impl RbfConfig {
@@ -135,6 +140,14 @@ impl RbfConfig {
                 "spread",
                 self.spread,
                 "must be positive and finite",
+            ));
+        }
+        let b2 = std::f64::consts::LN_2 / (self.spread * self.spread);
+        if !(b2.is_finite() && b2 > 0.0) {
+            return Err(AssessError::setting(
+                "spread",
+                self.spread,
+                "is out of range: the kernel width b^2 = ln 2 / spread^2 over- or underflows",
             ));
         }
         if self.max_neurons == Some(0) {

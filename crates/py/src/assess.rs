@@ -121,7 +121,7 @@ impl PyRbfNetwork {
 
 /// Trains an RBF network by OLS with newrb semantics (GIL released).
 #[pyfunction]
-#[pyo3(signature = (x, t, *, goal, spread, max_neurons, goal_metric, rank_tol))]
+#[pyo3(signature = (x, t, *, goal, spread, max_neurons, goal_metric, rank_tol, kernel_cache_mb))]
 #[allow(clippy::too_many_arguments)]
 pub fn train_rbf(
     py: Python<'_>,
@@ -132,6 +132,7 @@ pub fn train_rbf(
     max_neurons: Option<&Bound<'_, PyAny>>,
     goal_metric: &str,
     rank_tol: &Bound<'_, PyAny>,
+    kernel_cache_mb: &Bound<'_, PyAny>,
 ) -> PyResult<PyRbfNetwork> {
     let goal_metric = match goal_metric {
         "mse" => GoalMetric::Mse,
@@ -151,6 +152,7 @@ pub fn train_rbf(
         },
         goal_metric,
         rank_tol: real(rank_tol, "rank_tol")?,
+        kernel_cache_mb: count(kernel_cache_mb, "kernel_cache_mb")?,
     };
     let (x, t) = (matrix(x, "X")?, matrix(t, "t")?);
     interruptible(py, |monitor| config.fit_with(&x, &t, monitor))?

@@ -1,10 +1,12 @@
 //! The Gaussian kernel matrix of the training inputs, K_ij = phi(|x_i - x_j|),
-//! never stored: its products with vectors are computed on the fly, tile by
-//! tile (spec `method.md` section 1: O(Q * MN) memory).
+//! and its products with vectors, tile by tile (spec `method.md` section 1:
+//! O(Q * MN) memory). Its entries are computed on the fly, or, when the
+//! whole matrix fits the memory budget, once and kept: both ways give the
+//! same bits, the cache only saves the time of the exponentials.
 //!
-//! K is symmetric, so each entry computed in a tile pair (I, J), I < J,
-//! serves both the rows of I (`K_IJ v_J`) and those of J (`K_IJ' v_I`): a
-//! product costs Q^2 / 2 kernel entries.
+//! K is symmetric, so each entry of a tile pair (I, J), I < J, serves both
+//! the rows of I (`K_IJ v_J`) and those of J (`K_IJ' v_I`): a product costs
+//! Q^2 / 2 kernel entries.
 //!
 //! Every result is the same on every machine, level and thread count:
 //! - lanes are fixed groups of [`LANES`] rows, each lane computed with the
@@ -29,22 +31,34 @@ pub const LANES: usize = 8;
 const TILE: usize = 256;
 /// Tile pairs computed between two calls of the monitor.
 const PAIRS_PER_BEAT: usize = 64;
+/// Vectors multiplied in one pass over the kernel (kept in registers).
+const MAX_VECTORS: usize = 4;
 
-/// The training inputs, column by column, padded with zero rows to a
-/// multiple of [`LANES`]; padded rows carry zero weight in every product.
+type Lanes = [f64; LANES];
+
+/// Sum of the 8 lanes in a fixed tree.
+#[inline(always)]
+pub fn lane_sum(a: &Lanes) -> f64 {
+    ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]))
+}
+
+/// The training inputs, padded with zero rows to a multiple of [`LANES`]
+/// (padded rows carry zero weight in every product), with the kernel's
+/// width and, when it fits, its cached entries.
 pub struct Kernel {
-    columns: Vec<Vec<f64>>,
+    /// Row-major, `padded x inputs`.
+    points: Vec<f64>,
+    /// Lane group g, input c: rows 8g .. 8g + 7 of column c.
+    groups: Vec<Lanes>,
+    inputs: usize,
     rows: usize,
     padded: usize,
     /// -b^2, the factor of the squared distance in the exponent.
     neg_b2: f64,
     level: Level,
-}
-
-/// Sum of the 8 lanes in a fixed tree.
-#[inline(always)]
-pub fn lane_sum(a: &[f64; LANES]) -> f64 {
-    ((a[0] + a[1]) + (a[2] + a[3])) + ((a[4] + a[5]) + (a[6] + a[7]))
+    /// Per tile pair (in [`Kernel::pairs`] order), its entries as the
+    /// products read them: lane group by lane group, row j by row j.
+    cache: Option<Vec<Vec<Lanes>>>,
 }
 
 /// The products of one tile pair: rows of I (from the vectors on J) and
@@ -57,29 +71,182 @@ struct PairSums {
     squares_j: Vec<f64>,
 }
 
-impl Kernel {
-    /// The inputs `x` (Q x R) of a network of width b.
-    pub fn new(x: &Matrix, width: f64, level: Level) -> Result<Self> {
-        let rows = x.rows();
-        let padded = rows.div_ceil(LANES) * LANES;
-        let mut columns = Vec::new();
-        columns
-            .try_reserve_exact(x.cols())
-            .map_err(|_| too_large("kernel inputs", rows))?;
-        for c in 0..x.cols() {
-            let mut column = zeros(padded, "kernel inputs")?;
-            for (i, v) in column.iter_mut().take(rows).enumerate() {
-                *v = x.get(i, c);
+/// Where a tile pair's entries come from, lane group by lane group.
+trait Entries {
+    /// The entries between the lane group at row g of tile I and every row
+    /// of tile J, in `buffer` (length: the rows of J) or borrowed.
+    fn row<'a>(&'a self, g: usize, buffer: &'a mut [Lanes]) -> &'a [Lanes];
+}
+
+/// Entries computed from the inputs, R of them known at compile time. The
+/// squared distances of a whole row of the tile come first, then their
+/// exponentials: each loop's iterations are independent, so the processor
+/// overlaps them (one fused loop would wait on each exponential's chain).
+struct Computed<'a, const R: usize> {
+    kernel: &'a Kernel,
+    i0: usize,
+    j0: usize,
+}
+
+impl<const R: usize> Entries for Computed<'_, R> {
+    #[inline(always)]
+    fn row<'a>(&'a self, g: usize, buffer: &'a mut [Lanes]) -> &'a [Lanes] {
+        let k = self.kernel;
+        let mut group = [[0.0; LANES]; R];
+        group.copy_from_slice(k.group(self.i0 + g));
+        let points = &k.points[self.j0 * R..(self.j0 + buffer.len()) * R];
+        for (s, xj) in buffer.iter_mut().zip(points.chunks_exact(R)) {
+            *s = [0.0; LANES];
+            for c in 0..R {
+                for l in 0..LANES {
+                    let d = group[c][l] - xj[c];
+                    s[l] += d * d;
+                }
             }
-            columns.push(column);
         }
-        Ok(Self {
-            columns,
+        for s in buffer.iter_mut() {
+            *s = k.gaussians(s);
+        }
+        buffer
+    }
+}
+
+/// Entries computed from the inputs, any number of them (the same sums
+/// in the same order as [`Computed`]).
+struct ComputedAny<'a> {
+    kernel: &'a Kernel,
+    i0: usize,
+    j0: usize,
+}
+
+impl Entries for ComputedAny<'_> {
+    #[inline(always)]
+    fn row<'a>(&'a self, g: usize, buffer: &'a mut [Lanes]) -> &'a [Lanes] {
+        let k = self.kernel;
+        let group = k.group(self.i0 + g);
+        for (jj, s) in buffer.iter_mut().enumerate() {
+            *s = [0.0; LANES];
+            for (lanes, x) in group.iter().zip(k.point(self.j0 + jj)) {
+                for (sl, xl) in s.iter_mut().zip(lanes) {
+                    let d = xl - x;
+                    *sl += d * d;
+                }
+            }
+        }
+        for s in buffer.iter_mut() {
+            *s = k.gaussians(s);
+        }
+        buffer
+    }
+}
+
+/// Entries read from the cache.
+struct Cached<'a> {
+    block: &'a [Lanes],
+    columns: usize,
+}
+
+impl Entries for Cached<'_> {
+    #[inline(always)]
+    fn row<'a>(&'a self, g: usize, _: &'a mut [Lanes]) -> &'a [Lanes] {
+        let start = g / LANES * self.columns;
+        &self.block[start..start + self.columns]
+    }
+}
+
+/// Runs `$body` with `$source` the computed [`Entries`] of the tile pair at
+/// rows `$i0`, `$j0` (specialised for 1 to 8 inputs).
+macro_rules! with_computed {
+    ($kernel:expr, $i0:expr, $j0:expr, $source:ident => $body:expr) => {{
+        let (kernel, i0, j0) = ($kernel, $i0, $j0);
+        match kernel.inputs {
+            1 => {
+                let $source = Computed::<1> { kernel, i0, j0 };
+                $body
+            }
+            2 => {
+                let $source = Computed::<2> { kernel, i0, j0 };
+                $body
+            }
+            3 => {
+                let $source = Computed::<3> { kernel, i0, j0 };
+                $body
+            }
+            4 => {
+                let $source = Computed::<4> { kernel, i0, j0 };
+                $body
+            }
+            5 => {
+                let $source = Computed::<5> { kernel, i0, j0 };
+                $body
+            }
+            6 => {
+                let $source = Computed::<6> { kernel, i0, j0 };
+                $body
+            }
+            7 => {
+                let $source = Computed::<7> { kernel, i0, j0 };
+                $body
+            }
+            8 => {
+                let $source = Computed::<8> { kernel, i0, j0 };
+                $body
+            }
+            _ => {
+                let $source = ComputedAny { kernel, i0, j0 };
+                $body
+            }
+        }
+    }};
+}
+
+impl Kernel {
+    /// The inputs `x` (Q x R) of a network of width b. If the whole kernel
+    /// (about Q^2 / 2 numbers) fits in `cache_bytes`, its entries are
+    /// computed now and kept; the monitor is called between batches.
+    pub fn new(
+        x: &Matrix,
+        width: f64,
+        level: Level,
+        cache_bytes: usize,
+        monitor: &mut dyn FnMut() -> ControlFlow<()>,
+    ) -> Result<Self> {
+        let (rows, inputs) = (x.rows(), x.cols());
+        let padded = rows.div_ceil(LANES) * LANES;
+        let size = padded
+            .checked_mul(inputs)
+            .ok_or_else(|| too_large("kernel inputs", rows))?;
+        let mut points = zeros(size, "kernel inputs")?;
+        points[..rows * inputs].copy_from_slice(x.as_slice());
+        let mut groups = Vec::new();
+        groups
+            .try_reserve_exact(padded / LANES * inputs)
+            .map_err(|_| too_large("kernel inputs", rows))?;
+        for g in 0..padded / LANES {
+            for c in 0..inputs {
+                let mut lanes = [0.0; LANES];
+                for (l, v) in lanes.iter_mut().enumerate() {
+                    *v = points[(g * LANES + l) * inputs + c];
+                }
+                groups.push(lanes);
+            }
+        }
+        let mut kernel = Self {
+            points,
+            groups,
+            inputs,
             rows,
             padded,
             neg_b2: -(width * width),
             level,
-        })
+            cache: None,
+        };
+        let tiles = padded.div_ceil(TILE);
+        let entries = (tiles * (tiles + 1) / 2) as u128 * (TILE * TILE) as u128;
+        if entries * 8 <= cache_bytes as u128 {
+            kernel.cache = kernel.fill_cache(monitor)?;
+        }
+        Ok(kernel)
     }
 
     /// Number of (real) rows Q.
@@ -92,33 +259,43 @@ impl Kernel {
         self.padded
     }
 
-    /// The lane group of rows `start .. start + LANES`, column by column.
-    #[inline(always)]
-    fn group(&self, start: usize) -> Vec<[f64; LANES]> {
-        self.columns
-            .iter()
-            .map(|col| {
-                let mut lanes = [0.0; LANES];
-                lanes.copy_from_slice(&col[start..start + LANES]);
-                lanes
-            })
+    /// Whether the entries are kept in memory.
+    #[cfg(test)]
+    fn is_cached(&self) -> bool {
+        self.cache.is_some()
+    }
+
+    fn tiles(&self) -> usize {
+        self.padded.div_ceil(TILE)
+    }
+
+    /// Every tile pair (I, J), I <= J, in a fixed order.
+    fn pairs(&self) -> Vec<(usize, usize)> {
+        let tiles = self.tiles();
+        (0..tiles)
+            .flat_map(|i| (i..tiles).map(move |j| (i, j)))
             .collect()
     }
 
-    /// Kernel entries between the rows of `group` and row j.
+    fn tile_len(&self, t: usize) -> usize {
+        TILE.min(self.padded - t * TILE)
+    }
+
+    fn group(&self, row: usize) -> &[Lanes] {
+        let g = row / LANES;
+        &self.groups[g * self.inputs..(g + 1) * self.inputs]
+    }
+
+    fn point(&self, j: usize) -> &[f64] {
+        &self.points[j * self.inputs..(j + 1) * self.inputs]
+    }
+
+    /// exp(-b^2 d^2) of every lane ([`crate::rbf::gaussian`]'s arithmetic).
     #[inline(always)]
-    fn entries(&self, group: &[[f64; LANES]], j: usize) -> [f64; LANES] {
-        let mut squared = [0.0; LANES];
-        for (lanes, col) in group.iter().zip(&self.columns) {
-            let xj = col[j];
-            for (s, xi) in squared.iter_mut().zip(lanes) {
-                let d = xi - xj;
-                *s += d * d;
-            }
-        }
+    fn gaussians(&self, squared: &Lanes) -> Lanes {
         let mut out = [0.0; LANES];
-        for (o, s) in out.iter_mut().zip(&squared) {
-            *o = crate::math::exp(self.neg_b2 * s);
+        for (o, s) in out.iter_mut().zip(squared) {
+            *o = crate::math::exp_nonpositive(self.neg_b2 * s);
         }
         out
     }
@@ -135,10 +312,13 @@ impl Kernel {
             type Output = ();
             #[inline(always)]
             fn with_simd<S: pulp::Simd>(self, _: S) {
-                for (start, chunk) in self.out.chunks_exact_mut(LANES).enumerate() {
-                    let group = self.kernel.group(start * LANES);
-                    chunk.copy_from_slice(&self.kernel.entries(&group, self.j));
-                }
+                let k = self.kernel;
+                let mut buffer = [[0.0; LANES]; 1];
+                with_computed!(k, 0, self.j, source => {
+                    for (g, chunk) in self.out.chunks_exact_mut(LANES).enumerate() {
+                        chunk.copy_from_slice(&source.row(g * LANES, &mut buffer)[0]);
+                    }
+                })
             }
         }
         simd::dispatch(
@@ -147,6 +327,59 @@ impl Kernel {
                 kernel: self,
                 j,
                 out,
+            },
+        )
+    }
+
+    /// The entries of every tile pair, computed in parallel.
+    fn fill_cache(
+        &self,
+        monitor: &mut dyn FnMut() -> ControlFlow<()>,
+    ) -> Result<Option<Vec<Vec<Lanes>>>> {
+        let pairs = self.pairs();
+        let mut blocks = Vec::new();
+        if blocks.try_reserve_exact(pairs.len()).is_err() {
+            return Ok(None);
+        }
+        for batch in pairs.chunks(PAIRS_PER_BEAT) {
+            let done: Vec<Vec<Lanes>> = batch.par_iter().map(|&(i, j)| self.block(i, j)).collect();
+            blocks.extend(done);
+            if monitor().is_break() {
+                return Err(AssessError::Cancelled);
+            }
+        }
+        Ok(Some(blocks))
+    }
+
+    /// The entries of tile pair (ti, tj) in the order the products read them.
+    fn block(&self, ti: usize, tj: usize) -> Vec<Lanes> {
+        struct Block<'a> {
+            kernel: &'a Kernel,
+            tiles: (usize, usize),
+        }
+        impl pulp::WithSimd for Block<'_> {
+            type Output = Vec<Lanes>;
+            #[inline(always)]
+            fn with_simd<S: pulp::Simd>(self, _: S) -> Vec<Lanes> {
+                let k = self.kernel;
+                let (ti, tj) = self.tiles;
+                let (i0, li) = (ti * TILE, k.tile_len(ti));
+                let (j0, lj) = (tj * TILE, k.tile_len(tj));
+                let mut out = Vec::with_capacity(li / LANES * lj);
+                let mut buffer = vec![[0.0; LANES]; lj];
+                with_computed!(k, i0, j0, source => {
+                    for g in (0..li).step_by(LANES) {
+                        out.extend_from_slice(source.row(g, &mut buffer));
+                    }
+                });
+                out
+            }
+        }
+        simd::dispatch(
+            self.level,
+            Block {
+                kernel: self,
+                tiles: (ti, tj),
             },
         )
     }
@@ -161,18 +394,33 @@ impl Kernel {
         squares: bool,
         monitor: &mut dyn FnMut() -> ControlFlow<()>,
     ) -> Result<(Vec<Vec<f64>>, Vec<f64>)> {
-        let tiles = self.padded.div_ceil(TILE);
-        let pairs: Vec<(usize, usize)> = (0..tiles)
-            .flat_map(|i| (i..tiles).map(move |j| (i, j)))
-            .collect();
+        if vectors.len() > MAX_VECTORS {
+            // each vector's product is computed independently: in chunks
+            let mut products = Vec::with_capacity(vectors.len());
+            let mut column_squares = Vec::new();
+            for (c, chunk) in vectors.chunks(MAX_VECTORS).enumerate() {
+                let (p, sq) = self.products(chunk, squares && c == 0, monitor)?;
+                products.extend(p);
+                if c == 0 {
+                    column_squares = sq;
+                }
+            }
+            return Ok((products, column_squares));
+        }
+        let tiles = self.tiles();
+        let pairs = self.pairs();
         let mask = self.mask()?;
         let mut sums: Vec<PairSums> = Vec::new();
         sums.try_reserve_exact(pairs.len())
             .map_err(|_| too_large("kernel tile sums", self.rows))?;
-        for batch in pairs.chunks(PAIRS_PER_BEAT) {
+        for (b, batch) in pairs.chunks(PAIRS_PER_BEAT).enumerate() {
             let done: Vec<PairSums> = batch
                 .par_iter()
-                .map(|&(i, j)| self.pair(i, j, vectors, squares, &mask))
+                .enumerate()
+                .map(|(k, &(i, j))| {
+                    let cached = self.cache.as_ref().map(|c| &c[b * PAIRS_PER_BEAT + k][..]);
+                    self.pair(i, j, vectors, squares, &mask, cached)
+                })
                 .collect();
             sums.extend(done);
             if monitor().is_break() {
@@ -224,10 +472,6 @@ impl Kernel {
         Ok((products, column_squares))
     }
 
-    fn tile_len(&self, t: usize) -> usize {
-        TILE.min(self.padded - t * TILE)
-    }
-
     /// 1 on real rows, 0 on padded ones.
     fn mask(&self) -> Result<Vec<f64>> {
         let mut mask = zeros(self.padded, "kernel mask")?;
@@ -235,7 +479,8 @@ impl Kernel {
         Ok(mask)
     }
 
-    /// The sums of tile pair (ti, tj) at the kernel's level.
+    /// The sums of tile pair (ti, tj) at the kernel's level, from its
+    /// cached entries if there are.
     fn pair(
         &self,
         ti: usize,
@@ -243,6 +488,7 @@ impl Kernel {
         vectors: &[&[f64]],
         squares: bool,
         mask: &[f64],
+        cached: Option<&[Lanes]>,
     ) -> PairSums {
         struct Pair<'a> {
             kernel: &'a Kernel,
@@ -250,14 +496,47 @@ impl Kernel {
             vectors: &'a [&'a [f64]],
             squares: bool,
             mask: &'a [f64],
+            cached: Option<&'a [Lanes]>,
         }
         impl pulp::WithSimd for Pair<'_> {
             type Output = PairSums;
             #[inline(always)]
             fn with_simd<S: pulp::Simd>(self, _: S) -> PairSums {
+                let k = self.kernel;
                 let (ti, tj) = self.tiles;
-                self.kernel
-                    .pair_sums(ti, tj, self.vectors, self.squares, self.mask)
+                let (i0, j0) = (ti * TILE, tj * TILE);
+                let (vectors, squares, mask) = (self.vectors, self.squares, self.mask);
+                // the number of vectors known at compile time keeps the
+                // accumulators in registers
+                macro_rules! sums {
+                    ($source:expr) => {
+                        match vectors.len() {
+                            0 => {
+                                k.pair_sums::<0, _>(ti, tj, fixed(vectors), squares, mask, $source)
+                            }
+                            1 => {
+                                k.pair_sums::<1, _>(ti, tj, fixed(vectors), squares, mask, $source)
+                            }
+                            2 => {
+                                k.pair_sums::<2, _>(ti, tj, fixed(vectors), squares, mask, $source)
+                            }
+                            3 => {
+                                k.pair_sums::<3, _>(ti, tj, fixed(vectors), squares, mask, $source)
+                            }
+                            _ => {
+                                k.pair_sums::<4, _>(ti, tj, fixed(vectors), squares, mask, $source)
+                            }
+                        }
+                    };
+                }
+                match self.cached {
+                    Some(block) => {
+                        let columns = k.tile_len(tj);
+                        let source = Cached { block, columns };
+                        sums!(&source)
+                    }
+                    None => with_computed!(k, i0, j0, source => sums!(&source)),
+                }
             }
         }
         simd::dispatch(
@@ -268,24 +547,26 @@ impl Kernel {
                 vectors,
                 squares,
                 mask,
+                cached,
             },
         )
     }
 
-    /// The sums of tile pair (ti, tj), ti <= tj. On the diagonal only the
-    /// rows of I are summed (the block is whole there). The rows of J get
-    /// one partial sum per lane, over the lane groups of I in order, and a
-    /// fixed [`lane_sum`] at the end.
+    /// The sums of tile pair (ti, tj), ti <= tj, its entries from
+    /// `source`. On the diagonal only the rows of I are summed (the block
+    /// is whole there). The rows of J get one partial sum per lane, over
+    /// the lane groups of I in order, and a fixed [`lane_sum`] at the end.
     #[inline(always)]
-    fn pair_sums(
+    fn pair_sums<const M: usize, E: Entries>(
         &self,
         ti: usize,
         tj: usize,
-        vectors: &[&[f64]],
+        vectors: [&[f64]; M],
         squares: bool,
         mask: &[f64],
+        source: &E,
     ) -> PairSums {
-        let m = vectors.len();
+        let m = M;
         let (i0, li) = (ti * TILE, self.tile_len(ti));
         let (j0, lj) = (tj * TILE, self.tile_len(tj));
         let off_diagonal = ti != tj;
@@ -293,10 +574,11 @@ impl Kernel {
         let mut squares_i = vec![0.0; if squares { li } else { 0 }];
         let mut lanes_j = vec![[0.0; LANES]; if off_diagonal { lj * m } else { 0 }];
         let mut lanes_sq_j = vec![[0.0; LANES]; if squares && off_diagonal { lj } else { 0 }];
-        let mut weights = vec![[0.0; LANES]; m];
-        let mut acc = vec![[0.0; LANES]; m];
+        let mut weights = [[0.0; LANES]; M];
+        let mut acc = [[0.0; LANES]; M];
+        let mut buffer = vec![[0.0; LANES]; lj];
         for g in (0..li).step_by(LANES) {
-            let group = self.group(i0 + g);
+            let row = source.row(g, &mut buffer);
             for (w, v) in weights.iter_mut().zip(vectors) {
                 w.copy_from_slice(&v[i0 + g..i0 + g + LANES]);
             }
@@ -306,29 +588,28 @@ impl Kernel {
                 *a = [0.0; LANES];
             }
             let mut acc_sq = [0.0; LANES];
-            for jj in 0..lj {
+            for (jj, k) in row.iter().enumerate() {
                 let j = j0 + jj;
-                let k = self.entries(&group, j);
                 for (a, v) in acc.iter_mut().zip(vectors) {
                     let vj = v[j];
-                    for (al, kl) in a.iter_mut().zip(&k) {
+                    for (al, kl) in a.iter_mut().zip(k) {
                         *al += kl * vj;
                     }
                 }
                 if off_diagonal {
                     for (lanes, w) in lanes_j[jj * m..(jj + 1) * m].iter_mut().zip(&weights) {
-                        for ((s, kl), wl) in lanes.iter_mut().zip(&k).zip(w) {
+                        for ((s, kl), wl) in lanes.iter_mut().zip(k).zip(w) {
                             *s += kl * wl;
                         }
                     }
                 }
                 if squares {
                     let mj = mask[j];
-                    for (s, kl) in acc_sq.iter_mut().zip(&k) {
+                    for (s, kl) in acc_sq.iter_mut().zip(k) {
                         *s += kl * kl * mj;
                     }
                     if off_diagonal {
-                        for ((s, kl), mi) in lanes_sq_j[jj].iter_mut().zip(&k).zip(&mask_i) {
+                        for ((s, kl), mi) in lanes_sq_j[jj].iter_mut().zip(k).zip(&mask_i) {
                             *s += kl * kl * mi;
                         }
                     }
@@ -352,6 +633,16 @@ impl Kernel {
     }
 }
 
+/// `vectors` as an array of exactly `M` (the caller matched the length).
+#[inline(always)]
+fn fixed<'a, const M: usize>(vectors: &[&'a [f64]]) -> [&'a [f64]; M] {
+    let mut out: [&[f64]; M] = [&[]; M];
+    for (o, v) in out.iter_mut().zip(vectors) {
+        *o = v;
+    }
+    out
+}
+
 fn too_large(what: &'static str, rows: usize) -> AssessError {
     AssessError::TooLarge {
         what,
@@ -370,6 +661,10 @@ mod tests {
         Matrix::new(q, r, data).unwrap()
     }
 
+    fn go() -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
+
     fn direct(x: &Matrix, width: f64, i: usize, j: usize) -> f64 {
         let d2: f64 = (0..x.cols())
             .map(|c| (x.get(i, c) - x.get(j, c)).powi(2))
@@ -379,57 +674,61 @@ mod tests {
 
     #[test]
     fn products_equal_the_direct_sums() {
-        // 600 rows: three tiles (one partial) and a padded lane group
+        // 603 rows: three tiles (one partial) and a padded lane group
         let (q, width) = (603, 0.7);
         let x = inputs(q, 3);
-        let kernel = Kernel::new(&x, width, Level::Baseline).unwrap();
-        let mut v = vec![0.0; kernel.padded_rows()];
-        for (i, vi) in v.iter_mut().take(q).enumerate() {
-            *vi = (i as f64 * 0.37).sin();
-        }
-        let (products, squares) = kernel
-            .products(&[&v], true, &mut || ControlFlow::Continue(()))
-            .unwrap();
-        for i in [0, 1, 255, 256, 400, 602] {
-            let want: f64 = (0..q).map(|j| direct(&x, width, i, j) * v[j]).sum();
-            assert!((products[0][i] - want).abs() < 1e-12 * q as f64, "row {i}");
-            let want_sq: f64 = (0..q).map(|r| direct(&x, width, r, i).powi(2)).sum();
-            assert!((squares[i] - want_sq).abs() < 1e-12 * q as f64, "row {i}");
-        }
-        let mut column = vec![0.0; kernel.padded_rows()];
-        kernel.column(5, &mut column);
-        for (i, c) in column.iter().take(q).enumerate() {
-            assert_eq!(*c, direct(&x, width, i, 5), "entry {i} of column 5");
+        for cache in [0, usize::MAX] {
+            let kernel = Kernel::new(&x, width, Level::Baseline, cache, &mut go).unwrap();
+            assert_eq!(kernel.is_cached(), cache > 0);
+            let mut v = vec![0.0; kernel.padded_rows()];
+            for (i, vi) in v.iter_mut().take(q).enumerate() {
+                *vi = (i as f64 * 0.37).sin();
+            }
+            let (products, squares) = kernel.products(&[&v], true, &mut go).unwrap();
+            for i in [0, 1, 255, 256, 400, 602] {
+                let want: f64 = (0..q).map(|j| direct(&x, width, i, j) * v[j]).sum();
+                assert!((products[0][i] - want).abs() < 1e-12 * q as f64, "row {i}");
+                let want_sq: f64 = (0..q).map(|r| direct(&x, width, r, i).powi(2)).sum();
+                assert!((squares[i] - want_sq).abs() < 1e-12 * q as f64, "row {i}");
+            }
+            let mut column = vec![0.0; kernel.padded_rows()];
+            kernel.column(5, &mut column);
+            for (i, c) in column.iter().take(q).enumerate() {
+                assert_eq!(*c, direct(&x, width, i, 5), "entry {i} of column 5");
+            }
         }
     }
 
     #[test]
-    fn every_level_gives_the_same_bits() {
-        let x = inputs(700, 4);
-        let results: Vec<_> = Level::available()
-            .into_iter()
-            .map(|level| {
-                let kernel = Kernel::new(&x, 0.4, level).unwrap();
-                let v: Vec<f64> = (0..kernel.padded_rows())
-                    .map(|i| if i < 700 { (i as f64).cos() } else { 0.0 })
-                    .collect();
-                let (p, s) = kernel
-                    .products(&[&v, &v], true, &mut || ControlFlow::Continue(()))
-                    .unwrap();
-                let mut column = vec![0.0; kernel.padded_rows()];
-                kernel.column(17, &mut column);
-                (p, s, column)
-            })
-            .collect();
-        for other in &results[1..] {
-            assert!(other == &results[0], "a level changed the bits");
+    fn every_level_input_count_and_cache_gives_the_same_bits() {
+        for r in [2, 4, 9] {
+            let x = inputs(700, r);
+            let mut results = Vec::new();
+            for level in Level::available() {
+                for cache in [0, usize::MAX] {
+                    let kernel = Kernel::new(&x, 0.4, level, cache, &mut go).unwrap();
+                    let v: Vec<f64> = (0..kernel.padded_rows())
+                        .map(|i| if i < 700 { (i as f64).cos() } else { 0.0 })
+                        .collect();
+                    let (p, s) = kernel.products(&[&v, &v], true, &mut go).unwrap();
+                    let mut column = vec![0.0; kernel.padded_rows()];
+                    kernel.column(17, &mut column);
+                    results.push((p, s, column));
+                }
+            }
+            for other in &results[1..] {
+                assert!(
+                    other == &results[0],
+                    "{r} inputs: a level or the cache changed the bits"
+                );
+            }
         }
     }
 
     #[test]
     fn the_monitor_can_cancel() {
         let x = inputs(5000, 2);
-        let kernel = Kernel::new(&x, 0.4, Level::active()).unwrap();
+        let kernel = Kernel::new(&x, 0.4, Level::active(), 0, &mut go).unwrap();
         let v = vec![0.0; kernel.padded_rows()];
         let mut beats = 0;
         let err = kernel

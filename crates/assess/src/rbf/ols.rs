@@ -110,6 +110,8 @@ struct Selection<'a> {
     tolerance: f64,
     /// The largest orthogonality loss of the basis measured so far, plus g.
     eta: f64,
+    /// Whether the running values still lack the last basis vector.
+    stale: bool,
     /// Orthogonalized chosen columns w_m (padded) and their w_m'w_m.
     basis: Vec<Vec<f64>>,
     basis_norm: Vec<f64>,
@@ -145,6 +147,7 @@ impl<'a> Selection<'a> {
             used: vec![false; q],
             tolerance: 2.0 * dot_tolerance(q),
             eta: 0.0,
+            stale: false,
             basis: Vec::new(),
             basis_norm: Vec::new(),
             rank_tol,
@@ -264,9 +267,9 @@ impl<'a> Selection<'a> {
         })
     }
 
-    /// Adds candidate j to the basis and updates the running values with
-    /// c_j = w'p_j for every remaining candidate.
-    fn add(&mut self, j: usize, beat: &mut dyn FnMut() -> ControlFlow<()>) -> Result<()> {
+    /// Adds candidate j to the basis, orthogonalized twice; the running
+    /// values follow in [`Self::refresh`].
+    fn add(&mut self, j: usize) -> Result<()> {
         let q = self.kernel.rows();
         let g = dot_tolerance(q);
         let mut w = zeros(self.kernel.padded_rows(), "basis vector")?;
@@ -278,9 +281,27 @@ impl<'a> Selection<'a> {
             let loss = dot(&w, b).abs() / (ww * bb).sqrt();
             self.eta = self.eta.max(loss + g);
         }
-        let wt: Vec<f64> = self.targets.iter().map(|t| dot(&w, t)).collect();
         self.used[j] = true;
-        let (products, _) = self.kernel.products(&[&w], false, beat)?;
+        self.basis.push(w);
+        self.basis_norm.push(ww);
+        self.stale = true;
+        let k = self.basis.len() as f64;
+        self.tolerance = (2.0 + 5.0 * k) * g + k * self.eta;
+        Ok(())
+    }
+
+    /// Brings the running values up to the last basis vector w: subtracts
+    /// c^2 / w'w and c w't / w'w with c = K w. Done when the next pick needs
+    /// it, so that the last pick of a fit costs no kernel product.
+    fn refresh(&mut self, beat: &mut dyn FnMut() -> ControlFlow<()>) -> Result<()> {
+        if !self.stale {
+            return Ok(());
+        }
+        let (Some(w), Some(&ww)) = (self.basis.last(), self.basis_norm.last()) else {
+            return Ok(());
+        };
+        let wt: Vec<f64> = self.targets.iter().map(|t| dot(w, t)).collect();
+        let (products, _) = self.kernel.products(&[w], false, beat)?;
         let c = &products[0];
         let s = self.outputs();
         let used = &self.used;
@@ -296,10 +317,7 @@ impl<'a> Selection<'a> {
                     *a -= ci * wt_s / ww;
                 }
             });
-        self.basis.push(w);
-        self.basis_norm.push(ww);
-        let k = self.basis.len() as f64;
-        self.tolerance = (2.0 + 5.0 * k) * g + k * self.eta;
+        self.stale = false;
         Ok(())
     }
 }
@@ -363,7 +381,8 @@ impl RbfConfig {
         // b = sqrt(-ln 0.5) / spread
         let width = std::f64::consts::LN_2.sqrt() / self.spread;
         let limit = self.max_neurons.unwrap_or(q).min(q);
-        let kernel = Kernel::new(x, width, level)?;
+        let cache = self.kernel_cache_mb.saturating_mul(1 << 20);
+        let kernel = Kernel::new(x, width, level, cache, &mut || monitor(0))?;
         let padded = kernel.padded_rows();
         let mut scales = Vec::with_capacity(t.cols());
         let mut targets = Vec::with_capacity(t.cols());
@@ -390,11 +409,12 @@ impl RbfConfig {
         let entries = (q * t.cols()) as f64;
         let mut picks = 0;
         let stop_reason = loop {
+            selection.refresh(&mut || monitor(picks))?;
             let Some(pick) = selection.pick() else {
                 break StopReason::NoIndependentCandidate;
             };
             let j = pick.index;
-            selection.add(j, &mut || monitor(picks))?;
+            selection.add(j)?;
             let mut column = zeros(padded, "RBF design column")?;
             kernel.column(j, &mut column);
             column.truncate(q);
