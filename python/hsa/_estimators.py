@@ -191,10 +191,19 @@ class MahalanobisSpace(_Estimator):
 
 def confidence_value(d: Any, a: float) -> Any:
     """CV = 1 - (atan(d + a) - atan(a)) / (pi/2 - atan(a)) (paper Eq. 17);
-    a float for a float, an array for an array."""
-    values = np.asarray(d, dtype=np.float64)
-    cv = _core.confidence_values(values.reshape(-1), float(a))
+    a float for a float, an array of the same shape for an array. Distances
+    must be >= 0 (inf gives 0), the shape ``a`` finite."""
+    values = np.asarray(d)
+    cv = _core.confidence_values(values.reshape(-1), a)
     return float(cv[0]) if values.ndim == 0 else cv.reshape(values.shape)
+
+
+def _path(path: Any) -> str:
+    """A file path as text (str, bytes or os.PathLike)."""
+    try:
+        return os.fsdecode(os.fspath(path))
+    except TypeError:
+        raise _core.FileError(f"a path must be a str, bytes or os.PathLike, got {path!r}") from None
 
 
 class Assessor(_Estimator):
@@ -246,8 +255,13 @@ class Assessor(_Estimator):
 
     def fit(self, r: Any, y: Any) -> "Assessor":
         model, training = _core.fit_assessor(r, y, **self.get_params())
-        self.model_, self.training_ = model, Assessment._from_core(training)
+        self.model_, self._training = model, Assessment._from_core(training)
         return self
+
+    @property
+    def training_(self) -> Assessment:
+        """The assessment of the training run (what ``assess`` gives on it)."""
+        return self._fitted("_training")
 
     def assess(self, r: Any, y: Any, strict: bool = False) -> Assessment:
         """Assesses a run (r, y: 1-D, SI). Spots holding non-finite samples
@@ -265,12 +279,12 @@ class Assessor(_Estimator):
         """Writes the versioned JSON model file (every setting and the fitted
         model) atomically: ``path`` holds the old file or the whole new one,
         never a part (an unfitted assessor raises before touching it)."""
-        self._fitted("model_").save(os.fspath(path))
+        self._fitted("model_").save(_path(path))
 
     @classmethod
     def load(cls, path: Any) -> "Assessor":
         """Reads a model file written by ``save`` (or by the Rust crate)."""
-        return cls._from_model(_core.Assessor.load(os.fspath(path)))
+        return cls._from_model(_core.Assessor.load(_path(path)))
 
     @classmethod
     def _from_model(cls, model: "_core.Assessor") -> "Assessor":

@@ -17,6 +17,10 @@ def _simulate(args: argparse.Namespace) -> int:
     scenarios = args.scenario or list(hsa.SCENARIOS)
     if args.csv:
         writable_folder(os.path.dirname(args.csv) or ".", "folder of --csv")
+        for name in scenarios:
+            path = f"{args.csv}{name}.csv"
+            if os.path.exists(path) and not os.path.isfile(path):
+                raise hsa.FileError(f"--csv would write {path!r}, which exists and is not a file")
     print(f"{'scenario':<10} {'samples':>7} {'peak |r-y| mm':>14} {'peak |x| mm':>12} {'wall s':>7}")
     for name in scenarios:
         start = time.perf_counter()

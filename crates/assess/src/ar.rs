@@ -25,7 +25,7 @@ pub struct BurgWorkspace {
     polynomial: Vec<f64>,
     previous: Vec<f64>,
     reflection: Vec<f64>,
-    /// E_n of the series scaled by 2^-e; `unscaled` = 2^2e, `log_scale` = ln 2^2e.
+    /// E_n of the series scaled by 2^-e; `unscaled` = 2^e, `log_scale` = ln 2^2e.
     energies: Vec<f64>,
     unscaled: f64,
     log_scale: f64,
@@ -104,7 +104,10 @@ impl BurgWorkspace {
                 den += f * f + b * b;
             }
             if den == 0.0 {
-                return Err(AssessError::Degenerate { order: m });
+                return Err(AssessError::Degenerate {
+                    order: m,
+                    location: location(),
+                });
             }
             let k = -2.0 * num / den;
             for i in (0..len).rev() {
@@ -120,7 +123,7 @@ impl BurgWorkspace {
             self.reflection[m - 1] = k;
             self.energies[m] = (1.0 - k * k) * self.energies[m - 1];
         }
-        self.unscaled = 2f64.powi(2 * exponent);
+        self.unscaled = 2f64.powi(exponent);
         Ok(())
     }
 
@@ -144,15 +147,16 @@ impl BurgWorkspace {
     /// Noise variance E_p of the last fit (may overflow to inf or underflow
     /// to 0 for series near the ends of the floating-point range).
     pub fn noise_variance(&self) -> f64 {
-        self.energies[self.order] * self.unscaled
+        // E 2^2e as (E 2^e) 2^e: 2^2e itself may not be a number
+        self.energies[self.order] * self.unscaled * self.unscaled
     }
 }
 
-/// A workspace for `order` on `x`, after checking the order against the
-/// length (before anything is allocated).
-fn workspace(x: &[f64], order: usize) -> Result<BurgWorkspace> {
+/// A workspace for `order` (the setting `name`) on `x`, after checking the
+/// order against the length (before anything is allocated).
+fn workspace(x: &[f64], order: usize, name: &'static str) -> Result<BurgWorkspace> {
     if order == 0 {
-        return Err(AssessError::setting("order", 0, "must be at least 1"));
+        return Err(AssessError::setting(name, 0, "must be at least 1"));
     }
     if x.len() <= order {
         return Err(AssessError::TooShort {
@@ -165,16 +169,30 @@ fn workspace(x: &[f64], order: usize) -> Result<BurgWorkspace> {
 }
 
 /// Burg's method, MATLAB `arburg(x, order)`: no mean removal. A noise
-/// variance beyond the floating-point range is an error.
+/// variance beyond the floating-point range (a series near 1e+-150 in
+/// size) is an error; the coefficients are scale-invariant and exist.
 pub fn burg(x: &[f64], order: usize) -> Result<ArModel> {
-    let mut ws = workspace(x, order)?;
+    let mut ws = workspace(x, order, "order")?;
     ws.fit(x, || "series".to_owned())?;
     let noise_variance = ws.noise_variance();
-    if !noise_variance.is_finite() {
-        return Err(AssessError::Numerical(format!(
-            "the noise variance of the series overflows (ln E_p = {})",
-            ws.log_energy(order)
-        )));
+    if !ws.log_energy(order).is_finite() {
+        // E_p of the normalised series is 0: exactly predictable
+        return Err(AssessError::Degenerate {
+            order,
+            location: "series".into(),
+        });
+    }
+    if !(noise_variance.is_finite() && noise_variance > 0.0) {
+        return Err(AssessError::OutOfRange {
+            what: "noise variance",
+            position: "the series".into(),
+            value: noise_variance,
+            reason: format!(
+                "it is beyond the floating-point range (ln E_p = {:.4}); the coefficients \
+                 do not depend on the series' size: rescale it",
+                ws.log_energy(order)
+            ),
+        });
     }
     Ok(ArModel {
         coefficients: ws.coefficients().collect(),
@@ -183,10 +201,18 @@ pub fn burg(x: &[f64], order: usize) -> Result<ArModel> {
     })
 }
 
+/// The reflection coefficients of Burg's recursion (arburg's third output),
+/// for a series of any size.
+pub fn reflection(x: &[f64], order: usize) -> Result<Vec<f64>> {
+    let mut ws = workspace(x, order, "order")?;
+    ws.fit(x, || "series".to_owned())?;
+    Ok(ws.reflection().to_vec())
+}
+
 /// Burg's method on `x - mean(x)`.
 pub fn burg_demeaned(x: &[f64], order: usize) -> Result<ArModel> {
     check_finite("series for Burg's method", x, |i| format!("sample {i}"))?;
-    workspace(x, order)?;
+    workspace(x, order, "order")?;
     // the mean of x 2^-e (exact scaling), so that no sum overflows
     let largest = x.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     let scale = crate::math::unit_scale(largest);
@@ -198,7 +224,7 @@ pub fn burg_demeaned(x: &[f64], order: usize) -> Result<ArModel> {
 /// AIC(n) = N ln sigma^2(n) + 2n for n = 1 ..= max_order (Eq. 9), with
 /// sigma^2(n) Burg's noise variance of order n.
 pub fn aic(x: &[f64], max_order: usize) -> Result<Vec<f64>> {
-    let mut ws = workspace(x, max_order)?;
+    let mut ws = workspace(x, max_order, "max_order")?;
     ws.fit(x, || "series".to_owned())?;
     let n = x.len() as f64;
     (1..=max_order)
@@ -207,7 +233,10 @@ pub fn aic(x: &[f64], max_order: usize) -> Result<Vec<f64>> {
             if log_e.is_finite() {
                 Ok(n * log_e + 2.0 * order as f64)
             } else {
-                Err(AssessError::Degenerate { order })
+                Err(AssessError::Degenerate {
+                    order,
+                    location: "series".into(),
+                })
             }
         })
         .collect()

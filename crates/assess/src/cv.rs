@@ -27,19 +27,33 @@ pub fn confidence_value(distance: f64, shape: f64) -> f64 {
     }
 }
 
+/// Distances are numbers >= 0 (+inf allowed).
+fn check_distances(distances: &[f64]) -> Result<()> {
+    if let Some(i) = distances.iter().position(|d| d.is_nan()) {
+        return Err(AssessError::NonFinite {
+            what: "distances",
+            position: format!("index {i}"),
+            value: distances[i],
+        });
+    }
+    if let Some(i) = distances.iter().position(|d| *d < 0.0) {
+        return Err(AssessError::OutOfRange {
+            what: "distance",
+            position: format!("index {i}"),
+            value: distances[i],
+            reason: "a Mahalanobis distance is >= 0".into(),
+        });
+    }
+    Ok(())
+}
+
 /// [`confidence_value`] of every distance, checked: distances must be
 /// non-negative (or +inf, CV 0) and the shape finite.
 pub fn confidence_values(distances: &[f64], shape: f64) -> Result<Vec<f64>> {
     if !shape.is_finite() {
         return Err(AssessError::setting("shape", shape, "must be finite"));
     }
-    if let Some(i) = distances.iter().position(|d| d.is_nan() || *d < 0.0) {
-        return Err(AssessError::NonFinite {
-            what: "distances (a Mahalanobis distance is >= 0)",
-            position: format!("index {i}"),
-            value: distances[i],
-        });
-    }
+    check_distances(distances)?;
     Ok(distances
         .iter()
         .map(|d| confidence_value(*d, shape))
@@ -80,6 +94,7 @@ pub fn calibrate_shape(reference_distances: &[f64], level: f64) -> Result<f64> {
             "must be in (0, 1)",
         ));
     }
+    check_distances(reference_distances)?;
     let m = median(reference_distances)?;
     let f = |a: f64| confidence_value(m, a) - level;
     if f(0.0) >= 0.0 {

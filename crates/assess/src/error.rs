@@ -18,7 +18,7 @@ pub enum AssessError {
         value: f64,
     },
     /// A finite value the method cannot use.
-    #[error("{what} = {value} at {position} is out of range: {reason}")]
+    #[error("{what} = {} at {position} is out of range: {reason}", readable(*.value))]
     OutOfRange {
         what: &'static str,
         position: String,
@@ -40,8 +40,11 @@ pub enum AssessError {
     #[error("{location} has zero energy (all samples are 0): no AR model can be fitted")]
     ZeroEnergy { location: String },
     /// Burg's recursion met a zero denominator at the given stage.
-    #[error("Burg recursion broke down at order {order}: the series is exactly predictable")]
-    Degenerate { order: usize },
+    /// `location` is e.g. "series" or "residual window 12".
+    #[error(
+        "Burg recursion broke down at order {order} in the {location}: it is exactly predictable"
+    )]
+    Degenerate { order: usize, location: String },
     /// The Mahalanobis space cannot be built.
     #[error("singular Mahalanobis space: {0}")]
     Singular(String),
@@ -63,12 +66,46 @@ pub enum AssessError {
 }
 
 impl AssessError {
-    pub(crate) fn setting(name: &'static str, value: impl ToString, reason: &'static str) -> Self {
+    pub(crate) fn setting(name: &'static str, value: impl Shown, reason: &'static str) -> Self {
         Self::InvalidSetting {
             name,
-            value: value.to_string(),
+            value: value.shown(),
             reason,
         }
+    }
+}
+
+/// A value as an error message shows it.
+pub(crate) trait Shown {
+    fn shown(&self) -> String;
+}
+
+impl Shown for f64 {
+    fn shown(&self) -> String {
+        readable(*self)
+    }
+}
+
+impl Shown for usize {
+    fn shown(&self) -> String {
+        self.to_string()
+    }
+}
+
+impl Shown for i32 {
+    fn shown(&self) -> String {
+        self.to_string()
+    }
+}
+
+/// A number as a person reads it: plain between 1e-4 and 1e15, in
+/// exponent form outside (1e300 is not 301 digits).
+pub fn readable(value: f64) -> String {
+    let size = value.abs();
+    if value == 0.0 || !value.is_finite() || (1e-4..1e15).contains(&size) {
+        format!("{value}")
+    } else {
+        format!("{value:e}")
     }
 }
 

@@ -9,7 +9,6 @@
 //! - [`min_norm_solve`]: the minimum-norm least-squares solution from the QR
 //!   factor by a one-sided Jacobi SVD of R, singular values below
 //!   `eps * max(Q, n) * s_max` dropped (numpy's `lstsq` default);
-//! - [`inverse_spd`]: Cholesky inverse of the Mahalanobis correlation matrix.
 
 use crate::error::{AssessError, Result};
 use crate::rbf::kernel::{LANES, lane_sum};
@@ -215,59 +214,6 @@ fn jacobi_svd(n: usize, mut a: Vec<f64>) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>
     Ok((u, s, v))
 }
 
-/// The inverse of a symmetric positive definite k x k matrix (row-major)
-/// by Cholesky, `None` if it is not positive definite.
-pub fn inverse_spd(k: usize, c: &[f64]) -> Option<Vec<f64>> {
-    // C = L L'
-    let mut l = vec![0.0; k * k];
-    for j in 0..k {
-        let mut diagonal = c[j * k + j];
-        for m in 0..j {
-            diagonal -= l[j * k + m] * l[j * k + m];
-        }
-        if diagonal <= 0.0 || !diagonal.is_finite() {
-            return None;
-        }
-        let ljj = diagonal.sqrt();
-        l[j * k + j] = ljj;
-        for i in j + 1..k {
-            let mut value = c[i * k + j];
-            for m in 0..j {
-                value -= l[i * k + m] * l[j * k + m];
-            }
-            l[i * k + j] = value / ljj;
-        }
-    }
-    // C^-1 = L'^-1 L^-1, column by column: solve L y = e_c, then L' x = y
-    let mut inverse = vec![0.0; k * k];
-    for col in 0..k {
-        let mut y = vec![0.0; k];
-        for i in 0..k {
-            let mut value = if i == col { 1.0 } else { 0.0 };
-            for m in 0..i {
-                value -= l[i * k + m] * y[m];
-            }
-            y[i] = value / l[i * k + i];
-        }
-        for i in (0..k).rev() {
-            let mut value = y[i];
-            for m in i + 1..k {
-                value -= l[m * k + i] * inverse[m * k + col];
-            }
-            inverse[i * k + col] = value / l[i * k + i];
-        }
-    }
-    // symmetric by construction up to rounding: make it exactly so
-    for a in 0..k {
-        for b in a + 1..k {
-            let mean = 0.5 * (inverse[a * k + b] + inverse[b * k + a]);
-            inverse[a * k + b] = mean;
-            inverse[b * k + a] = mean;
-        }
-    }
-    Some(inverse)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -310,18 +256,5 @@ mod tests {
             (x[0] - 1.0).abs() < 1e-10 && (x[1] - 2.0).abs() < 1e-10 && (x[2] - 2.0).abs() < 1e-10,
             "{x:?}"
         );
-    }
-
-    #[test]
-    fn spd_inverse() {
-        let c = [4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0];
-        let inv = inverse_spd(3, &c).unwrap();
-        for a in 0..3 {
-            for b in 0..3 {
-                let p: f64 = (0..3).map(|m| c[a * 3 + m] * inv[m * 3 + b]).sum();
-                assert!((p - if a == b { 1.0 } else { 0.0 }).abs() < 1e-14);
-            }
-        }
-        assert!(inverse_spd(2, &[1.0, 2.0, 2.0, 1.0]).is_none());
     }
 }

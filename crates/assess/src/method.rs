@@ -138,6 +138,8 @@ fn positive(name: &'static str, value: f64) -> Result<()> {
 /// Largest `input_lags` or `output_lags`: a NARX model of a servo axis
 /// looks back a few samples, and the stream holds this many per lag.
 pub const MAX_LAGS: usize = 1000;
+/// Largest `sample_time`, s (11.6 days between samples).
+pub const MAX_SAMPLE_TIME: f64 = 1e6;
 /// Largest `window` (samples per spot) and AR `order`.
 pub const MAX_WINDOW: usize = 1 << 20;
 
@@ -181,6 +183,13 @@ impl AssessorConfig {
         }
         positive("output_scale", self.output_scale)?;
         positive("sample_time", self.sample_time)?;
+        if self.sample_time > MAX_SAMPLE_TIME {
+            return Err(AssessError::setting(
+                "sample_time",
+                self.sample_time,
+                "must be at most 1e6 s",
+            ));
+        }
         at_least_one("order", self.order)?;
         if self.window > MAX_WINDOW {
             return Err(AssessError::setting(
@@ -341,7 +350,7 @@ impl AssessorConfig {
             space,
             shape,
         };
-        let training = assessor.finish(signals, spots)?;
+        let training = assessor.finish(signals, spots, true)?;
         Ok(Fitted { assessor, training })
     }
 }
@@ -564,11 +573,18 @@ impl Assessor {
             threshold,
         };
         let spots = SpotFeatures::compute(config, &signals, bad_samples, strict)?;
-        self.finish(signals, spots)
+        self.finish(signals, spots, strict)
     }
 
     /// MD and CV of every spot with a feature (spec sections 5, 6).
-    fn finish(&self, signals: Signals, spots: SpotFeatures) -> Result<Assessment> {
+    /// A spot whose distance exceeds the floating-point range is
+    /// degenerate (or an error if `strict`), as in the stream.
+    fn finish(
+        &self,
+        signals: Signals,
+        mut spots: SpotFeatures,
+        strict: bool,
+    ) -> Result<Assessment> {
         let config = &self.config;
         let p = config.order;
         let n = spots.status.len();
@@ -580,15 +596,36 @@ impl Assessor {
                 continue;
             }
             let feature = spots.features.row(i);
-            md[i] = self.space.distance(feature)?;
-            cv[i] = cv::confidence_value(md[i], self.shape);
-            self.space
-                .contributions_into(feature, &mut contributions[i * p..(i + 1) * p])?;
+            let terms = &mut contributions[i * p..(i + 1) * p];
+            match self
+                .space
+                .distance(feature)
+                .and_then(|d| self.space.contributions_into(feature, terms).map(|()| d))
+            {
+                Ok(d) => {
+                    md[i] = d;
+                    cv[i] = cv::confidence_value(d, self.shape);
+                }
+                Err(err) if strict => return Err(err),
+                Err(_) => {
+                    terms.fill(f64::NAN);
+                    spots.status[i] = SpotStatus::Degenerate;
+                }
+            }
         }
+        let features = {
+            let mut data = spots.features.into_vec();
+            for (i, status) in spots.status.iter().enumerate() {
+                if *status != SpotStatus::Assessed {
+                    data[i * p..(i + 1) * p].fill(f64::NAN);
+                }
+            }
+            Matrix::new(n, p, data)?
+        };
         Ok(Assessment {
             residual: signals.residual,
             threshold: signals.threshold,
-            features: spots.features,
+            features,
             md,
             cv,
             spot_time: (0..n).map(|i| config.spot_time(i)).collect(),

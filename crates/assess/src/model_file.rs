@@ -69,20 +69,33 @@ impl Assessor {
     pub fn from_json(text: &str) -> Result<Self> {
         let header: Header = serde_json::from_str(text)
             .map_err(|e| AssessError::ModelFile(format!("not a JSON model file: {e}")))?;
-        if header.format.as_deref() != Some(FORMAT) {
-            return Err(AssessError::ModelFile(format!(
-                "format is {:?}, expected {FORMAT:?}",
-                header.format
-            )));
+        match header.format.as_deref() {
+            Some(FORMAT) => {}
+            Some(other) => {
+                return Err(AssessError::ModelFile(format!(
+                    "format is {other:?}, expected {FORMAT:?}"
+                )));
+            }
+            None => {
+                return Err(AssessError::ModelFile(format!(
+                    "no \"format\" field (expected {FORMAT:?})"
+                )));
+            }
         }
-        if header.version != Some(VERSION) {
-            return Err(AssessError::ModelFile(format!(
-                "version {:?} is not supported (this build reads version {VERSION})",
-                header.version
-            )));
+        match header.version {
+            Some(VERSION) => {}
+            Some(other) => {
+                return Err(AssessError::ModelFile(format!(
+                    "version {other} is not supported (this build reads version {VERSION})"
+                )));
+            }
+            None => return Err(AssessError::ModelFile("no \"version\" field".into())),
         }
+        let document: serde_json::Value = serde_json::from_str(text)
+            .map_err(|e| AssessError::ModelFile(format!("not a JSON model file: {e}")))?;
+        check_config(&document)?;
         let file: Read =
-            serde_json::from_str(text).map_err(|e| AssessError::ModelFile(e.to_string()))?;
+            serde_json::from_value(document).map_err(|e| AssessError::ModelFile(e.to_string()))?;
         let model = Assessor {
             config: file.config,
             observer: file.observer,
@@ -113,6 +126,38 @@ impl Assessor {
     }
 }
 
+/// Settings a model file may lack (added later, with a default that does not
+/// change the results).
+const OPTIONAL_SETTINGS: [&str; 1] = ["kernel_cache_mb"];
+
+/// Every setting present in `config`, and each one's value valid for its
+/// type: an error names the setting.
+fn check_config(document: &serde_json::Value) -> Result<()> {
+    let Some(config) = document.get("config").and_then(|c| c.as_object()) else {
+        return Err(AssessError::ModelFile("no \"config\" object".into()));
+    };
+    let defaults = match serde_json::to_value(AssessorConfig::default()) {
+        Ok(serde_json::Value::Object(map)) => map,
+        _ => return Err(AssessError::ModelFile("settings cannot be listed".into())),
+    };
+    if let Some(missing) = defaults
+        .keys()
+        .find(|k| !config.contains_key(*k) && !OPTIONAL_SETTINGS.contains(&k.as_str()))
+    {
+        return Err(AssessError::ModelFile(format!(
+            "config has no setting `{missing}`"
+        )));
+    }
+    for (key, value) in config {
+        let mut alone = defaults.clone();
+        alone.insert(key.clone(), value.clone());
+        if let Err(e) = serde_json::from_value::<AssessorConfig>(serde_json::Value::Object(alone)) {
+            return Err(AssessError::ModelFile(format!("config `{key}`: {e}")));
+        }
+    }
+    Ok(())
+}
+
 fn io_error(path: &Path, err: &std::io::Error) -> AssessError {
     AssessError::Io {
         path: path.display().to_string(),
@@ -120,8 +165,38 @@ fn io_error(path: &Path, err: &std::io::Error) -> AssessError {
     }
 }
 
-/// Writes `bytes` to `path` through a temporary file and a rename.
+/// Writes `bytes` to `path` through a temporary file and a rename. A
+/// symbolic link is followed (its target is written); a path that exists
+/// but is not a regular file (a folder, a FIFO, a device) is an error.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<()> {
+    let mut path = path.to_path_buf();
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&path) {
+            Ok(meta) if meta.file_type().is_symlink() => {
+                let target = std::fs::read_link(&path).map_err(|e| io_error(&path, &e))?;
+                path = match path.parent() {
+                    Some(parent) if target.is_relative() => parent.join(target),
+                    _ => target,
+                };
+            }
+            Ok(meta) if !meta.is_file() => {
+                let what = if meta.is_dir() {
+                    "it is a directory"
+                } else {
+                    "it exists and is not a regular file"
+                };
+                return Err(io_error(&path, &std::io::Error::other(what)));
+            }
+            _ => return write_through_rename(&path, bytes),
+        }
+    }
+    Err(io_error(
+        &path,
+        &std::io::Error::other("too many levels of symbolic links"),
+    ))
+}
+
+fn write_through_rename(path: &Path, bytes: &[u8]) -> Result<()> {
     let folder = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => std::path::PathBuf::from("."),

@@ -4,6 +4,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{AssessError, Result};
+use crate::math::unit_scale;
 use crate::matrix::Matrix;
 
 /// Mean, sample standard deviation and inverse correlation of the features
@@ -22,7 +23,10 @@ pub struct MahalanobisSpace {
 }
 
 impl MahalanobisSpace {
-    /// Builds the space from `features` (n spots x k features).
+    /// Builds the space from `features` (n spots x k features). Each column
+    /// is worked on scaled by a power of two that brings its largest value
+    /// near 1 (exact), so that the space of features 1e-300 or 1e300 in size
+    /// is the space of the same features at size 1, scaled.
     #[cfg(feature = "train")]
     pub fn fit(features: &Matrix) -> Result<Self> {
         let (n, k) = (features.rows(), features.cols());
@@ -41,12 +45,16 @@ impl MahalanobisSpace {
             });
         }
         let nf = n as f64;
+        let scale: Vec<f64> = (0..k)
+            .map(|j| unit_scale((0..n).fold(0.0f64, |m, i| m.max(features.get(i, j).abs()))))
+            .collect();
+        let x = |i: usize, j: usize| features.get(i, j) * scale[j];
         let mean: Vec<f64> = (0..k)
-            .map(|j| (0..n).map(|i| features.get(i, j)).sum::<f64>() / nf)
+            .map(|j| (0..n).map(|i| x(i, j)).sum::<f64>() / nf)
             .collect();
         let std: Vec<f64> = (0..k)
             .map(|j| {
-                let ss: f64 = (0..n).map(|i| (features.get(i, j) - mean[j]).powi(2)).sum();
+                let ss: f64 = (0..n).map(|i| (x(i, j) - mean[j]).powi(2)).sum();
                 (ss / (nf - 1.0)).sqrt()
             })
             .collect();
@@ -55,14 +63,14 @@ impl MahalanobisSpace {
                 "feature {j} is constant over the {n} reference spots"
             )));
         }
-        let z = |i: usize, j: usize| (features.get(i, j) - mean[j]) / std[j];
+        let z = |i: usize, j: usize| (x(i, j) - mean[j]) / std[j];
         let mut c = vec![0.0; k * k];
         for a in 0..k {
             for b in 0..k {
                 c[a * k + b] = (0..n).map(|i| z(i, a) * z(i, b)).sum::<f64>() / (nf - 1.0);
             }
         }
-        let inverse = crate::linalg::inverse_spd(k, &c)
+        let inverse = inverse_spd(k, &c)
             .filter(|inv| inv.iter().all(|v| v.is_finite()))
             .ok_or_else(|| {
                 AssessError::Singular(
@@ -70,6 +78,31 @@ impl MahalanobisSpace {
                         .into(),
                 )
             })?;
+        let condition = norm_1(k, &c) * norm_1(k, &inverse);
+        if condition > MAX_CONDITION {
+            return Err(AssessError::Singular(format!(
+                "the correlation matrix is numerically singular (condition number {}): \
+                 nearly dependent features",
+                crate::error::readable(condition)
+            )));
+        }
+        let unscale = |v: &[f64]| {
+            v.iter()
+                .zip(&scale)
+                .map(|(m, s)| m / s)
+                .collect::<Vec<f64>>()
+        };
+        let (mean, std) = (unscale(&mean), unscale(&std));
+        if let Some(j) =
+            (0..k).find(|&j| !(mean[j].is_finite() && std[j] > 0.0 && std[j].is_finite()))
+        {
+            return Err(AssessError::OutOfRange {
+                what: "feature",
+                position: format!("column {j}"),
+                value: std[j],
+                reason: "its mean or standard deviation is beyond the floating-point range".into(),
+            });
+        }
         Ok(Self {
             mean,
             std,
@@ -78,11 +111,15 @@ impl MahalanobisSpace {
         })
     }
 
-    /// Checks a space read from a file: k features, positive deviations,
-    /// finite numbers, and an inverse that is the inverse of the correlation.
+    /// Checks a space read from a file: k >= 1 features, positive
+    /// deviations, finite numbers, a symmetric positive definite
+    /// correlation with unit diagonal, and an inverse that inverts it.
     pub fn validate(&self, features: usize) -> Result<()> {
         let bad = |what: String| Err(AssessError::ModelFile(format!("Mahalanobis space: {what}")));
         let k = features;
+        if k == 0 {
+            return bad("no features".into());
+        }
         if self.mean.len() != k || self.std.len() != k {
             return bad(format!(
                 "{} means and {} deviations, expected {k}",
@@ -113,6 +150,20 @@ impl MahalanobisSpace {
         }
         if self.std.iter().any(|s| *s <= 0.0) {
             return bad("a standard deviation is not positive".into());
+        }
+        let c = self.correlation.as_slice();
+        for a in 0..k {
+            if (c[a * k + a] - 1.0).abs() > 1e-9 {
+                return bad(format!("correlation diagonal entry {a} is not 1"));
+            }
+            for b in 0..a {
+                if (c[a * k + b] - c[b * k + a]).abs() > 1e-9 {
+                    return bad("the correlation matrix is not symmetric".into());
+                }
+            }
+        }
+        if inverse_spd(k, c).is_none() {
+            return bad("the correlation matrix is not positive definite".into());
         }
         for a in 0..k {
             for b in 0..k {
@@ -147,36 +198,140 @@ impl MahalanobisSpace {
         crate::error::check_finite("Mahalanobis spot", spot, |i| format!("feature {i}"))
     }
 
+    /// The standardized feature `z_a = (x_a - mean_a) / std_a`, computed on
+    /// both scaled by a power of two near 1 (exact), so that it does not
+    /// overflow on the way for any finite x.
+    #[inline]
+    fn z(&self, spot: &[f64], a: usize) -> f64 {
+        let s = unit_scale(spot[a].abs().max(self.mean[a].abs()));
+        (spot[a] * s - self.mean[a] * s) / (self.std[a] * s)
+    }
+
+    /// A power of two near 1 / max |z| (exact), for the quadratic form.
+    fn z_scale(&self, spot: &[f64]) -> f64 {
+        unit_scale((0..self.n_features()).fold(0.0f64, |m, a| m.max(self.z(spot, a).abs())))
+    }
+
+    /// The distance of a spot so far from the reference that it exceeds
+    /// the floating-point range.
+    fn too_far(md: f64) -> AssessError {
+        AssessError::OutOfRange {
+            what: "Mahalanobis distance",
+            position: "this spot".into(),
+            value: md,
+            reason: "the spot is so far from the reference spots that its distance exceeds \
+                     the floating-point range"
+                .into(),
+        }
+    }
+
     /// Per-feature terms `z_i (C^-1 z)_i / k` of the scaled distance, written
     /// into `out`; they sum to [`Self::distance`]. No allocation.
     pub fn contributions_into(&self, spot: &[f64], out: &mut [f64]) -> Result<()> {
         self.check(spot)?;
         let k = self.n_features();
+        let u = self.z_scale(spot);
         for (a, o) in out.iter_mut().enumerate().take(k) {
-            let za = (spot[a] - self.mean[a]) / self.std[a];
+            let za = self.z(spot, a) * u;
             let cz: f64 = (0..k)
-                .map(|b| self.inverse.get(a, b) * (spot[b] - self.mean[b]) / self.std[b])
+                .map(|b| self.inverse.get(a, b) * (self.z(spot, b) * u))
                 .sum();
-            *o = za * cz / k as f64;
+            *o = za * cz / k as f64 / u / u;
+            if !o.is_finite() {
+                return Err(Self::too_far(*o));
+            }
         }
         Ok(())
     }
 
     /// Scaled Mahalanobis distance `MD = z' C^-1 z / k` (Eq. 14); no
-    /// allocation (the stream calls it once per spot).
+    /// allocation (the stream calls it once per spot). The quadratic form
+    /// is summed on z scaled by a power of two (exact), so that only a
+    /// distance that itself exceeds the floating-point range is an error.
     pub fn distance(&self, spot: &[f64]) -> Result<f64> {
         self.check(spot)?;
         let k = self.n_features();
-        let z = |a: usize| (spot[a] - self.mean[a]) / self.std[a];
+        let u = self.z_scale(spot);
         let mut md = 0.0;
         for a in 0..k {
-            let za = z(a);
+            let za = self.z(spot, a) * u;
             for b in 0..k {
-                md += za * self.inverse.get(a, b) * z(b);
+                md += za * self.inverse.get(a, b) * (self.z(spot, b) * u);
             }
         }
-        Ok(md / k as f64)
+        let md = md / k as f64 / u / u;
+        if md.is_finite() {
+            Ok(md)
+        } else {
+            Err(Self::too_far(md))
+        }
     }
+}
+
+/// Largest condition number of a correlation matrix: beyond it the
+/// distances lose most of their digits to rounding.
+#[cfg(feature = "train")]
+const MAX_CONDITION: f64 = 1e12;
+
+/// The 1-norm (largest column sum of |entries|) of a k x k matrix.
+#[cfg(feature = "train")]
+fn norm_1(k: usize, m: &[f64]) -> f64 {
+    (0..k)
+        .map(|col| (0..k).map(|row| m[row * k + col].abs()).sum::<f64>())
+        .fold(0.0, f64::max)
+}
+
+/// The inverse of a symmetric positive definite k x k matrix (row-major)
+/// by Cholesky, `None` if it is not positive definite.
+pub fn inverse_spd(k: usize, c: &[f64]) -> Option<Vec<f64>> {
+    // C = L L'
+    let mut l = vec![0.0; k * k];
+    for j in 0..k {
+        let mut diagonal = c[j * k + j];
+        for m in 0..j {
+            diagonal -= l[j * k + m] * l[j * k + m];
+        }
+        if diagonal <= 0.0 || !diagonal.is_finite() {
+            return None;
+        }
+        let ljj = diagonal.sqrt();
+        l[j * k + j] = ljj;
+        for i in j + 1..k {
+            let mut value = c[i * k + j];
+            for m in 0..j {
+                value -= l[i * k + m] * l[j * k + m];
+            }
+            l[i * k + j] = value / ljj;
+        }
+    }
+    // C^-1 = L'^-1 L^-1, column by column: solve L y = e_c, then L' x = y
+    let mut inverse = vec![0.0; k * k];
+    for col in 0..k {
+        let mut y = vec![0.0; k];
+        for i in 0..k {
+            let mut value = if i == col { 1.0 } else { 0.0 };
+            for m in 0..i {
+                value -= l[i * k + m] * y[m];
+            }
+            y[i] = value / l[i * k + i];
+        }
+        for i in (0..k).rev() {
+            let mut value = y[i];
+            for m in i + 1..k {
+                value -= l[m * k + i] * inverse[m * k + col];
+            }
+            inverse[i * k + col] = value / l[i * k + i];
+        }
+    }
+    // symmetric by construction up to rounding: make it exactly so
+    for a in 0..k {
+        for b in a + 1..k {
+            let mean = 0.5 * (inverse[a * k + b] + inverse[b * k + a]);
+            inverse[a * k + b] = mean;
+            inverse[b * k + a] = mean;
+        }
+    }
+    Some(inverse)
 }
 
 #[cfg(all(test, feature = "train"))]
@@ -214,6 +369,39 @@ mod tests {
         let md = ms.distance(&spot).unwrap();
         assert!((terms.iter().sum::<f64>() - md).abs() < 1e-12 * md);
         assert!(ms.distance(&ms.mean).unwrap().abs() < 1e-30);
+    }
+
+    #[test]
+    fn spd_inverse() {
+        let c = [4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0];
+        let inv = inverse_spd(3, &c).unwrap();
+        for a in 0..3 {
+            for b in 0..3 {
+                let p: f64 = (0..3).map(|m| c[a * 3 + m] * inv[m * 3 + b]).sum();
+                assert!((p - if a == b { 1.0 } else { 0.0 }).abs() < 1e-14);
+            }
+        }
+        assert!(inverse_spd(2, &[1.0, 2.0, 2.0, 1.0]).is_none());
+    }
+
+    #[test]
+    fn the_space_is_scale_invariant() {
+        let f = spots();
+        let ms = MahalanobisSpace::fit(&f).unwrap();
+        let spot = [0.3, -2.0, 0.05];
+        let want = ms.distance(&spot).unwrap();
+        for scale in [1e-300, 1e-150, 1e150, 1e300] {
+            let scaled =
+                Matrix::new(40, 3, f.as_slice().iter().map(|v| v * scale).collect()).unwrap();
+            let got = MahalanobisSpace::fit(&scaled)
+                .unwrap()
+                .distance(&spot.map(|v| v * scale))
+                .unwrap();
+            assert!((got - want).abs() <= 1e-9 * want, "{scale}: {got} {want}");
+        }
+        // far, but finite in the end; farther than floating point: an error
+        assert!(ms.distance(&[1e150, 0.0, 0.0]).unwrap().is_finite());
+        assert!(ms.distance(&[1e300, -1e300, 1e300]).is_err());
     }
 
     #[test]

@@ -117,12 +117,27 @@ pub(crate) mod kernel;
 #[cfg(feature = "train")]
 mod ols;
 
-/// The network's Gaussian of a squared distance, `exp(-b^2 d^2)` (newrb's
-/// `radbas(dist * b)` without the square root; [`crate::math::exp`], so
-/// the same bits everywhere). Training and prediction both use it.
+/// The network's Gaussian of a squared distance d^2, `exp(-b^2 d^2)`
+/// (newrb's `radbas(dist * b)` without the square root), given
+/// `neg_b2 = -(b * b)`: [`crate::math::exp_nonpositive`], so the same bits
+/// everywhere, and exactly 1 at d = 0 (also when b^2 overflows). Training
+/// and prediction both use it.
 #[inline(always)]
-pub(crate) fn gaussian(squared_distance: f64, width: f64) -> f64 {
-    crate::math::exp_nonpositive(-(width * width) * squared_distance)
+pub(crate) fn gaussian(squared_distance: f64, neg_b2: f64) -> f64 {
+    let g = crate::math::exp_nonpositive(neg_b2 * squared_distance);
+    if squared_distance == 0.0 { 1.0 } else { g }
+}
+
+/// The scale of a computation on inputs up to `largest` in size: a power
+/// of two s with |x s| near 1, and `-(b/s)^2`. Inputs and width scaled so
+/// give the same bits as unscaled ones (scaling by a power of two is
+/// exact) wherever those do not over- or underflow, and stay finite where
+/// they would.
+#[inline]
+pub(crate) fn input_scale(largest: f64, width: f64) -> (f64, f64) {
+    let s = crate::math::unit_scale(largest);
+    let b = width / s;
+    (s, -(b * b))
 }
 
 impl RbfConfig {
@@ -142,12 +157,11 @@ impl RbfConfig {
                 "must be positive and finite",
             ));
         }
-        let b2 = std::f64::consts::LN_2 / (self.spread * self.spread);
-        if !(b2.is_finite() && b2 > 0.0) {
+        if !(std::f64::consts::LN_2.sqrt() / self.spread).is_finite() {
             return Err(AssessError::setting(
                 "spread",
                 self.spread,
-                "is out of range: the kernel width b^2 = ln 2 / spread^2 over- or underflows",
+                "is too small: the width sqrt(ln 2) / spread overflows",
             ));
         }
         if self.max_neurons == Some(0) {
@@ -243,18 +257,33 @@ impl RbfNetwork {
     /// Allocation-free, for streaming; `x` and `out` must have R and S
     /// entries (extra entries are ignored, missing ones read as absent).
     pub fn predict_into(&self, x: &[f64], out: &mut [f64]) {
+        self.predict_scaled_into(x, self.largest_center(), out)
+    }
+
+    /// The largest |centre coordinate| (for [`input_scale`]).
+    pub fn largest_center(&self) -> f64 {
+        self.centers
+            .as_slice()
+            .iter()
+            .fold(0.0f64, |m, c| m.max(c.abs()))
+    }
+
+    /// [`Self::predict_into`] with the centres' largest coordinate given.
+    pub(crate) fn predict_scaled_into(&self, x: &[f64], largest_center: f64, out: &mut [f64]) {
         for (o, b) in out.iter_mut().zip(&self.bias) {
             *o = *b;
         }
+        let largest = x.iter().fold(largest_center, |m, v| m.max(v.abs()));
+        let (s, neg_b2) = input_scale(largest, self.width);
         for k in 0..self.n_neurons() {
             let squared: f64 = self
                 .centers
                 .row(k)
                 .iter()
                 .zip(x)
-                .map(|(c, v)| (v - c) * (v - c))
+                .map(|(c, v)| (v * s - c * s) * (v * s - c * s))
                 .sum();
-            let g = gaussian(squared, self.width);
+            let g = gaussian(squared, neg_b2);
             for (o, w) in out.iter_mut().zip(self.weights.row(k)) {
                 *o += w * g;
             }
@@ -275,19 +304,27 @@ impl RbfNetwork {
         }
         x.check_finite("RBF inputs")?;
         let s = self.n_outputs();
-        let mut out = vec![0.0; x.rows() * s];
+        let len = x.rows().checked_mul(s).ok_or(AssessError::TooLarge {
+            what: "RBF prediction",
+            detail: format!("{} rows x {s} outputs", x.rows()),
+        })?;
+        let mut out = crate::matrix::zeros(len, "RBF prediction")?;
         let chunk = s.max(1);
+        let largest = self.largest_center();
         #[cfg(feature = "train")]
         {
             use rayon::prelude::*;
             out.par_chunks_mut(chunk)
                 .enumerate()
-                .for_each(|(i, o)| self.predict_into(x.row(i), o));
+                .for_each(|(i, o)| self.predict_scaled_into(x.row(i), largest, o));
         }
         #[cfg(not(feature = "train"))]
         for (i, o) in out.chunks_mut(chunk).enumerate() {
-            self.predict_into(x.row(i), o);
+            self.predict_scaled_into(x.row(i), largest, o);
         }
+        crate::error::check_finite("RBF prediction (the weights overflow it)", &out, |i| {
+            format!("row {}", i / chunk)
+        })?;
         Matrix::new(x.rows(), s, out)
     }
 }
@@ -306,7 +343,7 @@ mod tests {
     #[test]
     fn width_gives_half_at_spread() {
         let b = (-(0.5f64.ln())).sqrt() / 2.0;
-        assert!((gaussian(4.0, b) - 0.5).abs() < 1e-15);
+        assert!((gaussian(4.0, -(b * b)) - 0.5).abs() < 1e-15);
     }
 
     #[test]
@@ -341,7 +378,7 @@ mod tests {
         let b = net.width;
         let err = |j: usize| {
             let p: Vec<f64> = (0..15)
-                .map(|i| gaussian((x.get(i, 0) - x.get(j, 0)).powi(2), b))
+                .map(|i| gaussian((x.get(i, 0) - x.get(j, 0)).powi(2), -(b * b)))
                 .collect();
             dot(&p, t.as_slice()).powi(2) / dot(&p, &p)
         };

@@ -71,6 +71,8 @@ pub struct Stream {
     position: usize,
     bad_samples: usize,
     spot: usize,
+    /// The networks' largest centre coordinates (their input scale).
+    largest_centers: [f64; 2],
 }
 
 impl Stream {
@@ -92,6 +94,10 @@ impl Stream {
             position: 0,
             bad_samples: 0,
             spot: 0,
+            largest_centers: [
+                model.observer.largest_center(),
+                model.threshold.largest_center(),
+            ],
             model: model.clone(),
         })
     }
@@ -163,13 +169,17 @@ impl Stream {
         v.copy_from_slice(&self.y_history[1..]);
         let scale = c.output_scale;
         let mut estimate = [0.0];
-        self.model
-            .observer
-            .predict_into(&self.regressors, &mut estimate);
+        self.model.observer.predict_scaled_into(
+            &self.regressors,
+            self.largest_centers[0],
+            &mut estimate,
+        );
         let mut threshold = [0.0];
-        self.model
-            .threshold
-            .predict_into(&[r, estimate[0] / scale], &mut threshold);
+        self.model.threshold.predict_scaled_into(
+            &[r, estimate[0] / scale],
+            self.largest_centers[1],
+            &mut threshold,
+        );
         self.residual[self.position] = y * scale - estimate[0];
         self.threshold[self.position] = threshold[0];
     }

@@ -141,7 +141,14 @@ impl Command {
                     Interpolation::Hold => values[k],
                     Interpolation::Linear => {
                         let frac = position - k as f64;
-                        values[k] + frac * (values[k + 1] - values[k])
+                        let (a, b) = (values[k], values[k + 1]);
+                        let step = b - a;
+                        if step.is_finite() {
+                            a + frac * step
+                        } else {
+                            // neighbours of opposite sign near the float limit
+                            (1.0 - frac) * a + frac * b
+                        }
                     }
                 }
             }

@@ -4,7 +4,7 @@
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlantError {
     /// A parameter or setting is out of its valid range. `name` says which.
-    #[error("invalid parameter `{name}` = {value}: {reason}")]
+    #[error("invalid parameter `{name}` = {}: {reason}", readable(*.value))]
     InvalidParameter {
         name: String,
         value: f64,
@@ -41,6 +41,17 @@ pub enum PlantError {
     /// The progress monitor asked the run to stop.
     #[error("simulation cancelled at t = {time} s")]
     Cancelled { time: f64 },
+}
+
+/// A number as a person reads it: plain between 1e-4 and 1e15, in
+/// exponent form outside (1e300 is not 301 digits).
+pub fn readable(value: f64) -> String {
+    let size = value.abs();
+    if value == 0.0 || !value.is_finite() || (1e-4..1e15).contains(&size) {
+        format!("{value}")
+    } else {
+        format!("{value:e}")
+    }
 }
 
 impl PlantError {

@@ -309,6 +309,27 @@ impl SimulationConfig {
                 "must be finite",
             ));
         }
+        if self.sample_time < self.dt {
+            return Err(PlantError::invalid(
+                "sample_time",
+                self.sample_time,
+                "must be at least dt (one integration step per sample or more)",
+            ));
+        }
+        if self.sample_time / self.dt > MAX_STEPS as f64 {
+            return Err(PlantError::invalid(
+                "dt",
+                self.dt,
+                "is too small: sample_time / dt gives more than 1e10 integration steps per sample",
+            ));
+        }
+        if self.duration / self.sample_time > MAX_SAMPLES as f64 {
+            return Err(PlantError::invalid(
+                "duration",
+                self.duration,
+                "gives more than 100 million samples (duration / sample_time)",
+            ));
+        }
         let steps_per_sample = multiple_of("sample_time", self.sample_time, self.dt, "dt")?;
         let samples = multiple_of("duration", self.duration, self.sample_time, "sample_time")?;
         let first_step = multiple_of("start_time", self.start_time, self.dt, "dt")?;
@@ -509,10 +530,18 @@ impl Simulation {
             let y = plant.measured_position(&state);
             run.t.push(t);
             run.r.push(r);
-            run.y.push(match noise.as_mut() {
+            let measured = match noise.as_mut() {
                 Some((rng, normal)) => y + normal.sample(rng),
                 None => y,
-            });
+            };
+            if !measured.is_finite() && y.is_finite() {
+                return Err(PlantError::invalid(
+                    "noise_std",
+                    cfg.noise_std,
+                    "is so large that the recorded y overflows",
+                ));
+            }
+            run.y.push(measured);
             run.x.push(state.x);
             run.force.push(plant.measured_force(&state));
             run.current.push(plant.current(r, &state));
@@ -702,7 +731,7 @@ mod tests {
         }
         let mut sim = short(1.0);
         sim.config.dt = 1e-300;
-        assert!(sim.run().unwrap_err().to_string().contains("too large"));
+        assert!(sim.run().unwrap_err().to_string().contains("dt"));
         let mut sim = short(1.0);
         sim.config.start_time = 1e15;
         assert!(sim.run().unwrap_err().to_string().contains("start_time"));

@@ -23,6 +23,12 @@ fn to_json<T: Serialize>(value: &T) -> PyResult<String> {
     serde_json::to_string(value).map_err(|e| DataError::new_err(e.to_string()))
 }
 
+/// The JSON text argument of a constructor.
+pub fn json_text(json: &Bound<'_, PyAny>, what: &str) -> PyResult<String> {
+    json.extract::<String>()
+        .map_err(|_| DataError::new_err(format!("{what}: the JSON form must be a str")))
+}
+
 fn from_json<T: DeserializeOwned>(what: &str, json: &str) -> PyResult<T> {
     serde_json::from_str(json).map_err(|e| DataError::new_err(format!("invalid {what} JSON: {e}")))
 }
@@ -36,8 +42,8 @@ pub struct PyRbfNetwork(pub RbfNetwork);
 impl PyRbfNetwork {
     /// A network from its JSON form, checked (shapes, finite numbers).
     #[new]
-    fn new(json: &str) -> PyResult<Self> {
-        let network: RbfNetwork = from_json("RBF network", json)?;
+    fn new(json: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let network: RbfNetwork = from_json("RBF network", &json_text(json, "RBF network")?)?;
         network.check("RBF network").map_err(assess_error)?;
         Ok(Self(network))
     }
@@ -130,16 +136,16 @@ pub fn train_rbf(
     goal: &Bound<'_, PyAny>,
     spread: &Bound<'_, PyAny>,
     max_neurons: Option<&Bound<'_, PyAny>>,
-    goal_metric: &str,
+    goal_metric: &Bound<'_, PyAny>,
     rank_tol: &Bound<'_, PyAny>,
     kernel_cache_mb: &Bound<'_, PyAny>,
 ) -> PyResult<PyRbfNetwork> {
-    let goal_metric = match goal_metric {
-        "mse" => GoalMetric::Mse,
-        "sse" => GoalMetric::Sse,
-        other => {
+    let goal_metric = match goal_metric.extract::<String>().as_deref() {
+        Ok("mse") => GoalMetric::Mse,
+        Ok("sse") => GoalMetric::Sse,
+        _ => {
             return Err(ParameterError::new_err(format!(
-                "goal_metric must be \"mse\" or \"sse\", got {other:?}"
+                "goal_metric must be \"mse\" or \"sse\", got {goal_metric}"
             )));
         }
     };
@@ -162,14 +168,15 @@ pub fn train_rbf(
 
 /// Burg AR(order) of x (MATLAB arburg): (phi, noise_variance).
 #[pyfunction]
-#[pyo3(signature = (x, order, demean = false))]
+#[pyo3(signature = (x, order, demean = None))]
 pub fn burg<'py>(
     py: Python<'py>,
     x: &Bound<'py, PyAny>,
     order: &Bound<'py, PyAny>,
-    demean: bool,
+    demean: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<(Bound<'py, PyArray1<f64>>, f64)> {
     let (x, order) = (signal(x, "x")?, count(order, "order")?);
+    let demean = crate::convert::flag(demean, "demean", false)?;
     let model = guard(|| {
         if demean {
             ar::burg_demeaned(&x, order)
@@ -189,8 +196,8 @@ pub fn reflection_coefficients<'py>(
     order: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray1<f64>>> {
     let (x, order) = (signal(x, "x")?, count(order, "order")?);
-    let model = guard(|| ar::burg(&x, order).map_err(assess_error))?;
-    Ok(model.reflection.into_pyarray(py))
+    let reflection = guard(|| ar::reflection(&x, order).map_err(assess_error))?;
+    Ok(reflection.into_pyarray(py))
 }
 
 /// AIC(n) = N ln sigma^2(n) + 2n for n = 1..max_order.
@@ -217,9 +224,11 @@ pub fn aic_order(x: &Bound<'_, PyAny>, max_order: &Bound<'_, PyAny>) -> PyResult
 pub struct PyMahalanobisSpace(pub MahalanobisSpace);
 
 impl PyMahalanobisSpace {
+    /// `f` on every spot, each adding `width` values.
     fn per_spot(
         &self,
         spots: &Bound<'_, PyAny>,
+        width: usize,
         mut f: impl FnMut(&[f64], &mut Vec<f64>) -> hsa_assess::Result<()>,
     ) -> PyResult<Matrix> {
         let spots = matrix(spots, "spots")?;
@@ -227,8 +236,7 @@ impl PyMahalanobisSpace {
         for i in 0..spots.rows() {
             f(spots.row(i), &mut out).map_err(assess_error)?;
         }
-        let cols = out.len().checked_div(spots.rows()).unwrap_or(0);
-        Matrix::new(spots.rows(), cols, out).map_err(assess_error)
+        Matrix::new(spots.rows(), width, out).map_err(assess_error)
     }
 }
 
@@ -237,8 +245,9 @@ impl PyMahalanobisSpace {
     /// A space from its JSON form, checked (shapes, finite numbers, an
     /// inverse that inverts the correlation).
     #[new]
-    fn new(json: &str) -> PyResult<Self> {
-        let space: MahalanobisSpace = from_json("Mahalanobis space", json)?;
+    fn new(json: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let space: MahalanobisSpace =
+            from_json("Mahalanobis space", &json_text(json, "Mahalanobis space")?)?;
         space.validate(space.n_features()).map_err(assess_error)?;
         Ok(Self(space))
     }
@@ -249,7 +258,7 @@ impl PyMahalanobisSpace {
         py: Python<'py>,
         spots: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let d = self.per_spot(spots, |spot, out| {
+        let d = self.per_spot(spots, 1, |spot, out| {
             out.push(self.0.distance(spot)?);
             Ok(())
         })?;
@@ -263,7 +272,7 @@ impl PyMahalanobisSpace {
         spots: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let k = self.0.n_features();
-        let terms = self.per_spot(spots, |spot, out| {
+        let terms = self.per_spot(spots, k, |spot, out| {
             let start = out.len();
             out.resize(start + k, 0.0);
             self.0.contributions_into(spot, &mut out[start..])

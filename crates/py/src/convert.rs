@@ -81,6 +81,32 @@ pub fn matrix(value: &Bound<'_, PyAny>, name: &str) -> PyResult<Matrix> {
     Matrix::new(rows, cols, array.as_array().iter().copied().collect()).map_err(assess_error)
 }
 
+/// Whether `value` is a Python or numpy boolean.
+pub fn is_boolean(value: &Bound<'_, PyAny>) -> PyResult<bool> {
+    if value.is_instance_of::<PyBool>() {
+        return Ok(true);
+    }
+    let numpy_bool = value.py().import("numpy")?.getattr("bool_")?;
+    value.is_instance(&numpy_bool)
+}
+
+/// A flag: True or False (or a numpy boolean); None is `default`.
+pub fn flag(value: Option<&Bound<'_, PyAny>>, name: &str, default: bool) -> PyResult<bool> {
+    let Some(value) = value.filter(|v| !v.is_none()) else {
+        return Ok(default);
+    };
+    let bad = || {
+        ParameterError::new_err(format!(
+            "{name} must be True or False, got {}",
+            value.repr().map(|r| r.to_string()).unwrap_or_default()
+        ))
+    };
+    if is_boolean(value)? {
+        return value.is_truthy();
+    }
+    Err(bad())
+}
+
 /// A non-negative integer (Python int or numpy integer; not bool, not float).
 pub fn count(value: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
     let bad = || {
@@ -89,7 +115,7 @@ pub fn count(value: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
             value.repr().map(|r| r.to_string()).unwrap_or_default()
         ))
     };
-    if value.is_instance_of::<PyBool>() || value.is_instance_of::<PyFloat>() {
+    if is_boolean(value)? || value.is_instance_of::<PyFloat>() {
         return Err(bad());
     }
     let index = value.call_method0("__index__").map_err(|_| bad())?;
@@ -119,13 +145,19 @@ pub fn real(value: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
             value.repr().map(|r| r.to_string()).unwrap_or_default()
         ))
     };
-    if value.is_instance_of::<PyBool>() {
+    if is_boolean(value)? {
         return Err(bad());
     }
     if value.is_instance_of::<PyInt>() {
-        // exact for every int a float can hold; huge ones become inf and
-        // fail the core's finiteness check
-        return value.extract::<f64>().or(Ok(f64::INFINITY));
+        // exact for every int a float can hold; huge ones become +-inf
+        // and fail the core's finiteness check
+        return value.extract::<f64>().or_else(|_| {
+            Ok(if value.lt(0)? {
+                f64::NEG_INFINITY
+            } else {
+                f64::INFINITY
+            })
+        });
     }
     value
         .call_method0("__float__")

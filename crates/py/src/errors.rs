@@ -17,8 +17,10 @@
 use hsa_assess::AssessError;
 use hsa_plant::PlantError;
 use pyo3::create_exception;
-use pyo3::exceptions::PyValueError;
-use pyo3::{PyErr, PyResult};
+use pyo3::exceptions::{PyOSError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyType};
 
 create_exception!(
     hsa,
@@ -45,12 +47,37 @@ create_exception!(
     "The simulation went non-finite; the message gives the time and suggests a smaller step."
 );
 
-create_exception!(
-    hsa,
-    FileError,
-    HsaError,
-    "A file could not be read or written (also an OSError); the message names it."
-);
+/// `hsa.FileError(HsaError, OSError)`: two bases, so made by Python's
+/// `type()` once (a `create_exception!` class has one base).
+static FILE_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+
+/// The `FileError` class.
+pub fn file_error_type(py: Python<'_>) -> PyResult<&Bound<'_, PyType>> {
+    FILE_ERROR
+        .get_or_try_init(py, || {
+            let namespace = PyDict::new(py);
+            namespace.set_item("__module__", "hsa")?;
+            namespace.set_item(
+                "__doc__",
+                "A file could not be read or written (also an OSError); the message names it.",
+            )?;
+            let bases = (py.get_type::<HsaError>(), py.get_type::<PyOSError>());
+            let class =
+                py.import("builtins")?
+                    .getattr("type")?
+                    .call1(("FileError", bases, namespace))?;
+            Ok::<_, PyErr>(class.cast_into::<PyType>()?.unbind())
+        })
+        .map(|class| class.bind(py))
+}
+
+/// A `FileError` with `message` (takes the GIL for a moment: errors are rare).
+fn file_error(message: String) -> PyErr {
+    Python::attach(|py| match file_error_type(py) {
+        Ok(class) => PyErr::from_type(class.clone(), message),
+        Err(err) => err,
+    })
+}
 
 /// Maps a plant error onto its Python exception.
 pub fn plant_error(err: PlantError) -> PyErr {
@@ -80,7 +107,7 @@ pub fn assess_error(err: AssessError) -> PyErr {
         | AssessError::Singular(_)
         | AssessError::TooLarge { .. }
         | AssessError::ModelFile(_) => DataError::new_err(message),
-        AssessError::Io { .. } => FileError::new_err(message),
+        AssessError::Io { .. } => file_error(message),
         AssessError::Numerical(_) | AssessError::Cancelled => HsaError::new_err(message),
     }
 }

@@ -39,7 +39,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         "IntegrationError",
         py.get_type::<errors::IntegrationError>(),
     )?;
-    m.add("FileError", py.get_type::<errors::FileError>())?;
+    m.add("FileError", errors::file_error_type(py)?)?;
     m.add(
         "SCENARIOS",
         pyo3::types::PyTuple::new(py, hsa_plant::Scenario::NAMES)?,

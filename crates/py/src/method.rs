@@ -42,8 +42,9 @@ pub struct PyAssessor(pub Assessor);
 impl PyAssessor {
     /// Reads a model file's JSON text (validated).
     #[new]
-    fn new(json: &str) -> PyResult<Self> {
-        guard(|| Assessor::from_json(json).map(Self).map_err(assess_error))
+    fn new(json: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let json = crate::assess::json_text(json, "model file")?;
+        guard(|| Assessor::from_json(&json).map(Self).map_err(assess_error))
     }
 
     /// Reads a model file (validated).
@@ -54,15 +55,16 @@ impl PyAssessor {
 
     /// Assesses a run (r, y in SI); GIL released. Spots with non-finite
     /// samples are reported invalid unless `strict`, which raises.
-    #[pyo3(signature = (r, y, strict = false))]
+    #[pyo3(signature = (r, y, strict = None))]
     fn assess<'py>(
         &self,
         py: Python<'py>,
         r: &Bound<'py, PyAny>,
         y: &Bound<'py, PyAny>,
-        strict: bool,
+        strict: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let (r, y) = (signal(r, "r")?, signal(y, "y")?);
+        let strict = crate::convert::flag(strict, "strict", false)?;
         let result = py.detach(|| {
             guard(|| {
                 if strict {
@@ -119,7 +121,7 @@ impl PyAssessor {
     fn stream(&self) -> PyResult<crate::stream::PyStream> {
         self.0
             .stream()
-            .map(crate::stream::PyStream)
+            .map(crate::stream::PyStream::new)
             .map_err(assess_error)
     }
 }

@@ -7,7 +7,7 @@ use hsa_plant::{
 use indicatif::{ProgressBar, ProgressStyle};
 use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyTuple};
+use pyo3::types::{PyDict, PyTuple};
 
 use crate::convert::{real, real_or, seed as seed_value, signal};
 use crate::errors::{ParameterError, SignalCheck, guard, plant_error};
@@ -169,21 +169,23 @@ impl PyCommand {
 
     /// Samples at start_time + k * interval, read with "hold" or "linear".
     #[staticmethod]
-    #[pyo3(signature = (values, interval, start_time = None, interpolation = "hold"))]
+    #[pyo3(signature = (values, interval, start_time = None, interpolation = None))]
     fn sampled(
         values: &Bound<'_, PyAny>,
         interval: &Bound<'_, PyAny>,
         start_time: Option<&Bound<'_, PyAny>>,
-        interpolation: &str,
+        interpolation: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let interval = real(interval, "interval")?;
         let start_time = real_or(start_time, "start_time", 0.0)?;
-        let interpolation = match interpolation {
-            "hold" => Interpolation::Hold,
-            "linear" => Interpolation::Linear,
-            other => {
+        let interpolation = match interpolation.map(|i| i.extract::<String>()) {
+            None => Interpolation::Hold,
+            Some(Ok(name)) if name == "hold" => Interpolation::Hold,
+            Some(Ok(name)) if name == "linear" => Interpolation::Linear,
+            _ => {
                 return Err(ParameterError::new_err(format!(
-                    "interpolation must be \"hold\" or \"linear\", got {other:?}"
+                    "interpolation must be \"hold\" or \"linear\", got {}",
+                    interpolation.map(|i| i.to_string()).unwrap_or_default()
                 )));
             }
         };
@@ -199,7 +201,13 @@ impl PyCommand {
 
     /// The command at time t, m.
     fn at(&self, t: &Bound<'_, PyAny>) -> PyResult<f64> {
-        Ok(self.0.at(real(t, "t")?))
+        let t = real(t, "t")?;
+        if !t.is_finite() {
+            return Err(ParameterError::new_err(format!(
+                "Command.at: t must be finite, got {t}"
+            )));
+        }
+        Ok(self.0.at(t))
     }
 
     fn __repr__(&self) -> String {
@@ -262,8 +270,10 @@ fn command_from(py_command: &Bound<'_, PyAny>, config: &SimulationConfig) -> PyR
     if let Ok(command) = py_command.cast::<PyCommand>() {
         return Ok(command.get().0.clone());
     }
-    let values = signal(py_command, "command").map_err(|_| {
-        ParameterError::new_err("command must be an hsa.Command or a 1-D array of samples")
+    let values = signal(py_command, "command").map_err(|err| {
+        ParameterError::new_err(format!(
+            "command must be an hsa.Command or a 1-D array of samples: {err}"
+        ))
     })?;
     Command::sampled(
         values,
@@ -310,13 +320,7 @@ pub fn simulate(
         start_time,
         initial_state,
     )?;
-    let progress = match progress {
-        None => false,
-        Some(flag) => flag
-            .cast::<PyBool>()
-            .map(|b| b.is_true())
-            .map_err(|_| ParameterError::new_err("progress must be True or False"))?,
-    };
+    let progress = crate::convert::flag(progress, "progress", false)?;
     let (result, interrupt) = py.detach(|| {
         let mut interrupt = None;
         let result = guard(|| Ok(run_interruptible(&simulation, progress, &mut interrupt)));

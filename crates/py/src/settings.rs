@@ -44,8 +44,8 @@ fn to_json_value(what: &str, key: &str, value: &Bound<'_, PyAny>) -> PyResult<Va
     if value.is_none() {
         return Ok(Value::Null);
     }
-    if let Ok(flag) = value.cast::<pyo3::types::PyBool>() {
-        return Ok(Value::Bool(flag.is_true()));
+    if crate::convert::is_boolean(value)? {
+        return Ok(Value::Bool(value.is_truthy()?));
     }
     if let Ok(text) = value.extract::<String>() {
         return Ok(Value::from(text));

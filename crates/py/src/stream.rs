@@ -3,8 +3,10 @@
 use hsa_assess::{Spot, SpotOutcome, Stream};
 use pyo3::prelude::*;
 
+use std::sync::{Mutex, MutexGuard, TryLockError};
+
 use crate::convert::{real, signal};
-use crate::errors::{DataError, guard};
+use crate::errors::{DataError, HsaError, guard};
 
 /// One spot of a stream. `status` is "assessed", "invalid" (non-finite
 /// samples, counted in `bad_samples`) or "degenerate"; md and cv are NaN
@@ -48,22 +50,51 @@ impl PySpot {
     }
 }
 
-/// Sample-by-sample assessment with a fitted model (bounded memory).
-#[pyclass(module = "hsa._core", name = "Stream")]
-pub struct PyStream(pub Stream);
+/// Sample-by-sample assessment with a fitted model (bounded memory). Safe
+/// to share between threads: pushes are taken one call at a time.
+#[pyclass(frozen, module = "hsa._core", name = "Stream")]
+pub struct PyStream(Mutex<Stream>);
+
+impl PyStream {
+    pub fn new(stream: Stream) -> Self {
+        Self(Mutex::new(stream))
+    }
+
+    /// The stream, waiting without the GIL if another thread has it.
+    fn lock<'a>(&'a self, py: Python<'_>) -> PyResult<MutexGuard<'a, Stream>> {
+        loop {
+            match self.0.try_lock() {
+                Ok(stream) => return Ok(stream),
+                // wait for the other thread without the GIL, then try again
+                Err(TryLockError::WouldBlock) => py.detach(|| drop(self.0.lock())),
+                Err(TryLockError::Poisoned(_)) => {
+                    return Err(HsaError::new_err(
+                        "this stream is unusable after an internal error: make a new one",
+                    ));
+                }
+            }
+        }
+    }
+}
 
 #[pymethods]
 impl PyStream {
     /// One sample (SI); a Spot every `window` samples, else None. A
     /// non-finite sample makes its spot invalid.
-    fn push(&mut self, r: &Bound<'_, PyAny>, y: &Bound<'_, PyAny>) -> PyResult<Option<PySpot>> {
+    fn push(
+        &self,
+        py: Python<'_>,
+        r: &Bound<'_, PyAny>,
+        y: &Bound<'_, PyAny>,
+    ) -> PyResult<Option<PySpot>> {
         let (r, y) = (real(r, "r")?, real(y, "y")?);
-        guard(|| Ok(self.0.push(r, y).map(PySpot::from)))
+        let mut stream = self.lock(py)?;
+        guard(|| Ok(stream.push(r, y).map(PySpot::from)))
     }
 
     /// Many samples; the spots they complete, in order. GIL released.
     fn push_many(
-        &mut self,
+        &self,
         py: Python<'_>,
         r: &Bound<'_, PyAny>,
         y: &Bound<'_, PyAny>,
@@ -76,8 +107,10 @@ impl PyStream {
                 y.len()
             )));
         }
-        let stream = &mut self.0;
         let spots = py.detach(|| {
+            let mut stream = self.0.lock().map_err(|_| {
+                HsaError::new_err("this stream is unusable after an internal error")
+            })?;
             guard(|| {
                 Ok(r.iter()
                     .zip(&y)

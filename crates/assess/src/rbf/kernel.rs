@@ -217,7 +217,12 @@ impl Kernel {
             .checked_mul(inputs)
             .ok_or_else(|| too_large("kernel inputs", rows))?;
         let mut points = zeros(size, "kernel inputs")?;
-        points[..rows * inputs].copy_from_slice(x.as_slice());
+        // inputs scaled by a power of two (exact; see rbf::input_scale)
+        let largest = x.as_slice().iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let (scale, neg_b2) = crate::rbf::input_scale(largest, width);
+        for (p, v) in points.iter_mut().zip(x.as_slice()) {
+            *p = v * scale;
+        }
         let mut groups = Vec::new();
         groups
             .try_reserve_exact(padded / LANES * inputs)
@@ -237,7 +242,7 @@ impl Kernel {
             inputs,
             rows,
             padded,
-            neg_b2: -(width * width),
+            neg_b2,
             level,
             cache: None,
         };
@@ -290,12 +295,12 @@ impl Kernel {
         &self.points[j * self.inputs..(j + 1) * self.inputs]
     }
 
-    /// exp(-b^2 d^2) of every lane ([`crate::rbf::gaussian`]'s arithmetic).
+    /// exp(-b^2 d^2) of every lane ([`crate::rbf::gaussian`]).
     #[inline(always)]
     fn gaussians(&self, squared: &Lanes) -> Lanes {
         let mut out = [0.0; LANES];
         for (o, s) in out.iter_mut().zip(squared) {
-            *o = crate::math::exp_nonpositive(self.neg_b2 * s);
+            *o = crate::rbf::gaussian(*s, self.neg_b2);
         }
         out
     }
@@ -669,7 +674,7 @@ mod tests {
         let d2: f64 = (0..x.cols())
             .map(|c| (x.get(i, c) - x.get(j, c)).powi(2))
             .sum();
-        crate::rbf::gaussian(d2, width)
+        crate::rbf::gaussian(d2, -(width * width))
     }
 
     #[test]

@@ -322,6 +322,10 @@ impl<'a> Selection<'a> {
     }
 }
 
+/// Targets are at most this large (and, unless all 0, at least its inverse),
+/// so that their squares and the MSE are numbers.
+const TARGET_RANGE: f64 = 1e150;
+
 /// Exact power-of-two scale that brings the largest |t| of a target column
 /// into [2^-400, 2^400] (1 when it is there already, or all zero): sums of
 /// squares cannot overflow or underflow, and the picks and the fit are
@@ -390,6 +394,17 @@ impl RbfConfig {
             let mut column = zeros(padded, "RBF targets")?;
             for (i, c) in column.iter_mut().take(q).enumerate() {
                 *c = t.get(i, s);
+            }
+            let largest = column.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            if largest > TARGET_RANGE || (largest > 0.0 && largest < 1.0 / TARGET_RANGE) {
+                return Err(AssessError::OutOfRange {
+                    what: "RBF targets",
+                    position: format!("column {s}"),
+                    value: largest,
+                    reason: "their squares (the MSE) are beyond the floating-point range; \
+                             rescale them"
+                        .into(),
+                });
             }
             let scale = target_scale(&column);
             for c in column.iter_mut() {
