@@ -29,6 +29,7 @@ from hsa._core import (
     simd_level,
     simd_levels,
     simulate,
+    simulate_many,
 )
 from hsa.assessment import Assessment
 from hsa._estimators import Assessor, MahalanobisSpace, NotFittedError, RBFNetwork, confidence_value
@@ -63,5 +64,6 @@ __all__ = [
     "simd_level",
     "simd_levels",
     "simulate",
+    "simulate_many",
 ]
 

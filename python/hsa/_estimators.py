@@ -270,6 +270,13 @@ class Assessor(_Estimator):
         instead."""
         return Assessment._from_core(self._fitted("model_").assess(r, y, strict))
 
+    def assess_many(self, runs: Any, strict: bool = False) -> list[Assessment]:
+        """``assess`` on many runs at once, in parallel (the GIL released
+        once): ``runs`` is a list of (r, y) pairs or of objects with ``r``
+        and ``y`` (``hsa.Run``). One Assessment per run, in order."""
+        results = self._fitted("model_").assess_many(runs, strict)
+        return [Assessment._from_core(result) for result in results]
+
     def stream(self) -> "_core.Stream":
         """A streaming assessor: ``push(r, y)`` one sample at a time, a Spot
         every ``window`` samples; equal to ``assess`` on clean data."""

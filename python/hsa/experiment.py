@@ -8,7 +8,6 @@ orchestrates runs, averages phases and writes files.
 from __future__ import annotations
 
 import os
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -86,19 +85,16 @@ class Reproduction:
         return rows
 
 
-def _run_pair(index: int, noise: float, pool: ThreadPoolExecutor) -> SeedPair:
+def _run_pair(index: int, noise: float) -> SeedPair:
     base = 100 * index + 1
     seeds = {"train": base, **{test: base + 1 + i for i, test in enumerate(TESTS)}}
-
-    def simulate(name: str) -> hsa.Run:
-        scenario = "normal" if name == "train" else name
-        return hsa.simulate(scenario, duration=DURATION, noise_std=noise, seed=seeds[name])
-
-    # simulate releases the GIL: the five runs go two at a time on 2 cores
-    runs = dict(zip(seeds, pool.map(simulate, seeds)))
+    specs = [dict(scenario="normal" if name == "train" else name, duration=DURATION,
+                  noise_std=noise, seed=seed) for name, seed in seeds.items()]
+    # the five runs in parallel, the GIL released once
+    runs = dict(zip(seeds, hsa.simulate_many(specs)))
     train = runs["train"]
     assessor = hsa.Assessor().fit(train.r, train.y)
-    results = {test: assessor.assess(runs[test].r, runs[test].y) for test in TESTS}
+    results = dict(zip(TESTS, assessor.assess_many([runs[test] for test in TESTS])))
     residual = assessor.training_.residual
     window = assessor.window
     orders = np.array(
@@ -130,10 +126,9 @@ def reproduce(out: str | os.PathLike[str], seeds: int = 1, noise: float = 2e-4, 
     out = writable_folder(out)
     result = Reproduction()
     bar = _progress(seeds, progress)
-    with ThreadPoolExecutor(max_workers=2) as pool:
-        for i in range(seeds):
-            result.pairs.append(_run_pair(i, noise, pool))
-            bar.update(1)
+    for i in range(seeds):
+        result.pairs.append(_run_pair(i, noise))
+        bar.update(1)
     bar.close()
     _write_csv(result, out / "cv.csv")
     _write_figure(result, out / "fig6.png")

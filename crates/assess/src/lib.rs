@@ -17,7 +17,8 @@ pub mod cv;
 pub mod error;
 #[cfg(feature = "train")]
 pub mod linalg;
-pub mod math;
+/// Elementary functions with the same bits everywhere ([`hsa_math`]).
+pub use hsa_math as math;
 pub mod matrix;
 pub mod method;
 pub mod model_file;

@@ -517,6 +517,23 @@ impl Assessor {
         self.assess_checked(r, y, true)
     }
 
+    /// Assesses many runs (r, y pairs), in parallel with the `train`
+    /// feature: each result is [`Self::assess`]'s (or
+    /// [`Self::assess_strict`]'s) on that run.
+    pub fn assess_many(&self, runs: &[(&[f64], &[f64])], strict: bool) -> Vec<Result<Assessment>> {
+        #[cfg(feature = "train")]
+        {
+            use rayon::prelude::*;
+            runs.par_iter()
+                .map(|(r, y)| self.assess_checked(r, y, strict))
+                .collect()
+        }
+        #[cfg(not(feature = "train"))]
+        runs.iter()
+            .map(|(r, y)| self.assess_checked(r, y, strict))
+            .collect()
+    }
+
     fn assess_checked(&self, r: &[f64], y: &[f64], strict: bool) -> Result<Assessment> {
         check_lengths(r, y)?;
         if strict {
@@ -715,6 +732,16 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(err.contains("200 needed"), "{err}");
+    }
+
+    #[test]
+    fn many_assessments_are_each_the_single_one() {
+        let (r, y) = run(2000, 0.3);
+        let model = AssessorConfig::default().fit(&r, &y).unwrap().assessor;
+        let (r2, y2) = run(1000, 0.2);
+        let many = model.assess_many(&[(&r2, &y2), (&r, &y)], false);
+        assert_eq!(many[0].as_ref().unwrap(), &model.assess(&r2, &y2).unwrap());
+        assert_eq!(many[1].as_ref().unwrap(), &model.assess(&r, &y).unwrap());
     }
 
     #[test]

@@ -121,7 +121,7 @@ impl Command {
             Self::Sine {
                 amplitude,
                 angular_frequency,
-            } => amplitude * libm::sin(angular_frequency * t),
+            } => amplitude * hsa_math::sin(angular_frequency * t),
             Self::Sampled {
                 values,
                 start_time,

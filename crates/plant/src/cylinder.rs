@@ -4,6 +4,48 @@
 
 use crate::params::PlantParams;
 
+/// The cylinder's constants, computed once per parameter set.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Cylinder {
+    /// Annular piston area A, m^2.
+    pub area: f64,
+    chamber_length: f64,
+    dead_volume: f64,
+    bulk_modulus: f64,
+    /// qL = leakage dp: pi D (c/2)^3 / (12 mu Lc).
+    leakage: f64,
+}
+
+impl Cylinder {
+    /// The constants of `p`'s cylinder.
+    pub fn new(p: &PlantParams) -> Self {
+        Self {
+            area: piston_area(p),
+            chamber_length: p.chamber_length,
+            dead_volume: p.dead_volume,
+            bulk_modulus: p.bulk_modulus,
+            leakage: leakage_flow(p, p.clearance, 1.0),
+        }
+    }
+
+    /// Internal leakage from A to B at pressure difference `dp`, m^3/s.
+    #[inline]
+    pub fn leakage_flow(&self, dp: f64) -> f64 {
+        self.leakage * dp
+    }
+
+    /// [`pressure_rates`] with the constants.
+    #[inline]
+    pub fn pressure_rates(&self, x: f64, v: f64, qa: f64, qb: f64, ql: f64) -> (f64, f64) {
+        let va = self.area * (self.chamber_length + x) + self.dead_volume;
+        let vb = self.area * (self.chamber_length - x) + self.dead_volume;
+        (
+            self.bulk_modulus / va * (qa - self.area * v - ql),
+            self.bulk_modulus / vb * (qb + self.area * v + ql),
+        )
+    }
+}
+
 /// Annular piston area A = pi/4 (D^2 - d^2), m^2, equal on both sides.
 pub fn piston_area(p: &PlantParams) -> f64 {
     std::f64::consts::FRAC_PI_4 * (p.piston_diameter.powi(2) - p.rod_diameter.powi(2))

@@ -26,4 +26,4 @@ pub use command::{Command, Interpolation};
 pub use error::{PlantError, Result};
 pub use params::{ParameterChange, PlantParams};
 pub use scenario::{Fault, Scenario};
-pub use simulation::{Plant, Progress, Run, Simulation, SimulationConfig, State};
+pub use simulation::{Plant, Progress, Run, Simulation, SimulationConfig, State, run_many};

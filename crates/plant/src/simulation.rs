@@ -4,6 +4,7 @@
 //! recorded position.
 
 use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
@@ -11,13 +12,13 @@ use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 
 use crate::command::Command;
-use crate::cylinder;
+use crate::cylinder::{self, Cylinder};
 use crate::error::{PlantError, Result};
 use crate::integrator::rk4_step;
 use crate::load::{self, FrictionMode};
 use crate::params::PlantParams;
 use crate::scenario::{Fault, Scenario};
-use crate::valve::{self, ValveSizing};
+use crate::valve::{self, Valve, ValveSizing};
 
 /// The six states of the plant.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -114,11 +115,13 @@ impl PhysicalRange {
     }
 }
 
-/// The plant with the constants derived from its parameters.
+/// The plant with the constants derived from its parameters (computed
+/// once: the integrator evaluates the derivative four times a step).
 #[derive(Debug, Clone)]
 pub struct Plant {
     params: PlantParams,
-    sizing: ValveSizing,
+    valve: Valve,
+    cylinder: Cylinder,
     area: f64,
 }
 
@@ -126,12 +129,13 @@ impl Plant {
     /// Validates the parameters and sizes the valve.
     pub fn new(params: PlantParams) -> Result<Self> {
         params.validate()?;
-        let sizing = ValveSizing::from_rating(&params)?;
-        let area = cylinder::piston_area(&params);
+        let valve = Valve::new(&params)?;
+        let cylinder = Cylinder::new(&params);
         Ok(Self {
+            area: cylinder.area,
             params,
-            sizing,
-            area,
+            valve,
+            cylinder,
         })
     }
 
@@ -142,7 +146,7 @@ impl Plant {
 
     /// The valve's edge geometry.
     pub fn sizing(&self) -> &ValveSizing {
-        &self.sizing
+        &self.valve.sizing
     }
 
     /// Measured position `y = Ks x + offset`, m (Table 5).
@@ -165,9 +169,9 @@ impl Plant {
     fn derivative(&self, s: &[f64; 6], current: f64, mode: FrictionMode) -> [f64; 6] {
         let p = &self.params;
         let [x, v, pa, pb, xs, vs] = *s;
-        let (qa, qb) = valve::chamber_flows(p, &self.sizing, xs, pa, pb);
-        let ql = cylinder::leakage_flow(p, p.clearance, pa - pb);
-        let (dpa, dpb) = cylinder::pressure_rates(p, self.area, x, v, qa, qb, ql);
+        let (qa, qb) = self.valve.chamber_flows(xs, pa, pb);
+        let ql = self.cylinder.leakage_flow(pa - pb);
+        let (dpa, dpb) = self.cylinder.pressure_rates(x, v, qa, qb, ql);
         let fh = load::driving_force(p, self.area, v, pa, pb);
         [
             v,
@@ -175,7 +179,7 @@ impl Plant {
             dpa,
             dpb,
             vs,
-            valve::spool_acceleration(p, current, xs, vs),
+            self.valve.spool_acceleration(current, xs, vs),
         ]
     }
 
@@ -363,6 +367,26 @@ impl SimulationConfig {
     }
 }
 
+/// An error if the state is non-finite or outside the physical range.
+fn check_state(state: &State, range: &PhysicalRange, time: f64, dt: f64) -> Result<()> {
+    if let Some(name) = state.first_non_finite() {
+        return Err(PlantError::NonFinite {
+            time,
+            dt,
+            state: name,
+        });
+    }
+    if let Some((name, value)) = range.violated_by(state) {
+        return Err(PlantError::Diverged {
+            time,
+            dt,
+            state: name,
+            value,
+        });
+    }
+    Ok(())
+}
+
 /// Integration steps between two calls of the monitor within a sample.
 const STEPS_PER_BEAT: u64 = 4096;
 
@@ -423,6 +447,25 @@ pub struct Simulation {
     pub command: Command,
     /// Time base, noise and start.
     pub config: SimulationConfig,
+}
+
+/// Runs many simulations in parallel (rayon), each exactly as
+/// [`Simulation::run`] would; setting `cancel` stops them all (each ends
+/// with [`PlantError::Cancelled`]).
+pub fn run_many(simulations: &[Simulation], cancel: &AtomicBool) -> Vec<Result<Run>> {
+    use rayon::prelude::*;
+    simulations
+        .par_iter()
+        .map(|simulation| {
+            simulation.run_with(|_| {
+                if cancel.load(Ordering::Relaxed) {
+                    ControlFlow::Break(())
+                } else {
+                    ControlFlow::Continue(())
+                }
+            })
+        })
+        .collect()
 }
 
 /// First integration step n with `n * dt >= time`, exactly in floating
@@ -557,32 +600,26 @@ impl Simulation {
                 break;
             }
             for within in 1..=base.steps_per_sample {
-                while let Some((_, changed)) = schedule.next_if(|(at, _)| *at <= step) {
-                    plant = changed;
-                    range = PhysicalRange::of(plant.params());
+                // peek, not next_if: that moves the plant out and back each step
+                while schedule.peek().is_some_and(|(at, _)| *at <= step) {
+                    if let Some((_, changed)) = schedule.next() {
+                        plant = changed;
+                        range = PhysicalRange::of(plant.params());
+                    }
                 }
                 let time = step as f64 * dt;
                 state = plant.step(&state, time, dt, self.command.at(time));
                 step += 1;
-                if let Some(name) = state.first_non_finite() {
-                    return Err(PlantError::NonFinite {
-                        time: step as f64 * dt,
-                        dt,
-                        state: name,
-                    });
-                }
-                if let Some((name, value)) = range.violated_by(&state) {
-                    return Err(PlantError::Diverged {
-                        time: step as f64 * dt,
-                        dt,
-                        state: name,
-                        value,
-                    });
-                }
-                if within % STEPS_PER_BEAT == 0 && monitor(progress).is_break() {
-                    return Err(PlantError::Cancelled { time });
+                if within % STEPS_PER_BEAT == 0 {
+                    check_state(&state, &range, step as f64 * dt, dt)?;
+                    if monitor(progress).is_break() {
+                        return Err(PlantError::Cancelled { time });
+                    }
                 }
             }
+            // a diverging state stays non-finite or out of range: checking
+            // once per sample (and beat) finds it, at that sample's time
+            check_state(&state, &range, step as f64 * dt, dt)?;
         }
         run.final_state = state;
         Ok(run)
@@ -763,6 +800,21 @@ mod tests {
         })
         .unwrap();
         assert!(calls >= 100_000 / STEPS_PER_BEAT as usize, "{calls}");
+    }
+
+    #[test]
+    fn many_runs_are_each_the_single_run() {
+        let mut a = short(1.0);
+        a.config.noise_std = 1e-4;
+        a.config.seed = Some(3);
+        let mut b = short(2.0);
+        b.faults = Scenario::Sensor.faults();
+        b.faults[0].time = 0.5;
+        let many = run_many(&[a.clone(), b.clone()], &AtomicBool::new(false));
+        assert_eq!(many[0].as_ref().unwrap(), &a.run().unwrap());
+        assert_eq!(many[1].as_ref().unwrap(), &b.run().unwrap());
+        let cancelled = run_many(&[a], &AtomicBool::new(true));
+        assert!(matches!(cancelled[0], Err(PlantError::Cancelled { .. })));
     }
 
     #[test]

@@ -13,6 +13,82 @@ pub struct ValveSizing {
     pub hydraulic_diameter: f64,
 }
 
+/// The valve's constants, computed once per parameter set (the integrator
+/// evaluates the valve four times a step).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Valve {
+    /// The metering edges.
+    pub sizing: ValveSizing,
+    /// Supply and tank pressure, Pa.
+    supply: f64,
+    tank: f64,
+    /// 2 / rho: speed = sqrt(|dp| 2 / rho).
+    two_over_density: f64,
+    /// 2 Dh / (nu lambda_crit): the tanh's argument per unit speed.
+    flow_number_factor: f64,
+    /// Cq_max Amax.
+    full_area_coefficient: f64,
+    /// wv^2 and 2 zeta wv of the spool, 1 / i_rated.
+    omega_squared: f64,
+    damping: f64,
+    per_milliamp: f64,
+}
+
+impl Valve {
+    /// The constants of `p`'s valve.
+    pub fn new(p: &PlantParams) -> Result<Self> {
+        let sizing = ValveSizing::from_rating(p)?;
+        let wv = 2.0 * std::f64::consts::PI * p.valve_natural_frequency;
+        Ok(Self {
+            sizing,
+            supply: p.supply_pressure,
+            tank: p.tank_pressure,
+            two_over_density: 2.0 / p.density,
+            flow_number_factor: 2.0 * sizing.hydraulic_diameter
+                / (p.kinematic_viscosity * p.critical_flow_number),
+            full_area_coefficient: p.flow_coefficient_max * sizing.max_area,
+            omega_squared: wv * wv,
+            damping: 2.0 * p.valve_damping * wv,
+            per_milliamp: 1.0 / p.rated_current,
+        })
+    }
+
+    /// Flow through one metering edge with opening `opening` (fraction of
+    /// full area, >= 0) and pressure drop `dp` across it, m^3/s, signed like
+    /// dp: `q = Cq(lambda) opening Amax sqrt(2|dp|/rho) sign(dp)` with
+    /// `Cq = Cq_max tanh(2 lambda / lambda_crit)`, `lambda = Dh speed / nu`.
+    /// Linear in dp near 0 (the tanh law), so it has no infinite slope.
+    #[inline]
+    pub fn edge_flow(&self, opening: f64, dp: f64) -> f64 {
+        let speed = (dp.abs() * self.two_over_density).sqrt();
+        let cq = hsa_math::tanh(self.flow_number_factor * speed);
+        (self.full_area_coefficient * cq * opening * speed).copysign(dp)
+    }
+
+    /// Flows into chambers A and B (negative when leaving) for spool
+    /// position `xs`: for xs >= 0 the edges P->A and B->T open, for xs < 0
+    /// P->B and A->T.
+    #[inline]
+    pub fn chamber_flows(&self, xs: f64, pa: f64, pb: f64) -> (f64, f64) {
+        let (ps, pt) = (self.supply, self.tank);
+        if xs >= 0.0 {
+            (self.edge_flow(xs, ps - pa), -self.edge_flow(xs, pb - pt))
+        } else {
+            let opening = -xs;
+            (
+                -self.edge_flow(opening, pa - pt),
+                self.edge_flow(opening, ps - pb),
+            )
+        }
+    }
+
+    /// Spool acceleration: `xs'' = wv^2 (i/i_rated - xs) - 2 zeta wv xs'`.
+    #[inline]
+    pub fn spool_acceleration(&self, current_ma: f64, xs: f64, vs: f64) -> f64 {
+        self.omega_squared * (current_ma * self.per_milliamp - xs) - self.damping * vs
+    }
+}
+
 impl ValveSizing {
     /// Solves the rating for Amax by fixed-point iteration: at full opening
     /// and the rated pressure drop one edge passes exactly the rated flow.
@@ -43,47 +119,7 @@ impl ValveSizing {
 /// where `speed` = sqrt(2|dp|/rho).
 fn flow_coefficient(p: &PlantParams, hydraulic_diameter: f64, speed: f64) -> f64 {
     let flow_number = hydraulic_diameter * speed / p.kinematic_viscosity;
-    p.flow_coefficient_max * libm::tanh(2.0 * flow_number / p.critical_flow_number)
-}
-
-/// Flow through one metering edge with opening `opening` (fraction of full
-/// area, >= 0) and pressure drop `dp` across it, m^3/s, signed like dp:
-/// `q = Cq(lambda) * opening * Amax * sqrt(2|dp|/rho) * sign(dp)`.
-/// Linear in dp near 0 (the tanh law), so it has no infinite slope.
-pub fn edge_flow(p: &PlantParams, sizing: &ValveSizing, opening: f64, dp: f64) -> f64 {
-    let speed = (2.0 * dp.abs() / p.density).sqrt();
-    let cq = flow_coefficient(p, sizing.hydraulic_diameter, speed);
-    (cq * opening * sizing.max_area * speed).copysign(dp)
-}
-
-/// Flows into chambers A and B (negative when leaving) for spool position
-/// `xs`: for xs >= 0 the edges P->A and B->T open, for xs < 0 P->B and A->T.
-pub fn chamber_flows(
-    p: &PlantParams,
-    sizing: &ValveSizing,
-    xs: f64,
-    pa: f64,
-    pb: f64,
-) -> (f64, f64) {
-    let (ps, pt) = (p.supply_pressure, p.tank_pressure);
-    if xs >= 0.0 {
-        (
-            edge_flow(p, sizing, xs, ps - pa),
-            -edge_flow(p, sizing, xs, pb - pt),
-        )
-    } else {
-        let opening = -xs;
-        (
-            -edge_flow(p, sizing, opening, pa - pt),
-            edge_flow(p, sizing, opening, ps - pb),
-        )
-    }
-}
-
-/// Spool acceleration: `xs'' = wv^2 (i/i_rated - xs) - 2 zeta wv xs'`.
-pub fn spool_acceleration(p: &PlantParams, current_ma: f64, xs: f64, vs: f64) -> f64 {
-    let wv = 2.0 * std::f64::consts::PI * p.valve_natural_frequency;
-    wv * wv * (current_ma / p.rated_current - xs) - 2.0 * p.valve_damping * wv * vs
+    p.flow_coefficient_max * hsa_math::tanh(2.0 * flow_number / p.critical_flow_number)
 }
 
 /// The spool end stop |xs| <= 1: clamp and zero an outward velocity.
@@ -101,16 +137,15 @@ pub fn limit_spool(xs: &mut f64, vs: &mut f64) {
 mod tests {
     use super::*;
 
-    fn sized() -> (PlantParams, ValveSizing) {
-        let p = PlantParams::default();
-        let s = ValveSizing::from_rating(&p).unwrap();
-        (p, s)
+    fn sized() -> (Valve, ValveSizing) {
+        let v = Valve::new(&PlantParams::default()).unwrap();
+        (v, v.sizing)
     }
 
     #[test]
     fn rating_gives_75_l_per_min_at_100_bar() {
-        let (p, s) = sized();
-        let q = edge_flow(&p, &s, 1.0, 100e5);
+        let (v, s) = sized();
+        let q = v.edge_flow(1.0, 100e5);
         assert!((q * 60_000.0 - 75.0).abs() < 1e-9, "{}", q * 60_000.0);
         assert!((s.max_area - 1.164e-5).abs() < 1e-8, "{}", s.max_area);
         assert!((s.hydraulic_diameter - 3.85e-3).abs() < 1e-5);
@@ -118,30 +153,30 @@ mod tests {
 
     #[test]
     fn flow_is_odd_and_linear_near_zero() {
-        let (p, s) = sized();
-        let q1 = edge_flow(&p, &s, 0.5, 1.0);
-        let q2 = edge_flow(&p, &s, 0.5, 2.0);
-        assert_eq!(edge_flow(&p, &s, 0.5, -1.0), -q1);
+        let (v, _) = sized();
+        let q1 = v.edge_flow(0.5, 1.0);
+        let q2 = v.edge_flow(0.5, 2.0);
+        assert_eq!(v.edge_flow(0.5, -1.0), -q1);
         // tanh(z) = z (1 - z^2/3 + ...): linear to 1e-4 at 1-2 Pa.
         assert!((q2 / q1 - 2.0).abs() < 1e-4, "{}", q2 / q1);
-        assert_eq!(edge_flow(&p, &s, 0.5, 0.0), 0.0);
+        assert_eq!(v.edge_flow(0.5, 0.0), 0.0);
     }
 
     #[test]
     fn positive_spool_fills_a_and_drains_b() {
-        let (p, s) = sized();
-        let (qa, qb) = chamber_flows(&p, &s, 0.3, 50e5, 50e5);
+        let (v, _) = sized();
+        let (qa, qb) = v.chamber_flows(0.3, 50e5, 50e5);
         assert!(qa > 0.0 && qb < 0.0);
         assert!((qa + qb).abs() < 1e-18, "symmetric at mid pressure");
-        let (qa, qb) = chamber_flows(&p, &s, -0.3, 50e5, 50e5);
+        let (qa, qb) = v.chamber_flows(-0.3, 50e5, 50e5);
         assert!(qa < 0.0 && qb > 0.0);
     }
 
     #[test]
     fn spool_settles_on_current_over_rated() {
-        let p = PlantParams::default();
-        assert_eq!(spool_acceleration(&p, 0.4, 0.4, 0.0), 0.0);
-        assert!(spool_acceleration(&p, 0.5, 0.4, 0.0) > 0.0);
+        let (v, _) = sized();
+        assert_eq!(v.spool_acceleration(0.4, 0.4, 0.0), 0.0);
+        assert!(v.spool_acceleration(0.5, 0.4, 0.0) > 0.0);
     }
 
     #[test]

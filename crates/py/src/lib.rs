@@ -49,6 +49,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<plant::PyCommand>()?;
     m.add_class::<plant::PyRun>()?;
     m.add_function(wrap_pyfunction!(plant::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(plant::simulate_many, m)?)?;
     m.add_class::<assess::PyRbfNetwork>()?;
     m.add_class::<assess::PyMahalanobisSpace>()?;
     m.add_function(wrap_pyfunction!(assess::train_rbf, m)?)?;

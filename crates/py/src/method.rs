@@ -78,6 +78,55 @@ impl PyAssessor {
         assessment_dict(py, result)
     }
 
+    /// Assesses many runs in parallel, the GIL released once: `runs` is a
+    /// list of (r, y) pairs or of objects with `r` and `y` (an hsa.Run).
+    /// One result dict per run, in order.
+    #[pyo3(signature = (runs, strict = None))]
+    fn assess_many<'py>(
+        &self,
+        py: Python<'py>,
+        runs: &Bound<'py, PyAny>,
+        strict: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<Vec<Bound<'py, PyDict>>> {
+        let strict = crate::convert::flag(strict, "strict", false)?;
+        let bad = || {
+            crate::errors::ParameterError::new_err(
+                "runs must be a list of (r, y) pairs or of objects with r and y",
+            )
+        };
+        let mut signals = Vec::new();
+        for (i, run) in runs.try_iter().map_err(|_| bad())?.enumerate() {
+            let run = run?;
+            let (r, y) = match (run.getattr("r"), run.getattr("y")) {
+                (Ok(r), Ok(y)) => (r, y),
+                _ => {
+                    let pair: (Bound<'py, PyAny>, Bound<'py, PyAny>) =
+                        run.extract().map_err(|_| bad())?;
+                    pair
+                }
+            };
+            let name = |s: &str| format!("run {i}: {s}");
+            signals.push((signal(&r, &name("r"))?, signal(&y, &name("y"))?));
+        }
+        let pairs: Vec<(&[f64], &[f64])> = signals
+            .iter()
+            .map(|(r, y)| (r.as_slice(), y.as_slice()))
+            .collect();
+        let results = py.detach(|| guard(|| Ok(self.0.assess_many(&pairs, strict))))?;
+        results
+            .into_iter()
+            .enumerate()
+            .map(|(i, result)| {
+                let result = result.map_err(|err| {
+                    let err = assess_error(err);
+                    let message = format!("run {i}: {}", err.value(py));
+                    PyErr::from_type(err.get_type(py), message)
+                })?;
+                assessment_dict(py, result)
+            })
+            .collect()
+    }
+
     /// The versioned model-file JSON.
     fn to_json(&self) -> PyResult<String> {
         self.0.to_json().map_err(assess_error)

@@ -330,15 +330,108 @@ pub fn simulate(
         return Err(err);
     }
     let run = result?.map_err(plant_error)?;
-    Ok(PyRun {
-        t: array(py, run.t),
-        r: array(py, run.r),
-        y: array(py, run.y),
-        x: array(py, run.x),
-        force: array(py, run.force),
-        current: array(py, run.current),
-        final_state: array(py, run.final_state.to_array().to_vec()),
-    })
+    Ok(PyRun::from_run(py, run))
+}
+
+impl PyRun {
+    fn from_run(py: Python<'_>, run: hsa_plant::Run) -> Self {
+        Self {
+            t: array(py, run.t),
+            r: array(py, run.r),
+            y: array(py, run.y),
+            x: array(py, run.x),
+            force: array(py, run.force),
+            current: array(py, run.current),
+            final_state: array(py, run.final_state.to_array().to_vec()),
+        }
+    }
+}
+
+/// The keyword arguments of `simulate` a spec of `simulate_many` may hold.
+const SPEC_KEYS: [&str; 12] = [
+    "scenario",
+    "duration",
+    "dt",
+    "sample_time",
+    "noise_std",
+    "seed",
+    "params",
+    "faults",
+    "command",
+    "progress",
+    "start_time",
+    "initial_state",
+];
+
+/// Runs many simulations in parallel, the GIL released once; each spec is a
+/// dict of `simulate`'s keyword arguments. Ctrl-C stops them all.
+#[pyfunction]
+pub fn simulate_many(py: Python<'_>, specs: &Bound<'_, PyAny>) -> PyResult<Vec<PyRun>> {
+    let bad =
+        || ParameterError::new_err("specs must be a list of dicts of simulate's keyword arguments");
+    let mut simulations = Vec::new();
+    for (i, spec) in specs.try_iter().map_err(|_| bad())?.enumerate() {
+        let spec = spec?;
+        let spec = spec.cast::<PyDict>().map_err(|_| bad())?;
+        for key in spec.keys() {
+            let key: String = key.extract().map_err(|_| bad())?;
+            if !SPEC_KEYS.contains(&key.as_str()) {
+                return Err(ParameterError::new_err(format!(
+                    "spec {i}: simulate has no argument `{key}`"
+                )));
+            }
+        }
+        let get = |name: &str| spec.get_item(name).ok().flatten();
+        let simulation = simulation_from(
+            get("scenario").as_ref(),
+            get("duration").as_ref(),
+            get("dt").as_ref(),
+            get("sample_time").as_ref(),
+            get("noise_std").as_ref(),
+            get("seed").as_ref(),
+            get("params").as_ref(),
+            get("faults").as_ref(),
+            get("command").as_ref(),
+            get("start_time").as_ref(),
+            get("initial_state").as_ref(),
+        )
+        .map_err(|err| prefixed(py, err, i))?;
+        simulations.push(simulation);
+    }
+    let (results, interrupt) = py.detach(|| {
+        let cancel = std::sync::atomic::AtomicBool::new(false);
+        let mut signals = SignalCheck::default();
+        std::thread::scope(|scope| {
+            let work = scope.spawn(|| guard(|| Ok(hsa_plant::run_many(&simulations, &cancel))));
+            while !work.is_finished() {
+                std::thread::sleep(std::time::Duration::from_millis(20));
+                if signals.check().is_break() {
+                    cancel.store(true, std::sync::atomic::Ordering::Relaxed);
+                }
+            }
+            let results = work.join().unwrap_or_else(|_| {
+                Err(crate::errors::HsaError::new_err("simulation thread failed"))
+            });
+            (results, signals.interrupt.take())
+        })
+    });
+    if let Some(err) = interrupt {
+        return Err(err);
+    }
+    results?
+        .into_iter()
+        .enumerate()
+        .map(|(i, run)| {
+            let run = run.map_err(|err| prefixed(py, plant_error(err), i))?;
+            Ok(PyRun::from_run(py, run))
+        })
+        .collect()
+}
+
+/// `err` with "spec i: " before its message, same class.
+fn prefixed(py: Python<'_>, err: PyErr, i: usize) -> PyErr {
+    let message = format!("spec {i}: {}", err.value(py));
+    PyErr::from_type(err.get_type(py), message)
 }
 
 /// The simulation that `simulate`'s arguments describe (defaults: the

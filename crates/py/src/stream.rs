@@ -6,7 +6,7 @@ use pyo3::prelude::*;
 use std::sync::{Mutex, MutexGuard, TryLockError};
 
 use crate::convert::{real, signal};
-use crate::errors::{DataError, HsaError, guard};
+use crate::errors::{DataError, HsaError, SignalCheck, guard};
 
 /// One spot of a stream. `status` is "assessed", "invalid" (non-finite
 /// samples, counted in `bad_samples`) or "degenerate"; md and cv are NaN
@@ -111,12 +111,22 @@ impl PyStream {
             let mut stream = self.0.lock().map_err(|_| {
                 HsaError::new_err("this stream is unusable after an internal error")
             })?;
-            guard(|| {
-                Ok(r.iter()
-                    .zip(&y)
-                    .filter_map(|(r, y)| stream.push(*r, *y))
-                    .collect::<Vec<_>>())
-            })
+            let mut signals = SignalCheck::default();
+            let mut spots = Vec::new();
+            // a million samples take about 0.2 s: look for Ctrl-C between chunks
+            for (r, y) in r.chunks(1 << 20).zip(y.chunks(1 << 20)) {
+                guard(|| {
+                    spots.extend(r.iter().zip(y).filter_map(|(r, y)| stream.push(*r, *y)));
+                    Ok(())
+                })?;
+                if signals.check().is_break() {
+                    break;
+                }
+            }
+            match signals.interrupt {
+                Some(err) => Err(err),
+                None => Ok(spots),
+            }
         })?;
         Ok(spots.into_iter().map(PySpot::from).collect())
     }

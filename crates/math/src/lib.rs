@@ -10,8 +10,9 @@
 //!   manipulation, no FMA, no table, no branch), so that it gives the same
 //!   result lane by lane whether the compiler vectorises it for SSE2, AVX2
 //!   or AVX-512 or not at all. It is the kernel of the RBF networks.
-//! - [`atan`] and [`ln`]: the `libm` crate (a Rust port of musl's libm),
-//!   compiled into the crate, never the system's.
+//! - [`tanh`]: from [`exp`], for the plant's valve law;
+//! - [`atan`], [`ln`], [`sin`]: the `libm` crate (a Rust port of musl's
+//!   libm), compiled in, never the system's.
 
 /// log2(e).
 const LOG2_E: f64 = std::f64::consts::LOG2_E;
@@ -135,6 +136,33 @@ pub fn ln(x: f64) -> f64 {
     libm::log(x)
 }
 
+/// Sine (musl's, through the `libm` crate).
+#[inline]
+pub fn sin(x: f64) -> f64 {
+    libm::sin(x)
+}
+
+/// From here on tanh rounds to 1 in f64.
+const TANH_ONE: f64 = 19.1;
+/// Below this, 1 - 2 / (e^2x + 1) loses digits to cancellation.
+const TANH_SMALL: f64 = 0.55;
+
+/// Hyperbolic tangent within 3 ulp: 1 - 2 / (e^2|x| + 1) from [`exp`] for
+/// |x| in [0.55, 19.1], exactly 1 above, musl's `tanh` below; odd.
+#[inline]
+pub fn tanh(x: f64) -> f64 {
+    let a = x.abs();
+    let t = if a >= TANH_ONE {
+        1.0
+    } else if a >= TANH_SMALL {
+        // 2|x| is within exp's range here: no clamp needed
+        1.0 - 2.0 / (exp_reduced(2.0 * a) + 1.0)
+    } else {
+        libm::tanh(a)
+    };
+    t.copysign(x)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -207,6 +235,20 @@ mod tests {
         assert_eq!(binary_exponent(2e-310), -1000, "clamped");
         assert_eq!(unit_scale(0.0), 1.0);
         assert_eq!(unit_scale(f64::NAN), 1.0);
+    }
+
+    #[test]
+    fn tanh_is_within_three_ulp_of_musls() {
+        let mut worst = 0;
+        for i in 0..=200_000 {
+            let x = 25.0 * i as f64 / 200_000.0;
+            worst = worst.max(ulps(tanh(x), libm::tanh(x)));
+            assert_eq!(tanh(-x), -tanh(x));
+        }
+        assert!(worst <= 3, "worst difference {worst} ulp");
+        assert_eq!(tanh(TANH_ONE), 1.0);
+        assert_eq!(libm::tanh(TANH_ONE), 1.0, "tanh is 1 in f64 from here on");
+        assert!(tanh(f64::NAN).is_nan());
     }
 
     #[test]
