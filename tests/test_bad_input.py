@@ -1054,7 +1054,11 @@ MODEL_BAD = [
     ("missing shape", lambda d: d.pop("shape"), ["shape"]),
     ("shape null", lambda d: d.update(shape=None), ["null"]),
     ("missing config.window", lambda d: d["config"].pop("window"), ["window"]),
-    ("version 2", lambda d: d.update(version=2), ["version"]),
+    ("version 3", lambda d: d.update(version=3), ["version"]),
+    ("version 1 with health", lambda d: d.update(version=1), ["version-1", "health"]),
+    ("version 2 without health", lambda d: d.pop("health"), ["health"]),
+    ("health half distance negative", lambda d: d["health"].update(half_distance=-1.0), ["half distance"]),
+    ("health space of the wrong size", lambda d: d["health"].update(space=d["space"]), ["health"]),
     ("version -1", lambda d: d.update(version=-1), ["-1"]),
     ("format", lambda d: d.update(format="other"), ["format"]),
     ("observer without neurons", lambda d: d["observer"].update(centers=_matrix(0, 4, [])), ["observer", "no neurons"]),
@@ -1092,7 +1096,7 @@ def test_model_file_not_utf8(tmp_path):
 
 
 def test_model_file_version_message_is_plain(model_text, tmp_path):
-    path = _edit(model_text, tmp_path, lambda d: d.update(version=2))
+    path = _edit(model_text, tmp_path, lambda d: d.update(version=3))
     message = expect(DataError, lambda: hsa.Assessor.load(path), "version")
     assert "Some(" not in message, message
 

@@ -282,6 +282,14 @@ def test_exactly_enough_samples_fit(data):
     a = hsa.Assessor().fit(r, y)
     np.testing.assert_allclose(a.training_.md, 0.75, rtol=1e-6)
     assert a.training_.cv.shape == (4,)
+    # the health space has one feature more (docs/health.md): too few spots
+    # for it, so the model has the paper's outputs and severity only
+    assert a.training_.health is None and a.training_.alarm is None
+    assert a.alarm_limit_ is None
+    assert np.isfinite(a.training_.severity).all()
+    # one spot more calibrates health too
+    b = hsa.Assessor().fit(*short(data, 250))
+    assert b.training_.health.shape == (5,) and b.alarm_limit_ is not None
 
 
 # ---------------------------------------------------------------------------
@@ -290,13 +298,17 @@ def test_exactly_enough_samples_fit(data):
 
 def test_init_stores_the_settings():
     # the method's settings are the spec's; kernel_cache_mb is hsa's own
-    # (memory for the training kernels, speed only)
+    # (memory for the training kernels, speed only); the health settings
+    # are docs/health.md's
+    health_defaults = dict(settle_samples=3, health_level=0.9, false_alarm_rate=1e-3,
+                           alarm_confidence=0.9)
     params = hsa.Assessor().get_params()
     assert params.pop("kernel_cache_mb") == 1024
+    assert {k: params.pop(k) for k in health_defaults} == health_defaults
     assert params == pipeline.DEFAULTS
     a = hsa.Assessor(window=25, order=2, beta=0.3, shape=2.0)
     params = a.get_params()
-    assert set(params) == set(pipeline.DEFAULTS) | {"kernel_cache_mb"}
+    assert set(params) == set(pipeline.DEFAULTS) | set(health_defaults) | {"kernel_cache_mb"}
     assert (params["window"], params["order"], params["beta"], params["shape"]) == (25, 2, 0.3, 2.0)
     assert a.set_params(window=40, reference_level=0.8) is a
     assert a.get_params()["window"] == 40 and a.get_params()["reference_level"] == 0.8
@@ -346,7 +358,7 @@ def test_model_file_records_the_format_version_and_every_setting(data, half_fits
     doc = json.loads(path.read_text())
     assert isinstance(doc, dict)
     assert doc["format"] == "hsa-assessor"
-    assert doc["version"] == 1
+    assert doc["version"] == 2
     params = a.get_params()
     holders = [d for d in dicts_in(doc) if set(params) <= set(d)]
     assert holders, f"no object in the file has every setting {sorted(params)}"

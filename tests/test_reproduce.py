@@ -46,6 +46,30 @@ def test_fig6_is_a_real_png(results):
     assert len(data) > 20_000  # four curves, not an empty canvas
 
 
+def test_health_figure_is_a_real_png(results):
+    out, _ = results
+    data = (out / "health.png").read_bytes()
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len(data) > 20_000
+
+
+def test_report_has_the_health_section_and_the_sweeps(results):
+    out, _ = results
+    report = (out / "report.md").read_text()
+    assert "## Beyond the paper: severity, health and alarms" in report
+    for label in ("| clearance (mm) |", "| Ka (mA/m) |", "| Ks |"):
+        header = report.splitlines().index(next(line for line in report.splitlines() if line.startswith(label)))
+        rows = report.splitlines()[header + 2 : header + 10]
+        assert all(row.startswith("| ") for row in rows), label
+        severity = [float(row.split("|")[2]) for row in rows]
+        health = [float(row.split("|")[3]) for row in rows]
+        # every sweep grades: severity up, health down, size by size
+        assert all(b > a for a, b in zip(severity, severity[1:])), (label, severity)
+        assert all(b < a for a, b in zip(health, health[1:])), (label, health)
+    assert report.count("Monotonicity: severity 1.00, health 1.00.") == 3
+    assert "False alarms: 0 in 230 healthy spots" in report
+
+
 def test_report_has_every_row(results):
     out, stdout = results
     report = (out / "report.md").read_text()

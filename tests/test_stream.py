@@ -79,10 +79,13 @@ def test_stream_example_on_a_small_model(model, tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "line 77" in proc.stderr
     out = proc.stdout.strip().splitlines()
-    assert out[0] == "spot,time_s,md,cv"
+    assert out[0] == "spot,time_s,md,cv,severity_db,health,alarm"
     rows = np.array([line.split(",") for line in out[1:]], dtype=float)
     expected = model.assess(run.r, run.y)
-    assert rows.shape == (6, 4)
+    assert rows.shape == (6, 7)
+    np.testing.assert_array_equal(rows[:, 4], expected.severity)
+    np.testing.assert_array_equal(rows[:, 5], expected.health)
+    np.testing.assert_array_equal(rows[:, 6], expected.alarm.astype(float))
     np.testing.assert_array_equal(rows[:, 0], np.arange(6))
     np.testing.assert_array_equal(rows[:, 2], expected.md)  # shortest round-trip text, exact
     np.testing.assert_array_equal(rows[:, 3], expected.cv)

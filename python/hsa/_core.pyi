@@ -170,6 +170,7 @@ def train_rbf(
     max_neurons: int | None,
     goal_metric: Literal["mse", "sse"],
     rank_tol: float,
+    kernel_cache_mb: int,
 ) -> RbfNetwork:
     """Forward OLS with newrb semantics (spec method.md section 1); GIL released."""
 
@@ -205,23 +206,16 @@ def confidence_values(distances: ArrayLike, shape: float) -> FloatArray: ...
 def calibrate_shape(reference_distances: ArrayLike, level: float = 0.9) -> float:
     """a >= 0 with CV(median(d_ref), a) = level."""
 
-class Assessment:
-    """The result of assessing one run (residual and threshold in output units, mm by default)."""
-
-    residual: FloatArray
-    threshold: FloatArray
-    features: FloatArray
-    md: FloatArray
-    cv: FloatArray
-    spot_time: FloatArray
-    contributions: FloatArray
-    def __len__(self) -> int: ...
+def monotonicity(values: ArrayLike) -> float:
+    """|#increases - #decreases| / (n - 1): 1 for a strictly monotone sequence."""
 
 class Assessor:
     """A fitted assessor (immutable); ``Assessor(json)`` reads a model file's text."""
 
     def __init__(self, json: str) -> None: ...
-    def assess(self, r: ArrayLike, y: ArrayLike) -> Assessment: ...
+    def assess(self, r: ArrayLike, y: ArrayLike, strict: bool = False) -> dict[str, Any]:
+        """The fields of an ``hsa.Assessment``, by name; GIL released."""
+    def assess_many(self, runs: Sequence[Any], strict: bool = False) -> list[dict[str, Any]]: ...
     def to_json(self) -> str: ...
     def settings_json(self) -> str: ...
     @property
@@ -232,18 +226,25 @@ class Assessor:
     def space(self) -> MahalanobisSpace: ...
     @property
     def shape(self) -> float: ...
+    @property
+    def alarm_limit(self) -> float | None: ...
     def stream(self) -> Stream: ...
 
-def fit_assessor(r: ArrayLike, y: ArrayLike, **settings: Any) -> tuple[Assessor, Assessment]:
+def fit_assessor(r: ArrayLike, y: ArrayLike, **settings: Any) -> tuple[Assessor, dict[str, Any]]:
     """Fits the whole method on a normal run (spec method.md section 7); GIL released."""
 
 class Spot:
-    """One spot of a stream; md and cv are NaN unless status == "assessed"."""
+    """One spot of a stream; md, cv, severity and health are NaN and alarm
+    False unless status == "assessed"; health and alarm are None for a
+    version-1 model (no health calibration)."""
 
     index: int
     time: float
     md: float
     cv: float
+    severity: float
+    health: float | None
+    alarm: bool | None
     status: Literal["assessed", "invalid", "degenerate"]
     bad_samples: int
 

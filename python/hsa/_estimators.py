@@ -213,6 +213,16 @@ class Assessor(_Estimator):
     threshold network, builds the Mahalanobis space of the training spots
     and calibrates the shape a; ``assess(r, y)`` gives residual, threshold,
     features, MD and CV per spot. Defaults are the spec's.
+
+    Beyond the paper, each spot also gets a severity (dB), a health index
+    and an alarm: ``health_level`` is the health of the median training
+    spot; the alarm limit is set so that a healthy spot is in alarm with
+    probability at most ``false_alarm_rate``, with confidence
+    ``alarm_confidence`` over training runs; ``settle_samples`` are left
+    out of the first spot after a start for these (the start-up transient).
+    A training run of ``order + 1`` spots, the fewest the paper's method
+    needs, is too short for this calibration: its health and alarm are None.
+    See docs/health.md.
     """
 
     def __init__(
@@ -234,6 +244,10 @@ class Assessor(_Estimator):
         reference_level: float = 0.9,
         sample_time: float = 0.1,
         kernel_cache_mb: int = 1024,
+        settle_samples: int = 3,
+        health_level: float = 0.9,
+        false_alarm_rate: float = 1e-3,
+        alarm_confidence: float = 0.9,
     ) -> None:
         self.input_lags = input_lags
         self.output_lags = output_lags
@@ -252,6 +266,10 @@ class Assessor(_Estimator):
         self.reference_level = reference_level
         self.sample_time = sample_time
         self.kernel_cache_mb = kernel_cache_mb
+        self.settle_samples = settle_samples
+        self.health_level = health_level
+        self.false_alarm_rate = false_alarm_rate
+        self.alarm_confidence = alarm_confidence
 
     def fit(self, r: Any, y: Any) -> "Assessor":
         model, training = _core.fit_assessor(r, y, **self.get_params())
@@ -327,3 +345,11 @@ class Assessor(_Estimator):
     @property
     def shape_(self) -> float:
         return self._fitted("model_").shape
+
+    @property
+    def alarm_limit_(self) -> float | None:
+        """The severity (dB) above which a spot is in alarm: the training
+        spots' mean plus k standard deviations, k the one-sided normal
+        tolerance factor for ``false_alarm_rate`` at ``alarm_confidence``
+        (None for a model file of version 1)."""
+        return self._fitted("model_").alarm_limit

@@ -19,7 +19,7 @@ class Assessment:
     and per spot of ``window`` samples (everything else).
 
     Spots whose ``status`` is not ``"assessed"`` have NaN features, ``md``,
-    ``cv`` and ``contributions``: ``"invalid"`` spots held non-finite samples
+    ``cv``, ``contributions``, ``severity`` and ``health`` and no alarm: ``"invalid"`` spots held non-finite samples
     (counted in ``bad_samples``; their residual and threshold are NaN too)
     and the spot after one starts clean, as at the start of a run;
     ``"degenerate"`` spots had a window where Burg's recursion breaks down.
@@ -45,6 +45,18 @@ class Assessment:
     status: np.ndarray
     #: Per spot, the number of non-finite samples.
     bad_samples: np.ndarray
+    #: Per spot, the severity in dB: 10 log10 of the residual's power over
+    #: the threshold's in the spot's window (0 dB: the residual's RMS is the
+    #: threshold's; a healthy axis sits near -4 dB). Grows with the size of
+    #: a fault, where the CV (Eq. 17) only tells normal from not.
+    severity: np.ndarray
+    #: Per spot, the health index in [0, 1] (the median training spot 0.9,
+    #: 1/2 nine times as far from the training spots), from the paper's
+    #: features and the severity. None for a model file of version 1.
+    health: np.ndarray | None
+    #: Per spot, True when the severity is above the alarm limit set for
+    #: the model's ``false_alarm_rate``. None for a model file of version 1.
+    alarm: np.ndarray | None
 
     def __len__(self) -> int:
         return len(self.cv)
@@ -55,6 +67,12 @@ class Assessment:
         if assessed.any():
             cv = self.cv[assessed]
             summary += f", CV mean {float(cv.mean()):.3f} min {float(cv.min()):.3f}"
+            if self.health is not None:
+                health = self.health[np.isfinite(self.health)]
+                if health.size:
+                    summary += f", health min {float(health.min()):.3f}"
+            if self.alarm is not None:
+                summary += f", {int(self.alarm.sum())} in alarm"
         other = len(self) - int(assessed.sum())
         if other:
             summary += f", {other} not assessed"

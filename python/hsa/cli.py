@@ -50,7 +50,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     result = reproduce(args.out, seeds=args.seeds, noise=args.noise, progress=not args.quiet)
     print(format_table(result))
-    print(f"wrote {args.out}/cv.csv, fig6.png, report.md in {time.perf_counter() - start:.1f} s")
+    print(f"wrote {args.out}/cv.csv, fig6.png, health.png, report.md in {time.perf_counter() - start:.1f} s")
     return 0
 
 

@@ -1,5 +1,7 @@
 """The paper's experiment (section 4): train on a normal run, assess the four
-tests of Table 12, and write ``cv.csv``, ``fig6.png`` and ``report.md``.
+tests of Table 12, and write ``cv.csv``, ``fig6.png`` and ``report.md``;
+beyond the paper, ``health.png`` (severity, health and alarms of the four
+tests) and a severity sweep of each fault type in the report.
 
 Everything computed here is a call into the library; this module only
 orchestrates runs, averages phases and writes files.
@@ -41,6 +43,29 @@ PHASES: dict[str, list[tuple[str, int, int, float | None, str]]] = {
 }
 FAULT_SPOTS = {"normal": [], "amplifier": [40], "sensor": [40], "leakage": [30, 60, 90]}
 
+# The severity sweeps: for each fault type, eight sizes from none to beyond
+# the paper's, each a run of SWEEP_DURATION s with the fault from the start.
+# The first clearance is the plant's normal one.
+SWEEP_DURATION = 300.0
+SWEEPS: dict[str, tuple[str, list[float], float]] = {
+    "clearance": ("clearance (mm)", [float(hsa.PlantParams().clearance)]
+                  + [c * 1e-3 for c in (0.2, 0.4, 0.6, 0.8, 1.0, 1.2, 1.4)], 1e3),
+    "amplifier_gain": ("Ka (mA/m)", list(np.linspace(50.0, 25.0, 8)), 1.0),
+    "sensor_gain": ("Ks", list(np.linspace(1.0, 0.75, 8)), 1.0),
+}
+
+
+@dataclass
+class Sweep:
+    """One fault type's sweep under one assessor: per size, the mean
+    severity, mean health, fraction of spots in alarm and first alarmed
+    spot (None: no alarm)."""
+
+    severity: np.ndarray
+    health: np.ndarray
+    alarm_fraction: np.ndarray
+    first_alarm: list[int | None]
+
 
 @dataclass
 class SeedPair:
@@ -53,6 +78,10 @@ class SeedPair:
     residual_aic_order: int
     window_aic_orders: np.ndarray
     residual_rms: dict[str, np.ndarray]
+    severity: dict[str, np.ndarray]
+    health: dict[str, np.ndarray]
+    alarm: dict[str, np.ndarray]
+    sweeps: dict[str, Sweep]
 
 
 @dataclass
@@ -70,6 +99,7 @@ class Reproduction:
             for name, start, stop, paper, paper_text in PHASES[test]:
                 means = cv[:, start:stop].mean(axis=1)
                 rms = np.array([p.residual_rms[test][start:stop].mean() for p in self.pairs])
+                phase = slice(start, stop)
                 rows.append(
                     dict(
                         test=test,
@@ -80,9 +110,39 @@ class Reproduction:
                         paper=paper,
                         paper_text=paper_text,
                         residual_rms=float(rms.mean()),
+                        severity=[_mean_se(p.severity[test][phase]) for p in self.pairs],
+                        health=[_mean_se(p.health[test][phase]) for p in self.pairs],
+                        alarms=sum(int(p.alarm[test][phase].sum()) for p in self.pairs),
+                        spots_total=(stop - start) * len(self.pairs),
                     )
                 )
         return rows
+
+    def detection_delays(self, test: str) -> list[int | None]:
+        """Per seed pair, spots from the test's first fault to its first
+        alarm at or after it (None: never in alarm)."""
+        onset = FAULT_SPOTS[test][0]
+        delays: list[int | None] = []
+        for p in self.pairs:
+            alarmed = np.flatnonzero(p.alarm[test][onset:])
+            delays.append(int(alarmed[0]) if alarmed.size else None)
+        return delays
+
+    def healthy_alarms(self) -> tuple[int, int]:
+        """Alarms and spots over every healthy stretch: the normal test and
+        the faulty tests before their first fault, first spots included."""
+        alarms = spots = 0
+        for p in self.pairs:
+            for test in TESTS:
+                healthy = p.alarm[test][: (FAULT_SPOTS[test] or [len(p.alarm[test])])[0]]
+                alarms += int(healthy.sum())
+                spots += len(healthy)
+        return alarms, spots
+
+
+def _mean_se(values: np.ndarray) -> tuple[float, float]:
+    """Mean and standard error of a phase's spot values."""
+    return float(values.mean()), float(values.std(ddof=1) / np.sqrt(len(values)))
 
 
 def _run_pair(index: int, noise: float) -> SeedPair:
@@ -95,6 +155,7 @@ def _run_pair(index: int, noise: float) -> SeedPair:
     train = runs["train"]
     assessor = hsa.Assessor().fit(train.r, train.y)
     results = dict(zip(TESTS, assessor.assess_many([runs[test] for test in TESTS])))
+    sweeps = _run_sweeps(assessor, noise, seed=base + 10)
     residual = assessor.training_.residual
     window = assessor.window
     orders = np.array(
@@ -111,7 +172,33 @@ def _run_pair(index: int, noise: float) -> SeedPair:
         residual_aic_order=hsa.aic_order(residual, max_order=10),
         window_aic_orders=orders,
         residual_rms={t: _window_rms(results[t].residual, window) for t in TESTS},
+        severity={t: results[t].severity for t in TESTS},
+        health={t: results[t].health for t in TESTS},
+        alarm={t: results[t].alarm for t in TESTS},
+        sweeps=sweeps,
     )
+
+
+def _run_sweeps(assessor: hsa.Assessor, noise: float, seed: int) -> dict[str, Sweep]:
+    """Every sweep under one assessor; one noise seed for all sizes, so that
+    a sweep's steps are the fault's and not the noise's."""
+    specs = [
+        dict(duration=SWEEP_DURATION, noise_std=noise, seed=seed, faults=[hsa.Fault(time=0.0, **{name: size})])
+        for name, (_, sizes, _) in SWEEPS.items()
+        for size in sizes
+    ]
+    results = iter(assessor.assess_many(hsa.simulate_many(specs)))
+    sweeps = {}
+    for name, (_, sizes, _) in SWEEPS.items():
+        runs = [next(results) for _ in sizes]
+        first = [np.flatnonzero(a.alarm) for a in runs]
+        sweeps[name] = Sweep(
+            severity=np.array([a.severity.mean() for a in runs]),
+            health=np.array([a.health.mean() for a in runs]),
+            alarm_fraction=np.array([a.alarm.mean() for a in runs]),
+            first_alarm=[int(f[0]) if f.size else None for f in first],
+        )
+    return sweeps
 
 
 def _window_rms(signal: np.ndarray, window: int) -> np.ndarray:
@@ -132,6 +219,7 @@ def reproduce(out: str | os.PathLike[str], seeds: int = 1, noise: float = 2e-4, 
     bar.close()
     _write_csv(result, out / "cv.csv")
     _write_figure(result, out / "fig6.png")
+    _write_health_figure(result, out / "health.png")
     report = _report(result, noise)
     (out / "report.md").write_text(report, encoding="utf-8")
     return result
@@ -197,6 +285,43 @@ def _write_figure(result: Reproduction, path: Path) -> None:
     plt.close(fig)
 
 
+def _write_health_figure(result: Reproduction, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    pair = result.pairs[0]
+    fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
+    legend: tuple[list[Any], list[str]] = ([], [])
+    for ax, test in zip(axes, TESTS):
+        severity, health, alarm = pair.severity[test], pair.health[test], pair.alarm[test]
+        spots = np.arange(len(severity))
+        ax.plot(spots, severity, "-", lw=1, color="tab:purple", label="severity (dB)")
+        ax.plot(spots[alarm], severity[alarm], "v", ms=4, color="tab:red", label="alarm")
+        ax.axhline(pair.assessor.alarm_limit_, color="tab:red", ls=":", lw=1, label="alarm limit")
+        for spot in FAULT_SPOTS[test]:
+            ax.axvline(spot, color="tab:red", ls="--", lw=1)
+        ax.set_ylabel("severity (dB)")
+        ax.set_ylim(-12, 32)
+        ax.set_title(f"{test}: train seed {pair.train_seed}", fontsize=10, loc="left")
+        ax.grid(alpha=0.3)
+        twin = ax.twinx()
+        twin.plot(spots, health, "-", lw=1, color="tab:green", label="health")
+        twin.set_ylim(0, 1.02)
+        twin.set_ylabel("health")
+        if not legend[0]:
+            for handles_labels in (ax.get_legend_handles_labels(), twin.get_legend_handles_labels()):
+                legend[0].extend(handles_labels[0])
+                legend[1].extend(handles_labels[1])
+    axes[0].legend(*legend, loc="center left", fontsize=8, ncol=4)
+    axes[-1].set_xlabel("spot (5 s each)")
+    fig.suptitle("Severity, health and alarms per spot (beyond the paper)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def _fmt(value: float | None) -> str:
     return "—" if value is None else f"{value:.3f}"
 
@@ -236,7 +361,86 @@ def _report(result: Reproduction, noise: float) -> str:
         )
     lines += ["", "## Where the result differs from the paper", ""]
     lines += _verdicts(rows)
+    lines += _health_report(result, rows)
     return "\n".join(lines) + "\n"
+
+
+def _health_report(result: Reproduction, rows: list[dict[str, Any]]) -> list[str]:
+    """The section on severity, health and alarms (beyond the paper)."""
+    n = len(result.pairs)
+    over = f", mean over {n} seed pairs" if n > 1 else ""
+    lines = [
+        "",
+        "## Beyond the paper: severity, health and alarms",
+        "",
+        "Severity: 10 log10 of the residual's power over the adaptive threshold's in a spot's window"
+        " (dB; 0 dB: the residual's RMS is the threshold's). Health: the Mahalanobis distance of the"
+        " paper's features and the severity to the training spots, mapped into [0, 1] so that the"
+        " median training spot has 0.9. Alarm: severity above the limit set from the training spots"
+        " for a false-alarm probability per spot of at most the `false_alarm_rate` setting (1e-3)."
+        " Figure: `health.png`.",
+        "",
+        f"| test | phase | spots | mean severity (dB) ± SE{over} | mean health ± SE{over} | spots in alarm |",
+        "|---|---|---|---|---|---|",
+    ]
+    for row in rows:
+        severity = np.mean(row["severity"], axis=0)
+        health = np.mean(row["health"], axis=0)
+        lines.append(
+            f"| {row['test']} | {row['phase']} | {row['spots']} | {severity[0]:.2f} ± {severity[1]:.2f} |"
+            f" {health[0]:.3f} ± {health[1]:.4f} | {row['alarms']} of {row['spots_total']} |"
+        )
+    leakage = [row for row in rows if row["test"] == "leakage"][1:]
+    lines += ["", "Leakage grading, per seed pair (each step of 1.0 → 1.1 → 1.2 mm in standard errors of"
+              " the phase means, the smaller of the two steps):", ""]
+    for i, pair in enumerate(result.pairs):
+        notes = []
+        for what in ("severity", "health"):
+            (m1, s1), (m2, s2), (m3, s3) = (row[what][i] for row in leakage)
+            sign = 1 if what == "severity" else -1
+            steps = [sign * (m2 - m1) / np.hypot(s1, s2), sign * (m3 - m2) / np.hypot(s2, s3)]
+            notes.append(f"{what} {m1:.3g} → {m2:.3g} → {m3:.3g} (smallest step {min(steps):.1f} SE)")
+        lines.append(f"- train seed {pair.train_seed}: " + "; ".join(notes) + ".")
+    alarms, spots = result.healthy_alarms()
+    lines += [
+        "",
+        f"False alarms: {alarms} in {spots} healthy spots ({1000 * alarms / spots:.2f} per 1000; the normal"
+        " test and the faulty tests before their fault, first spots included).",
+        "",
+        "Detection delay, spots from the fault's onset to the first alarm, per seed pair:",
+        "",
+    ]
+    for test in TESTS[1:]:
+        delays = ", ".join("never" if d is None else str(d) for d in result.detection_delays(test))
+        lines.append(f"- {test}: {delays}")
+    lines += [
+        "",
+        f"### Severity sweeps ({SWEEP_DURATION:g} s runs, the fault from the start{over})",
+        "",
+        "Monotonicity is |#increases − #decreases| / (n − 1) over the eight sizes (1: strictly"
+        " monotone), the lowest over the seed pairs.",
+    ]
+    for name, (label, sizes, unit) in SWEEPS.items():
+        sweeps = [pair.sweeps[name] for pair in result.pairs]
+        severity = np.mean([s.severity for s in sweeps], axis=0)
+        health = np.mean([s.health for s in sweeps], axis=0)
+        fraction = np.mean([s.alarm_fraction for s in sweeps], axis=0)
+        mono_severity = min(hsa.monotonicity(s.severity) for s in sweeps)
+        mono_health = min(hsa.monotonicity(s.health) for s in sweeps)
+        lines += [
+            "",
+            f"| {label} | mean severity (dB) | mean health | fraction of spots in alarm | first alarmed spot |",
+            "|---|---|---|---|---|",
+        ]
+        for k, size in enumerate(sizes):
+            first = [s.first_alarm[k] for s in sweeps]
+            first_text = "none" if all(f is None for f in first) else ", ".join(
+                "–" if f is None else str(f) for f in first)
+            lines.append(
+                f"| {size * unit:.4g} | {severity[k]:.2f} | {health[k]:.3f} | {fraction[k]:.3f} | {first_text} |"
+            )
+        lines += ["", f"Monotonicity: severity {mono_severity:.2f}, health {mono_health:.2f}."]
+    return lines
 
 
 def _verdicts(rows: list[dict[str, Any]]) -> list[str]:

@@ -7,8 +7,9 @@
 //! stdin: an optional header naming the columns (`r,y`, `t,r,y`, or any
 //! header with `r` and `y`, such as `hsa simulate --csv` writes), then one
 //! sample per line (SI units; without a header, `r,y`). stdout:
-//! `spot,time_s,md,cv`, one line per spot (an invalid or degenerate spot
-//! has empty md and cv and a note on stderr). A malformed line is reported
+//! `spot,time_s,md,cv,severity_db,health,alarm`, one line per spot (an
+//! invalid or degenerate spot has empty values and a note on stderr; health
+//! and alarm are empty for a version-1 model). A malformed line is reported
 //! on stderr with its line number and skipped; if every line was
 //! malformed the exit status is 1.
 
@@ -22,7 +23,8 @@ const USAGE: &str = "usage: stream MODEL.json < samples.csv
 
 Reads samples from stdin: an optional header naming the columns (r,y or
 t,r,y, or any header with r and y), then one sample per line, in SI units.
-Writes spot,time_s,md,cv to stdout, one line per spot. Malformed lines are
+Writes spot,time_s,md,cv,severity_db,health,alarm to stdout, one line
+per spot (alarm is 1 or 0). Malformed lines are
 reported on stderr and skipped; exit status 1 if no line was a sample,
 2 for a bad command line or model file.";
 
@@ -57,7 +59,7 @@ fn main() -> ExitCode {
     };
     let stdout = std::io::stdout();
     let mut out = BufWriter::new(stdout.lock());
-    if writeln!(out, "spot,time_s,md,cv").is_err() {
+    if writeln!(out, "spot,time_s,md,cv,severity_db,health,alarm").is_err() {
         return ExitCode::FAILURE;
     }
     let mut columns = Columns::default();
@@ -88,19 +90,31 @@ fn main() -> ExitCode {
             continue;
         };
         let written = match spot.outcome {
-            SpotOutcome::Assessed { md, cv } => {
-                writeln!(out, "{},{},{md},{cv}", spot.index, spot.time)
+            SpotOutcome::Assessed {
+                md,
+                cv,
+                severity,
+                health,
+                alarm,
+            } => {
+                let health = health.map_or(String::new(), |h| h.to_string());
+                let alarm = alarm.map_or("", |a| if a { "1" } else { "0" });
+                writeln!(
+                    out,
+                    "{},{},{md},{cv},{severity},{health},{alarm}",
+                    spot.index, spot.time
+                )
             }
             SpotOutcome::Invalid { bad_samples } => {
                 note(format_args!(
                     "spot {}: {bad_samples} non-finite samples",
                     spot.index
                 ));
-                writeln!(out, "{},{},,", spot.index, spot.time)
+                writeln!(out, "{},{},,,,,", spot.index, spot.time)
             }
             SpotOutcome::Degenerate => {
                 note(format_args!("spot {}: degenerate window", spot.index));
-                writeln!(out, "{},{},,", spot.index, spot.time)
+                writeln!(out, "{},{},,,,,", spot.index, spot.time)
             }
         };
         if written.is_err() {

@@ -15,6 +15,7 @@
 pub mod ar;
 pub mod cv;
 pub mod error;
+pub mod health;
 #[cfg(feature = "train")]
 pub mod linalg;
 /// Elementary functions with the same bits everywhere ([`hsa_math`]).

@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use crate::ar::BurgWorkspace;
 use crate::cv;
 use crate::error::{AssessError, Result, check_finite};
+use crate::health::{self, HealthModel};
 use crate::matrix::{Matrix, zeros};
 use crate::mts::MahalanobisSpace;
 use crate::rbf::{GoalMetric, RbfConfig, RbfNetwork};
@@ -52,6 +53,15 @@ pub struct AssessorConfig {
     /// Memory for the RBF training kernels, MB (speed only: the model is
     /// the same whatever it is).
     pub kernel_cache_mb: usize,
+    /// Samples the first spot after a start leaves out for severity and
+    /// health (the start-up transient; see [`crate::health`]).
+    pub settle_samples: usize,
+    /// Health of the median training spot.
+    pub health_level: f64,
+    /// Probability that a healthy spot is in alarm (an upper bound).
+    pub false_alarm_rate: f64,
+    /// Confidence, over training runs, that the alarm limit keeps that rate.
+    pub alarm_confidence: f64,
 }
 
 impl Default for AssessorConfig {
@@ -74,6 +84,10 @@ impl Default for AssessorConfig {
             reference_level: 0.9,
             sample_time: 0.1,
             kernel_cache_mb: 1024,
+            settle_samples: 3,
+            health_level: 0.9,
+            false_alarm_rate: 1e-3,
+            alarm_confidence: 0.9,
         }
     }
 }
@@ -91,6 +105,9 @@ pub struct Assessor {
     pub space: MahalanobisSpace,
     /// Shape a of Eq. 17.
     pub shape: f64,
+    /// Severity, health and alarm calibration ([`crate::health`]); `None`
+    /// in a version-1 model file, which gives the paper's outputs only.
+    pub health: Option<HealthModel>,
 }
 
 /// The result of assessing one run.
@@ -114,6 +131,15 @@ pub struct Assessment {
     pub status: Vec<SpotStatus>,
     /// Non-finite samples in each spot.
     pub bad_samples: Vec<usize>,
+    /// Severity per spot, dB ([`crate::health::severity`]; NaN if not
+    /// assessed). The first spot after a start leaves out its settling
+    /// samples.
+    pub severity: Vec<f64>,
+    /// Health per spot in [0, 1] (NaN if not assessed); `None` without a
+    /// health calibration (a version-1 model).
+    pub health: Option<Vec<f64>>,
+    /// Alarm per spot (false if not assessed); `None` without a calibration.
+    pub alarm: Option<Vec<bool>>,
 }
 
 /// A fitted assessor and the assessment of its own training run.
@@ -216,6 +242,28 @@ impl AssessorConfig {
                 "reference_level",
                 self.reference_level,
                 "must be in (0, 1)",
+            ));
+        }
+        if self.settle_samples + self.order >= self.window {
+            return Err(AssessError::setting(
+                "settle_samples",
+                self.settle_samples,
+                "must leave more than `order` samples of the first window",
+            ));
+        }
+        for (name, value) in [
+            ("health_level", self.health_level),
+            ("alarm_confidence", self.alarm_confidence),
+        ] {
+            if !(value > 0.0 && value < 1.0) {
+                return Err(AssessError::setting(name, value, "must be in (0, 1)"));
+            }
+        }
+        if !(self.false_alarm_rate > 0.0 && self.false_alarm_rate < 0.5) {
+            return Err(AssessError::setting(
+                "false_alarm_rate",
+                self.false_alarm_rate,
+                "must be in (0, 0.5)",
             ));
         }
         not_negative("observer_goal", self.observer_goal)?;
@@ -343,12 +391,27 @@ impl AssessorConfig {
             Some(a) => a,
             None => cv::calibrate_shape(&md, self.reference_level)?,
         };
+        // The health space has one feature more than the paper's: a run
+        // of exactly order + 1 spots (the fewest the paper's space needs)
+        // fits the paper's method without a health calibration, as a
+        // version-1 model file gives.
+        let health = if spots.health_inputs.rows() > spots.health_inputs.cols() {
+            Some(HealthModel::fit(
+                &spots.health_inputs,
+                self.health_level,
+                self.false_alarm_rate,
+                self.alarm_confidence,
+            )?)
+        } else {
+            None
+        };
         let assessor = Assessor {
             config: self.clone(),
             observer,
             threshold,
             space,
             shape,
+            health,
         };
         let training = assessor.finish(signals, spots, true)?;
         Ok(Fitted { assessor, training })
@@ -427,6 +490,9 @@ impl Signals {
 struct SpotFeatures {
     /// phi(residual window) - phi(threshold window), NaN if not assessed.
     features: Matrix,
+    /// [settled features, severity] per spot ([`health_input`]), NaN if not
+    /// assessed.
+    health_inputs: Matrix,
     status: Vec<SpotStatus>,
     bad_samples: Vec<usize>,
 }
@@ -445,32 +511,82 @@ impl SpotFeatures {
         let mut burg = BurgWorkspace::new(p, m);
         let mut psi = vec![0.0; p];
         let mut features = vec![f64::NAN; n * p];
+        let mut health_inputs = vec![f64::NAN; n * (p + 1)];
         let mut status = vec![SpotStatus::Invalid; n];
-        for (i, feature) in features.chunks_mut(p).enumerate() {
+        for (i, (feature, input)) in features
+            .chunks_mut(p)
+            .zip(health_inputs.chunks_mut(p + 1))
+            .enumerate()
+        {
             if bad_samples[i] > 0 {
                 continue;
             }
             let window = i * m..(i + 1) * m;
-            match spot_feature(
-                &mut burg,
+            let (residual, threshold) = (
                 &signals.residual[window.clone()],
                 &signals.threshold[window],
-                i,
-                &mut psi,
-                feature,
-            ) {
+            );
+            match spot_feature(&mut burg, residual, threshold, i, &mut psi, feature) {
                 Ok(()) => status[i] = SpotStatus::Assessed,
                 Err(err) if strict => return Err(err),
                 Err(_) => {
                     feature.fill(f64::NAN);
                     status[i] = SpotStatus::Degenerate;
+                    continue;
                 }
+            }
+            // the first spot of a run, or after an invalid one, settles
+            let first = i == 0 || bad_samples[i - 1] > 0;
+            let settle = if first { config.settle_samples } else { 0 };
+            let done = health_input(
+                &mut burg, residual, threshold, i, settle, &mut psi, feature, input,
+            );
+            match done {
+                Ok(()) => {}
+                Err(err) if strict => return Err(err),
+                Err(_) => input.fill(f64::NAN),
             }
         }
         Ok(Self {
             features: Matrix::new(n, p, features)?,
+            health_inputs: Matrix::new(n, p + 1, health_inputs)?,
             status,
             bad_samples,
+        })
+    }
+}
+
+/// A spot's health input `[features, severity]` into `out` (p + 1 values):
+/// on the window less its first `settle` samples (the first spot after a
+/// start), else the paper's `feature` as it is and the whole window's
+/// severity. No allocation but on error; batch and stream go through here.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn health_input(
+    burg: &mut BurgWorkspace,
+    residual: &[f64],
+    threshold: &[f64],
+    index: usize,
+    settle: usize,
+    psi: &mut [f64],
+    feature: &[f64],
+    out: &mut [f64],
+) -> Result<()> {
+    let p = feature.len();
+    let (residual, threshold) = (&residual[settle..], &threshold[settle..]);
+    if settle > 0 {
+        spot_feature(burg, residual, threshold, index, psi, &mut out[..p])?;
+    } else {
+        out[..p].copy_from_slice(feature);
+    }
+    out[p] = health::severity(residual, threshold);
+    if out[p].is_finite() {
+        Ok(())
+    } else {
+        Err(AssessError::OutOfRange {
+            what: "severity",
+            position: format!("spot {index}"),
+            value: out[p],
+            reason: "the threshold or the residual has no power".into(),
         })
     }
 }
@@ -630,6 +746,24 @@ impl Assessor {
                 }
             }
         }
+        let mut severity = vec![f64::NAN; n];
+        let mut health = vec![f64::NAN; n];
+        let mut alarm = vec![false; n];
+        for i in 0..n {
+            let input = spots.health_inputs.row(i);
+            if spots.status[i] != SpotStatus::Assessed || input.iter().any(|v| !v.is_finite()) {
+                continue;
+            }
+            severity[i] = input[p];
+            if let Some(model) = &self.health {
+                health[i] = model.health(input)?;
+                alarm[i] = model.alarm(input[p]);
+            }
+        }
+        let (health, alarm) = match self.health {
+            Some(_) => (Some(health), Some(alarm)),
+            None => (None, None),
+        };
         let features = {
             let mut data = spots.features.into_vec();
             for (i, status) in spots.status.iter().enumerate() {
@@ -649,6 +783,9 @@ impl Assessor {
             contributions: Matrix::new(n, p, contributions)?,
             status: spots.status,
             bad_samples: spots.bad_samples,
+            severity,
+            health,
+            alarm,
         })
     }
 
@@ -660,6 +797,9 @@ impl Assessor {
             .validate("observer", self.config.n_regressors(), 1)?;
         self.threshold.validate("threshold network", 2, 1)?;
         self.space.validate(self.config.order)?;
+        if let Some(health) = &self.health {
+            health.validate(self.config.order)?;
+        }
         if !self.shape.is_finite() {
             return bad(format!("shape {} is not finite", self.shape));
         }
@@ -714,14 +854,61 @@ mod tests {
             back.assess(&r2, &y2).unwrap(),
             fitted.assessor.assess(&r2, &y2).unwrap()
         );
-        let wrong = text.replace("\"version\": 1", "\"version\": 2");
+        let wrong = text.replace("\"version\": 2", "\"version\": 3");
         assert!(
             Assessor::from_json(&wrong)
                 .unwrap_err()
                 .to_string()
-                .contains("version")
+                .contains("version 3")
         );
         assert!(Assessor::from_json(&text[..text.len() / 2]).is_err());
+        // version 2 needs the health calibration
+        let mut document: serde_json::Value = serde_json::from_str(&text).unwrap();
+        document.as_object_mut().unwrap().remove("health");
+        let err = Assessor::from_json(&document.to_string()).unwrap_err();
+        assert!(err.to_string().contains("health"), "{err}");
+    }
+
+    #[test]
+    fn a_version_1_model_file_gives_the_papers_outputs() {
+        let (r, y) = run(2000, 0.3);
+        let fitted = AssessorConfig::default().fit(&r, &y).unwrap();
+        // a version-1 file as the previous release wrote it
+        let mut document: serde_json::Value =
+            serde_json::from_str(&fitted.assessor.to_json().unwrap()).unwrap();
+        let file = document.as_object_mut().unwrap();
+        let health = file.remove("health").unwrap();
+        file["version"] = 1.into();
+        let config = file["config"].as_object_mut().unwrap();
+        for key in [
+            "kernel_cache_mb",
+            "settle_samples",
+            "health_level",
+            "false_alarm_rate",
+            "alarm_confidence",
+        ] {
+            assert!(config.remove(key).is_some(), "{key}");
+        }
+        let old = Assessor::from_json(&document.to_string()).unwrap();
+        assert!(old.health.is_none());
+        // written back as version 1
+        assert!(old.to_json().unwrap().contains("\"version\": 1"));
+        let (r2, y2) = run(1000, 0.2);
+        let (new, old) = (
+            fitted.assessor.assess(&r2, &y2).unwrap(),
+            old.assess(&r2, &y2).unwrap(),
+        );
+        assert_eq!((&old.md, &old.cv), (&new.md, &new.cv));
+        assert_eq!(old.severity, new.severity);
+        assert!(old.health.is_none() && old.alarm.is_none());
+        assert!(new.health.is_some() && new.alarm.is_some());
+        // a version-1 file has no health calibration
+        document
+            .as_object_mut()
+            .unwrap()
+            .insert("health".into(), health);
+        let err = Assessor::from_json(&document.to_string()).unwrap_err();
+        assert!(err.to_string().contains("health"), "{err}");
     }
 
     #[test]

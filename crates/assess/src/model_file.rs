@@ -8,14 +8,17 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{AssessError, Result};
+use crate::health::HealthModel;
 use crate::method::{Assessor, AssessorConfig};
 use crate::mts::MahalanobisSpace;
 use crate::rbf::RbfNetwork;
 
 /// Identifies a model file.
 pub const FORMAT: &str = "hsa-assessor";
-/// The model-file version this build writes and reads.
-pub const VERSION: u32 = 1;
+/// The model-file version this build writes (version 1, the paper's
+/// outputs without the health calibration, is read too, and written for a
+/// model that came from one).
+pub const VERSION: u32 = 2;
 
 /// The file as written.
 #[derive(Serialize)]
@@ -27,6 +30,8 @@ struct Written<'a> {
     threshold: &'a RbfNetwork,
     space: &'a MahalanobisSpace,
     shape: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    health: Option<&'a HealthModel>,
 }
 
 /// The file as read: every field named, no other allowed.
@@ -42,6 +47,8 @@ struct Read {
     threshold: RbfNetwork,
     space: MahalanobisSpace,
     shape: f64,
+    #[serde(default)]
+    health: Option<HealthModel>,
 }
 
 #[derive(Deserialize)]
@@ -55,12 +62,13 @@ impl Assessor {
     pub fn to_json(&self) -> Result<String> {
         serde_json::to_string_pretty(&Written {
             format: FORMAT,
-            version: VERSION,
+            version: if self.health.is_some() { VERSION } else { 1 },
             config: &self.config,
             observer: &self.observer,
             threshold: &self.threshold,
             space: &self.space,
             shape: self.shape,
+            health: self.health.as_ref(),
         })
         .map_err(|e| AssessError::ModelFile(e.to_string()))
     }
@@ -82,26 +90,40 @@ impl Assessor {
                 )));
             }
         }
-        match header.version {
-            Some(VERSION) => {}
+        let version = match header.version {
+            Some(v @ (1 | VERSION)) => v,
             Some(other) => {
                 return Err(AssessError::ModelFile(format!(
-                    "version {other} is not supported (this build reads version {VERSION})"
+                    "version {other} is not supported (this build reads versions 1 to {VERSION})"
                 )));
             }
             None => return Err(AssessError::ModelFile("no \"version\" field".into())),
-        }
+        };
         let document: serde_json::Value = serde_json::from_str(text)
             .map_err(|e| AssessError::ModelFile(format!("not a JSON model file: {e}")))?;
-        check_config(&document)?;
+        check_config(&document, version)?;
         let file: Read =
             serde_json::from_value(document).map_err(|e| AssessError::ModelFile(e.to_string()))?;
+        match (version, &file.health) {
+            (1, Some(_)) => {
+                return Err(AssessError::ModelFile(
+                    "a version-1 file has no \"health\" field".into(),
+                ));
+            }
+            (VERSION, None) => {
+                return Err(AssessError::ModelFile(format!(
+                    "no \"health\" field (version {VERSION} needs one)"
+                )));
+            }
+            _ => {}
+        }
         let model = Assessor {
             config: file.config,
             observer: file.observer,
             threshold: file.threshold,
             space: file.space,
             shape: file.shape,
+            health: file.health,
         };
         model.validate().map_err(|e| match e {
             AssessError::ModelFile(_) => e,
@@ -126,13 +148,19 @@ impl Assessor {
     }
 }
 
-/// Settings a model file may lack (added later, with a default that does not
-/// change the results).
-const OPTIONAL_SETTINGS: [&str; 1] = ["kernel_cache_mb"];
+/// Settings a version-1 file lacks (added with version 2; their defaults
+/// do not change the paper's outputs).
+const SINCE_VERSION_2: [&str; 5] = [
+    "kernel_cache_mb",
+    "settle_samples",
+    "health_level",
+    "false_alarm_rate",
+    "alarm_confidence",
+];
 
-/// Every setting present in `config`, and each one's value valid for its
-/// type: an error names the setting.
-fn check_config(document: &serde_json::Value) -> Result<()> {
+/// Every setting of the file's version present in `config`, and each one's
+/// value valid for its type: an error names the setting.
+fn check_config(document: &serde_json::Value, version: u32) -> Result<()> {
     let Some(config) = document.get("config").and_then(|c| c.as_object()) else {
         return Err(AssessError::ModelFile("no \"config\" object".into()));
     };
@@ -140,9 +168,10 @@ fn check_config(document: &serde_json::Value) -> Result<()> {
         Ok(serde_json::Value::Object(map)) => map,
         _ => return Err(AssessError::ModelFile("settings cannot be listed".into())),
     };
+    let optional = |k: &str| version == 1 && SINCE_VERSION_2.contains(&k);
     if let Some(missing) = defaults
         .keys()
-        .find(|k| !config.contains_key(*k) && !OPTIONAL_SETTINGS.contains(&k.as_str()))
+        .find(|k| !config.contains_key(*k) && !optional(k))
     {
         return Err(AssessError::ModelFile(format!(
             "config has no setting `{missing}`"

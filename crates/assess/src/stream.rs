@@ -15,14 +15,23 @@
 use crate::ar::BurgWorkspace;
 use crate::cv;
 use crate::error::Result;
-use crate::method::{Assessor, spot_feature};
+use crate::method::{Assessor, health_input, spot_feature};
 use crate::spot::SpotStatus;
 
 /// What a spot gave (its [`SpotStatus`] with the values).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum SpotOutcome {
-    /// Mahalanobis distance and confidence value (Eq. 17).
-    Assessed { md: f64, cv: f64 },
+    /// Mahalanobis distance and confidence value (Eq. 17), severity (dB),
+    /// health and alarm ([`crate::health`]; health and alarm `None`
+    /// without a health calibration, severity NaN and health NaN if the
+    /// settled window has no AR model, as in the batch).
+    Assessed {
+        md: f64,
+        cv: f64,
+        severity: f64,
+        health: Option<f64>,
+        alarm: Option<bool>,
+    },
     /// The spot held non-finite samples; no value.
     Invalid { bad_samples: usize },
     /// A window with zero energy or an exactly predictable one (Burg's
@@ -62,11 +71,15 @@ pub struct Stream {
     y_history: Vec<f64>,
     /// Whether the lag history holds samples of the current segment.
     primed: bool,
+    /// Whether the current spot is the first after a start (of the stream,
+    /// or after an invalid spot): it settles for severity and health.
+    fresh: bool,
     regressors: Vec<f64>,
     residual: Vec<f64>,
     threshold: Vec<f64>,
     psi: Vec<f64>,
     feature: Vec<f64>,
+    health_input: Vec<f64>,
     burg: BurgWorkspace,
     position: usize,
     bad_samples: usize,
@@ -85,11 +98,13 @@ impl Stream {
             r_history: vec![0.0; c.input_lags.max(1)],
             y_history: vec![0.0; c.output_lags + 1],
             primed: false,
+            fresh: true,
             regressors: vec![0.0; c.n_regressors()],
             residual: vec![0.0; c.window],
             threshold: vec![0.0; c.window],
             psi: vec![0.0; c.order],
             feature: vec![0.0; c.order],
+            health_input: vec![0.0; c.order + 1],
             burg: BurgWorkspace::new(c.order, c.window),
             position: 0,
             bad_samples: 0,
@@ -130,15 +145,13 @@ impl Stream {
         } else {
             match self.features() {
                 Ok(()) => match self.model.space.distance(&self.feature) {
-                    Ok(md) => SpotOutcome::Assessed {
-                        md,
-                        cv: cv::confidence_value(md, self.model.shape),
-                    },
+                    Ok(md) => self.assessed(md),
                     Err(_) => SpotOutcome::Degenerate,
                 },
                 Err(_) => SpotOutcome::Degenerate,
             }
         };
+        self.fresh = matches!(outcome, SpotOutcome::Invalid { .. });
         let c = &self.model.config;
         let spot = Spot {
             index: self.spot,
@@ -182,6 +195,44 @@ impl Stream {
         );
         self.residual[self.position] = y * scale - estimate[0];
         self.threshold[self.position] = threshold[0];
+    }
+
+    /// The outcome of a spot of distance `md`: its CV, and its severity,
+    /// health and alarm from the health input (the same as the batch's).
+    fn assessed(&mut self, md: f64) -> SpotOutcome {
+        let settle = if self.fresh {
+            self.model.config.settle_samples
+        } else {
+            0
+        };
+        let severity = match health_input(
+            &mut self.burg,
+            &self.residual,
+            &self.threshold,
+            self.spot,
+            settle,
+            &mut self.psi,
+            &self.feature,
+            &mut self.health_input,
+        ) {
+            Ok(()) => Some(self.health_input[self.model.config.order]),
+            Err(_) => None,
+        };
+        let (health, alarm) = match (&self.model.health, severity) {
+            (None, _) => (None, None),
+            (Some(model), Some(s)) => (
+                Some(model.health(&self.health_input).unwrap_or(f64::NAN)),
+                Some(model.alarm(s)),
+            ),
+            (Some(_), None) => (Some(f64::NAN), Some(false)),
+        };
+        SpotOutcome::Assessed {
+            md,
+            cv: cv::confidence_value(md, self.model.shape),
+            severity: severity.unwrap_or(f64::NAN),
+            health,
+            alarm,
+        }
     }
 
     /// phi(residual window) - phi(threshold window) into `feature`.

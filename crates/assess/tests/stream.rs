@@ -5,7 +5,7 @@
 
 use std::sync::OnceLock;
 
-use hsa_assess::{Assessor, AssessorConfig, SpotOutcome};
+use hsa_assess::{Assessment, Assessor, AssessorConfig, SpotOutcome};
 use hsa_plant::{Run, Scenario, Simulation};
 
 fn simulate(scenario: Scenario, seed: u64) -> Run {
@@ -26,6 +26,17 @@ fn model() -> &'static Assessor {
     })
 }
 
+/// The batch's spot `k` as the stream reports it.
+fn assessed(batch: &Assessment, k: usize) -> SpotOutcome {
+    SpotOutcome::Assessed {
+        md: batch.md[k],
+        cv: batch.cv[k],
+        severity: batch.severity[k],
+        health: batch.health.as_ref().map(|h| h[k]),
+        alarm: batch.alarm.as_ref().map(|a| a[k]),
+    }
+}
+
 #[test]
 fn stream_equals_batch_on_every_scenario() {
     for (i, scenario) in Scenario::ALL.into_iter().enumerate() {
@@ -44,10 +55,7 @@ fn stream_equals_batch_on_every_scenario() {
             assert_eq!(spot.time, batch.spot_time[k]);
             assert_eq!(
                 spot.outcome,
-                SpotOutcome::Assessed {
-                    md: batch.md[k],
-                    cv: batch.cv[k]
-                },
+                assessed(&batch, k),
                 "{} spot {k}",
                 scenario.name()
             );
@@ -73,23 +81,11 @@ fn bad_samples_invalidate_their_spot_only() {
     // batch assessment of a run that begins at its first sample
     let batch = model().assess(&run.r, &run.y).unwrap();
     for k in 0..20 {
-        assert_eq!(
-            spots[k].outcome,
-            SpotOutcome::Assessed {
-                md: batch.md[k],
-                cv: batch.cv[k]
-            }
-        );
+        assert_eq!(spots[k].outcome, assessed(&batch, k));
     }
     let restart = model().assess(&run.r[1050..], &run.y[1050..]).unwrap();
     for k in 21..120 {
-        assert_eq!(
-            spots[k].outcome,
-            SpotOutcome::Assessed {
-                md: restart.md[k - 21],
-                cv: restart.cv[k - 21]
-            }
-        );
+        assert_eq!(spots[k].outcome, assessed(&restart, k - 21));
         assert_eq!(spots[k].time, batch.spot_time[k]);
     }
 }
@@ -107,7 +103,7 @@ fn malformed_model_files_are_errors() {
         ),
         (
             "wrong version",
-            good.replacen("\"version\": 1", "\"version\": 7", 1),
+            good.replacen("\"version\": 2", "\"version\": 7", 1),
         ),
         (
             "wrong format",

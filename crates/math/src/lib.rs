@@ -142,6 +142,64 @@ pub fn sin(x: f64) -> f64 {
     libm::sin(x)
 }
 
+/// Phi^-1(p), the standard normal quantile, for p in (0, 1): Acklam's
+/// rational approximation (relative error 1.2e-9) refined by one Halley
+/// step on erfc (musl's), which brings it to full precision. NaN outside
+/// (0, 1).
+pub fn normal_quantile(p: f64) -> f64 {
+    if !(p > 0.0 && p < 1.0) {
+        return f64::NAN;
+    }
+    const A: [f64; 6] = [
+        -3.969_683_028_665_376e1,
+        2.209_460_984_245_205e2,
+        -2.759_285_104_469_687e2,
+        1.383_577_518_672_69e2,
+        -3.066_479_806_614_716e1,
+        2.506_628_277_459_239,
+    ];
+    const B: [f64; 5] = [
+        -5.447_609_879_822_406e1,
+        1.615_858_368_580_409e2,
+        -1.556_989_798_598_866e2,
+        6.680_131_188_771_972e1,
+        -1.328_068_155_288_572e1,
+    ];
+    const C: [f64; 6] = [
+        -7.784_894_002_430_293e-3,
+        -3.223_964_580_411_365e-1,
+        -2.400_758_277_161_838,
+        -2.549_732_539_343_734,
+        4.374_664_141_464_968,
+        2.938_163_982_698_783,
+    ];
+    const D: [f64; 4] = [
+        7.784_695_709_041_462e-3,
+        3.224_671_290_700_398e-1,
+        2.445_134_137_142_996,
+        3.754_408_661_907_416,
+    ];
+    let low = 0.02425;
+    let x = if p < low {
+        let q = (-2.0 * ln(p)).sqrt();
+        (((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    } else if p <= 1.0 - low {
+        let q = p - 0.5;
+        let r = q * q;
+        (((((A[0] * r + A[1]) * r + A[2]) * r + A[3]) * r + A[4]) * r + A[5]) * q
+            / (((((B[0] * r + B[1]) * r + B[2]) * r + B[3]) * r + B[4]) * r + 1.0)
+    } else {
+        let q = (-2.0 * ln(1.0 - p)).sqrt();
+        -(((((C[0] * q + C[1]) * q + C[2]) * q + C[3]) * q + C[4]) * q + C[5])
+            / ((((D[0] * q + D[1]) * q + D[2]) * q + D[3]) * q + 1.0)
+    };
+    // one Halley step: e = Phi(x) - p, u = e sqrt(2 pi) exp(x^2 / 2)
+    let e = 0.5 * libm::erfc(-x / std::f64::consts::SQRT_2) - p;
+    let u = e * (2.0 * std::f64::consts::PI).sqrt() * exp(0.5 * x * x);
+    x - u / (1.0 + 0.5 * x * u)
+}
+
 /// From here on tanh rounds to 1 in f64.
 const TANH_ONE: f64 = 19.1;
 /// Below this, 1 - 2 / (e^2x + 1) loses digits to cancellation.
@@ -249,6 +307,26 @@ mod tests {
         assert_eq!(tanh(TANH_ONE), 1.0);
         assert_eq!(libm::tanh(TANH_ONE), 1.0, "tanh is 1 in f64 from here on");
         assert!(tanh(f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn normal_quantiles() {
+        // scipy.stats.norm.ppf
+        for (p, want) in [
+            (0.5, 0.0),
+            (0.9, 1.2815515655446004),
+            (0.999, 3.090232306167813),
+            (1e-3, -3.090232306167813),
+            (0.975, 1.959963984540054),
+            (1e-9, -5.997807015007686),
+        ] {
+            let got = normal_quantile(p);
+            assert!(
+                (got - want).abs() <= 1e-14 * want.abs().max(1.0),
+                "{p}: {got} {want}"
+            );
+        }
+        assert!(normal_quantile(0.0).is_nan() && normal_quantile(1.0).is_nan());
     }
 
     #[test]

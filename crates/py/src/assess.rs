@@ -1,5 +1,6 @@
 //! Bindings of `hsa-assess` sections 1, 4, 5, 6: RBF training, Burg AR,
-//! AIC, the Mahalanobis space and the confidence value.
+//! AIC, the Mahalanobis space, the confidence value and the monotonicity of
+//! a health sweep.
 
 use hsa_assess::mts::MahalanobisSpace;
 use hsa_assess::{GoalMetric, Matrix, RbfConfig, RbfNetwork, ar, cv};
@@ -343,4 +344,12 @@ pub fn calibrate_shape(
     let d = signal(reference_distances, "reference_distances")?;
     let level = crate::convert::real_or(level, "level", 0.9)?;
     guard(|| cv::calibrate_shape(&d, level).map_err(assess_error))
+}
+
+/// Monotonicity `|#increases - #decreases| / (n - 1)` of a sequence (1 for a
+/// strictly monotone one), as used to grade a severity sweep.
+#[pyfunction]
+pub fn monotonicity(values: &Bound<'_, PyAny>) -> PyResult<f64> {
+    let values = signal(values, "values")?;
+    guard(|| hsa_assess::health::monotonicity(&values).map_err(assess_error))
 }

@@ -60,6 +60,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(assess::fit_mahalanobis, m)?)?;
     m.add_function(wrap_pyfunction!(assess::confidence_values, m)?)?;
     m.add_function(wrap_pyfunction!(assess::calibrate_shape, m)?)?;
+    m.add_function(wrap_pyfunction!(assess::monotonicity, m)?)?;
     m.add_class::<method::PyAssessor>()?;
     m.add_function(wrap_pyfunction!(simd_levels, m)?)?;
     m.add_function(wrap_pyfunction!(simd_level, m)?)?;

@@ -30,6 +30,17 @@ fn assessment_dict<'py>(py: Python<'py>, a: Assessment) -> PyResult<Bound<'py, P
     dict.set_item("status", numpy.call_method1("array", (status, "U10"))?)?;
     let bad: Vec<u64> = a.bad_samples.iter().map(|&n| n as u64).collect();
     dict.set_item("bad_samples", bad.into_pyarray(py))?;
+    dict.set_item("severity", a.severity.into_pyarray(py))?;
+    match (a.health, a.alarm) {
+        (Some(health), Some(alarm)) => {
+            dict.set_item("health", health.into_pyarray(py))?;
+            dict.set_item("alarm", alarm.into_pyarray(py))?;
+        }
+        _ => {
+            dict.set_item("health", py.None())?;
+            dict.set_item("alarm", py.None())?;
+        }
+    }
     Ok(dict)
 }
 
@@ -160,6 +171,12 @@ impl PyAssessor {
     #[getter]
     fn shape(&self) -> f64 {
         self.0.shape
+    }
+
+    /// The alarm limit on severity, dB (None for a version-1 model).
+    #[getter]
+    fn alarm_limit(&self) -> Option<f64> {
+        self.0.health.as_ref().map(|h| h.alarm_limit)
     }
 
     fn __getnewargs__(&self) -> PyResult<(String,)> {

@@ -9,31 +9,50 @@ use crate::convert::{real, signal};
 use crate::errors::{DataError, HsaError, SignalCheck, guard};
 
 /// One spot of a stream. `status` is "assessed", "invalid" (non-finite
-/// samples, counted in `bad_samples`) or "degenerate"; md and cv are NaN
-/// unless assessed.
+/// samples, counted in `bad_samples`) or "degenerate"; md, cv, severity and
+/// health are NaN and alarm False unless assessed; health and alarm are
+/// None for a version-1 model (no health calibration).
 #[pyclass(frozen, get_all, module = "hsa._core", name = "Spot")]
 pub struct PySpot {
     index: usize,
     time: f64,
     md: f64,
     cv: f64,
+    severity: f64,
+    health: Option<f64>,
+    alarm: Option<bool>,
     status: &'static str,
     bad_samples: usize,
 }
 
-impl From<Spot> for PySpot {
-    fn from(spot: Spot) -> Self {
+impl PySpot {
+    /// The spot of a stream whose model has (`calibrated`) or lacks a
+    /// health calibration.
+    fn new(spot: Spot, calibrated: bool) -> Self {
         let status = spot.outcome.status().name();
-        let (md, cv, bad_samples) = match spot.outcome {
-            SpotOutcome::Assessed { md, cv } => (md, cv, 0),
-            SpotOutcome::Invalid { bad_samples } => (f64::NAN, f64::NAN, bad_samples),
-            SpotOutcome::Degenerate => (f64::NAN, f64::NAN, 0),
+        let nan = f64::NAN;
+        let (none_health, none_alarm) = (calibrated.then_some(nan), calibrated.then_some(false));
+        let (md, cv, severity, health, alarm, bad_samples) = match spot.outcome {
+            SpotOutcome::Assessed {
+                md,
+                cv,
+                severity,
+                health,
+                alarm,
+            } => (md, cv, severity, health, alarm, 0),
+            SpotOutcome::Invalid { bad_samples } => {
+                (nan, nan, nan, none_health, none_alarm, bad_samples)
+            }
+            SpotOutcome::Degenerate => (nan, nan, nan, none_health, none_alarm, 0),
         };
         Self {
             index: spot.index,
             time: spot.time,
             md,
             cv,
+            severity,
+            health,
+            alarm,
             status,
             bad_samples,
         }
@@ -44,8 +63,18 @@ impl From<Spot> for PySpot {
 impl PySpot {
     fn __repr__(&self) -> String {
         format!(
-            "Spot(index={}, time={}, md={}, cv={}, status={:?}, bad_samples={})",
-            self.index, self.time, self.md, self.cv, self.status, self.bad_samples
+            "Spot(index={}, time={}, md={}, cv={}, severity={}, health={}, alarm={}, \
+             status={:?}, bad_samples={})",
+            self.index,
+            self.time,
+            self.md,
+            self.cv,
+            self.severity,
+            self.health.map_or("None".to_string(), |h| h.to_string()),
+            self.alarm
+                .map_or("None", |a| if a { "True" } else { "False" }),
+            self.status,
+            self.bad_samples
         )
     }
 }
@@ -89,7 +118,8 @@ impl PyStream {
     ) -> PyResult<Option<PySpot>> {
         let (r, y) = (real(r, "r")?, real(y, "y")?);
         let mut stream = self.lock(py)?;
-        guard(|| Ok(stream.push(r, y).map(PySpot::from)))
+        let calibrated = stream.model().health.is_some();
+        guard(|| Ok(stream.push(r, y).map(|spot| PySpot::new(spot, calibrated))))
     }
 
     /// Many samples; the spots they complete, in order. GIL released.
@@ -107,6 +137,7 @@ impl PyStream {
                 y.len()
             )));
         }
+        let calibrated = self.lock(py)?.model().health.is_some();
         let spots = py.detach(|| {
             let mut stream = self.0.lock().map_err(|_| {
                 HsaError::new_err("this stream is unusable after an internal error")
@@ -128,6 +159,9 @@ impl PyStream {
                 None => Ok(spots),
             }
         })?;
-        Ok(spots.into_iter().map(PySpot::from).collect())
+        Ok(spots
+            .into_iter()
+            .map(|spot| PySpot::new(spot, calibrated))
+            .collect())
     }
 }

@@ -1,0 +1,79 @@
+"""Independent NumPy reference for severity, health and alarm
+(``docs/health.md``), written from that page: plain loops, scipy's normal
+quantiles, the reference Burg and Mahalanobis space of ``reference.method``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import stats
+
+from reference import method as ref
+
+
+def spot_windows(n_spots, window, settle, starts):
+    """Sample ranges of the spots: the first spot after a start (a spot
+    index in ``starts``) leaves out its first ``settle`` samples."""
+    return [range(i * window + (settle if i in starts else 0), (i + 1) * window) for i in range(n_spots)]
+
+
+def severity(residual, threshold):
+    """10 log10(sum e^2 / sum t^2), dB."""
+    e = np.asarray(residual, dtype=float)
+    t = np.asarray(threshold, dtype=float)
+    return 10.0 * math.log10(float(np.sum(e * e)) / float(np.sum(t * t)))
+
+
+def health_inputs(residual, threshold, window=50, order=3, settle=3, starts=(0,)):
+    """Per spot [phi(eps_W) - phi(tau_W), severity_W] over the spot's window W."""
+    n_spots = len(residual) // window
+    rows = []
+    for w in spot_windows(n_spots, window, settle, set(starts)):
+        e, t = np.asarray(residual)[list(w)], np.asarray(threshold)[list(w)]
+        feature = ref.burg(e, order)[0] - ref.burg(t, order)[0]
+        rows.append(np.concatenate([feature, [severity(e, t)]]))
+    return np.array(rows)
+
+
+def tolerance_factor(n, alpha, confidence):
+    """Natrella's one-sided normal tolerance factor."""
+    zp = stats.norm.ppf(1.0 - alpha)
+    zc = stats.norm.ppf(confidence)
+    a = 1.0 - zc**2 / (2.0 * (n - 1))
+    b = zp**2 - zc**2 / n
+    return (zp + math.sqrt(zp**2 - a * b)) / a
+
+
+def exact_tolerance_factor(n, alpha, confidence):
+    """The exact factor, from the noncentral t distribution."""
+    zp = stats.norm.ppf(1.0 - alpha)
+    return stats.nct.ppf(confidence, df=n - 1, nc=zp * math.sqrt(n)) / math.sqrt(n)
+
+
+def fit(inputs, level=0.9, alpha=1e-3, confidence=0.9):
+    """The calibration on the training spots' health inputs."""
+    inputs = np.asarray(inputs, dtype=float)
+    n, k = inputs.shape
+    space = ref.mahalanobis_fit(inputs)
+    distances = np.sqrt(k * ref.mahalanobis_distance(space, inputs))
+    sev = inputs[:, -1]
+    mean, std = sev.mean(), sev.std(ddof=1)
+    return {
+        "space": space,
+        "half_distance": level / (1.0 - level) * float(np.median(distances)),
+        "alarm_limit": float(mean + tolerance_factor(n, alpha, confidence) * std),
+    }
+
+
+def health(model, inputs):
+    """D_half / (D_half + D) per spot."""
+    inputs = np.atleast_2d(np.asarray(inputs, dtype=float))
+    k = inputs.shape[1]
+    d = np.sqrt(k * ref.mahalanobis_distance(model["space"], inputs))
+    return model["half_distance"] / (model["half_distance"] + d)
+
+
+def alarm(model, severities):
+    return np.asarray(severities) > model["alarm_limit"]
