@@ -439,7 +439,8 @@ def row_many(size, repeat, quick):
 
     work = f"8 assessments at once ({duration:g} s each): Assessor.assess_many(runs) vs a loop of assess"
     if hasattr(hsa.Assessor, "assess_many"):
-        train = hsa.simulate("normal", duration=max(duration, 60.0), noise_std=2e-4, seed=1)
+        # at least 30 spots, the fewest a meaningful Mahalanobis space has
+        train = hsa.simulate("normal", duration=max(duration, 150.0), noise_std=2e-4, seed=1)
         assessor = hsa.Assessor().fit(train.r, train.y)
         pairs = [(np.asarray(r.r), np.asarray(r.y)) for r in loop_simulate()]
         loop_time, results = best_of(repeat, lambda: [assessor.assess(r, y) for r, y in pairs])

@@ -296,7 +296,7 @@ def test_exactly_enough_samples_fit(data):
 # settings, persistence
 # ---------------------------------------------------------------------------
 
-def test_init_stores_the_settings():
+def test_init_stores_the_settings(data):
     # the method's settings are the spec's; kernel_cache_mb is hsa's own
     # (memory for the training kernels, speed only); the health settings
     # are docs/health.md's
@@ -305,18 +305,34 @@ def test_init_stores_the_settings():
     params = hsa.Assessor().get_params()
     assert params.pop("kernel_cache_mb") == 1024
     assert {k: params.pop(k) for k in health_defaults} == health_defaults
-    assert params == pipeline.DEFAULTS
+    # durations: sample_time None is the data's (a Log's) or the spec's 0.1 s
+    # for plain arrays; spot_seconds None keeps window in samples
+    assert params.pop("spot_seconds") is None and params["sample_time"] is None
+    assert params == {**pipeline.DEFAULTS, "sample_time": None}
+    fitted = hsa.Assessor().fit(*short(data, 1500))
+    assert fitted.sample_time_ == pipeline.DEFAULTS["sample_time"] and fitted.window_ == 50
     a = hsa.Assessor(window=25, order=2, beta=0.3, shape=2.0)
     params = a.get_params()
-    assert set(params) == set(pipeline.DEFAULTS) | set(health_defaults) | {"kernel_cache_mb"}
+    assert set(params) == set(pipeline.DEFAULTS) | set(health_defaults) | {"kernel_cache_mb", "spot_seconds"}
     assert (params["window"], params["order"], params["beta"], params["shape"]) == (25, 2, 0.3, 2.0)
     assert a.set_params(window=40, reference_level=0.8) is a
     assert a.get_params()["window"] == 40 and a.get_params()["reference_level"] == 0.8
     assert a.get_params()["order"] == 2
 
 
+def fitted_settings(a):
+    """The settings a model was fitted with: sample_time and window as the
+    fit resolved them (sample_time None: the data's; spot_seconds: the
+    window), as a model file keeps them."""
+    params = a.get_params()
+    del params["spot_seconds"]
+    params.update(sample_time=a.sample_time_, window=a.window_)
+    return params
+
+
 def assert_same_model(a, b, data):
-    assert b.get_params() == a.get_params()
+    assert fitted_settings(b) == fitted_settings(a)
+    assert b.get_params()["spot_seconds"] is None
     assert b.shape_ == a.shape_
     assert list(b.observer_.selected_) == list(a.observer_.selected_)
     assert list(b.threshold_net_.selected_) == list(a.threshold_net_.selected_)
@@ -359,12 +375,12 @@ def test_model_file_records_the_format_version_and_every_setting(data, half_fits
     assert isinstance(doc, dict)
     assert doc["format"] == "hsa-assessor"
     assert doc["version"] == 2
-    params = a.get_params()
+    params = fitted_settings(a)
     holders = [d for d in dicts_in(doc) if set(params) <= set(d)]
     assert holders, f"no object in the file has every setting {sorted(params)}"
     assert any(all(d[k] == v for k, v in params.items()) for d in holders), (holders, params)
     b = hsa.Assessor.load(path)
-    assert b.get_params() == params and b.shape_ == 1.5
+    assert fitted_settings(b) == params and b.shape_ == 1.5
 
 
 @pytest.mark.parametrize("damage", ["version 999", "wrong format", "truncated", "garbage", "empty"])

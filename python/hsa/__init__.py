@@ -1,10 +1,16 @@
 """hsa: performance assessment of hydraulic servo systems.
 
-The simulated hydraulic servo axis of the paper (``simulate``) and the
-pieces of the bi-step RBF / Burg AR / Mahalanobis assessment of its health
-(``RBFNetwork``, ``burg``, ``aic``, ``MahalanobisSpace``,
-``confidence_value``). Every computation is in the Rust core
-(``hsa._core``); this package only converts types.
+The simulated hydraulic servo axis of the paper (``simulate``), the whole
+method (``Assessor``: fit on a healthy run, ``assess`` any later one, per
+5-second spot the paper's confidence value and, beyond the paper, a
+severity, a health index and an alarm), its pieces (``RBFNetwork``,
+``burg``, ``aic``, ``MahalanobisSpace``, ``confidence_value``), logs of
+your own axis (``read_log``, ``resample``), fleets of axes (``Fleet``;
+on a Dask cluster ``import hsa.dask``) and the paper's experiment
+(``reproduce``). Every computation is in the Rust core (``hsa._core``);
+this package converts types. The ``hsa`` command (``python -m hsa``) fits,
+assesses and reports from the command line. Definitions: the docs/ folder
+of the source (method.md, plant.md, health.md).
 """
 
 from hsa._core import (
@@ -32,28 +38,44 @@ from hsa._core import (
     simulate,
     simulate_many,
 )
+from hsa._extras import MissingExtraError
 from hsa.assessment import Assessment
-from hsa._estimators import Assessor, MahalanobisSpace, NotFittedError, RBFNetwork, confidence_value
+from hsa._estimators import (
+    Assessor,
+    MahalanobisSpace,
+    NotFittedError,
+    RBFNetwork,
+    ShortTrainingWarning,
+    confidence_value,
+)
+from hsa.logs import Gap, Log, UnitsWarning, read_log, resample
+from hsa.fleet import Fleet
 from hsa.experiment import reproduce
 
 __all__ = [
-    "SCENARIOS",
     "Assessment",
     "Assessor",
     "Command",
     "DataError",
     "Fault",
     "FileError",
+    "Fleet",
+    "Gap",
     "HsaError",
     "IntegrationError",
+    "Log",
     "MahalanobisSpace",
+    "MissingExtraError",
     "NotFittedError",
     "ParameterError",
     "PlantParams",
     "RBFNetwork",
     "Run",
+    "SCENARIOS",
+    "ShortTrainingWarning",
     "Spot",
     "Stream",
+    "UnitsWarning",
     "__version__",
     "aic",
     "aic_order",
@@ -61,8 +83,10 @@ __all__ = [
     "calibrate_shape",
     "confidence_value",
     "monotonicity",
+    "read_log",
     "reflection_coefficients",
     "reproduce",
+    "resample",
     "simd_level",
     "simd_levels",
     "simulate",

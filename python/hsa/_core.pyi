@@ -1,6 +1,7 @@
 """Type stubs of the Rust extension module ``hsa._core``."""
 
-from typing import Any, Literal, Mapping, Sequence
+import os
+from typing import Any, Callable, Literal, Mapping, Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -124,7 +125,7 @@ def simulate(
     start_time: float = 0.0,
     initial_state: ArrayLike | None = None,
 ) -> Run:
-    """Simulate the closed-loop hydraulic servo axis (spec plant.md).
+    """Simulate the closed-loop hydraulic servo axis (docs/plant.md).
 
     scenario: one of SCENARIOS (Table 12) or None for no scheduled fault;
     ``faults`` are added to the scenario's. ``noise_std`` (m) is added to
@@ -172,7 +173,7 @@ def train_rbf(
     rank_tol: float,
     kernel_cache_mb: int,
 ) -> RbfNetwork:
-    """Forward OLS with newrb semantics (spec method.md section 1); GIL released."""
+    """Forward OLS with newrb semantics (docs/method.md section 1); GIL released."""
 
 def burg(x: ArrayLike, order: int, demean: bool = False) -> tuple[FloatArray, float]:
     """MATLAB arburg: phi with x_t = sum phi_i x_{t-i} + a_t, and the noise variance."""
@@ -230,8 +231,23 @@ class Assessor:
     def alarm_limit(self) -> float | None: ...
     def stream(self) -> Stream: ...
 
-def fit_assessor(r: ArrayLike, y: ArrayLike, **settings: Any) -> tuple[Assessor, dict[str, Any]]:
-    """Fits the whole method on a normal run (spec method.md section 7); GIL released."""
+def fit_assessor(
+    r: ArrayLike, y: ArrayLike, progress: Callable[[int], object] | None = None, **settings: Any
+) -> tuple[Assessor, dict[str, Any]]:
+    """Fits the whole method on a normal run (docs/method.md section 7); GIL
+    released; ``progress(neurons)`` after every neuron of either network."""
+
+def write_atomically(path: str | os.PathLike[str], text: str) -> None:
+    """Writes ``text`` to ``path`` atomically (temporary file, fsync, rename)."""
+
+def fill_gaps(t: ArrayLike, signals: Sequence[ArrayLike], jitter: float) -> dict[str, Any]:
+    """Sample time (median step) and gaps of time stamps ``t`` (s); ``t``
+    and each signal with the gaps filled (regular stamps, NaN samples):
+    {"sample_time", "gaps": [(index, after_s, missing)], "t", "signals"}."""
+
+def decimate(x: ArrayLike, factor: int) -> FloatArray:
+    """Anti-aliased decimation: a windowed-sinc low-pass (cut-off 0.8 of
+    the new Nyquist frequency), then every ``factor``-th sample."""
 
 class Spot:
     """One spot of a stream; md, cv, severity and health are NaN and alarm

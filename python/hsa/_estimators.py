@@ -10,13 +10,75 @@ from __future__ import annotations
 
 import inspect
 import json
+import math
 import os
+import warnings
 from typing import Any
 
 import numpy as np
 
 from hsa import _core
 from hsa.assessment import Assessment
+
+
+#: The spec's sample time, s (method.md), for runs given as plain arrays.
+SPEC_SAMPLE_TIME = 0.1
+#: Fewer training spots than this warn: a Mahalanobis space of a few spots
+#: is not a picture of the healthy axis.
+MIN_TRAINING_SPOTS = 30
+
+
+class ShortTrainingWarning(UserWarning):
+    """A training run too short for a meaningful Mahalanobis space."""
+
+
+def _signals(r: Any, y: Any, sample_time: float | None, what: str) -> tuple[Any, Any, float | None]:
+    """(r, y, sample time) of ``r, y`` or of a Log given as ``r``, the
+    Log's sample time checked against ``sample_time`` (None: any)."""
+    from hsa.logs import Log
+
+    if not isinstance(r, Log):
+        if y is None:
+            raise _core.ParameterError(f"{what} takes r and y, or a hsa.Log")
+        return r, y, sample_time
+    if y is not None:
+        raise _core.ParameterError(f"{what} takes a hsa.Log alone, without y")
+    log = r
+    if sample_time is not None and not math.isclose(log.sample_time, sample_time, rel_tol=1e-6):
+        raise _core.DataError(
+            f"the log is sampled every {log.sample_time:g} s, the model every {sample_time:g} s: "
+            f"bring it to the model's rate with hsa.resample(log, {sample_time:g})"
+            + (" or fit with sample_time=None" if what == "fit" else "")
+        )
+    return log.r, log.y, log.sample_time
+
+
+def _window(spot_seconds: Any, sample_time: float) -> int:
+    """Samples per spot of ``spot_seconds``: a whole number of sample times."""
+    try:
+        ratio = float(spot_seconds) / sample_time
+    except (TypeError, ValueError):
+        raise _core.ParameterError(f"spot_seconds must be a number of seconds, got {spot_seconds!r}") from None
+    window = round(ratio) if math.isfinite(ratio) else 0
+    if window < 1 or abs(ratio - window) > 1e-6 * ratio:
+        raise _core.ParameterError(
+            f"spot_seconds = {spot_seconds} s is not a whole number of sample times of {sample_time:g} s"
+        )
+    return window
+
+
+class _NeuronCount:
+    """Moves a progress bar to the neurons picked so far in both networks
+    (the core reports the count of the network in training, from 0)."""
+
+    def __init__(self, bar: Any) -> None:
+        self.bar, self.before, self.last = bar, 0, 0
+
+    def __call__(self, neurons: int) -> None:
+        if neurons < self.last:  # the next network started
+            self.before += self.last
+        self.last = neurons
+        self.bar.update(self.before + neurons - self.bar.n)
 
 
 class NotFittedError(_core.HsaError, AttributeError):
@@ -60,7 +122,7 @@ class _Estimator:
 
 class RBFNetwork(_Estimator):
     """RBF network trained by forward OLS with MATLAB ``newrb`` semantics
-    (spec method.md section 1).
+    (docs/method.md section 1).
 
     ``rank_tol`` excludes numerically dependent candidates (spec step 6);
     ``rank_tol=0`` gives newrb's behaviour, whose late picks then depend on
@@ -135,7 +197,7 @@ class RBFNetwork(_Estimator):
 
     @property
     def pick_scores_(self) -> np.ndarray:
-        """The error-reduction score of each pick (spec method.md section 1, step 2)."""
+        """The error-reduction score of each pick (docs/method.md section 1, step 2)."""
         return self._fitted("model_").pick_scores
 
     @property
@@ -156,7 +218,7 @@ class RBFNetwork(_Estimator):
 
 
 class MahalanobisSpace(_Estimator):
-    """Mahalanobis-Taguchi space of reference spots (spec method.md
+    """Mahalanobis-Taguchi space of reference spots (docs/method.md
     section 5): mean, sample std, correlation; scaled distance z'C^-1 z / k."""
 
     def __init__(self) -> None:
@@ -207,7 +269,7 @@ def _path(path: Any) -> str:
 
 
 class Assessor(_Estimator):
-    """The whole method of the paper (spec method.md sections 2-7).
+    """The whole method of the paper (docs/method.md sections 2-7).
 
     ``fit(r, y)`` on a normal run (SI units) trains the observer and the
     threshold network, builds the Mahalanobis space of the training spots
@@ -220,6 +282,12 @@ class Assessor(_Estimator):
     probability at most ``false_alarm_rate``, with confidence
     ``alarm_confidence`` over training runs; ``settle_samples`` are left
     out of the first spot after a start for these (the start-up transient).
+    ``sample_time`` (s) is taken from a ``hsa.Log`` at ``fit`` when None
+    (0.1 s, the spec's, for plain arrays); ``spot_seconds`` gives the spot
+    length in seconds instead of ``window`` in samples (5.0 is 50 samples
+    at 0.1 s, 500 at 0.01 s) and then overrides ``window``. ``beta`` is
+    the adaptive threshold's offset (Eq. 7) in output units, mm with the
+    default ``output_scale`` of 1000 (targets and residuals are in mm).
     A training run of ``order + 1`` spots, the fewest the paper's method
     needs, is too short for this calibration: its health and alarm are None.
     See docs/health.md.
@@ -242,12 +310,13 @@ class Assessor(_Estimator):
         order: int = 3,
         shape: float | None = None,
         reference_level: float = 0.9,
-        sample_time: float = 0.1,
+        sample_time: float | None = None,
         kernel_cache_mb: int = 1024,
         settle_samples: int = 3,
         health_level: float = 0.9,
         false_alarm_rate: float = 1e-3,
         alarm_confidence: float = 0.9,
+        spot_seconds: float | None = None,
     ) -> None:
         self.input_lags = input_lags
         self.output_lags = output_lags
@@ -270,23 +339,123 @@ class Assessor(_Estimator):
         self.health_level = health_level
         self.false_alarm_rate = false_alarm_rate
         self.alarm_confidence = alarm_confidence
+        self.spot_seconds = spot_seconds
 
-    def fit(self, r: Any, y: Any) -> "Assessor":
-        model, training = _core.fit_assessor(r, y, **self.get_params())
+    def fit(self, r: Any, y: Any = None, progress: bool = False) -> "Assessor":
+        """Fits the method on a run of the healthy axis.
+
+        Parameters
+        ----------
+        r, y
+            The command and the measured position, 1-D, in metres, one
+            sample per ``sample_time``; or a ``hsa.Log`` (``read_log``) as
+            ``r`` alone, whose sample time is then the model's.
+
+        progress
+            Show a progress bar on stderr, one step per neuron of either
+            network (tqdm's if installed, else plain lines).
+
+        Returns
+        -------
+        self, with ``model_``, ``training_`` (the assessment of the
+        training run), ``sample_time_`` and ``window_``.
+
+        Raises
+        ------
+        hsa.DataError
+            Too short a run, non-finite or out-of-range samples, a Log whose
+            sample time differs from a ``sample_time`` setting.
+        hsa.ParameterError
+            A bad setting; ``spot_seconds`` that is not a whole number of
+            sample times.
+
+        A training run of fewer than 30 spots warns (``ShortTrainingWarning``):
+        the Mahalanobis space and the CV's calibration are then unreliable
+        (the paper's training run has 120).
+        """
+        r, y, sample_time = _signals(r, y, self.sample_time, "fit")
+        params = self._resolved(sample_time)
+        if progress:
+            from hsa._extras import progress as bar
+
+            neurons = bar(params["observer_neurons"] + params["threshold_neurons"], "fit", "neuron")
+            try:
+                model, training = _core.fit_assessor(r, y, progress=_NeuronCount(neurons), **params)
+            finally:
+                neurons.close()
+        else:
+            model, training = _core.fit_assessor(r, y, **params)
         self.model_, self._training = model, Assessment._from_core(training)
+        spots = len(self._training)
+        if spots < MIN_TRAINING_SPOTS:
+            warnings.warn(
+                f"the training run has {spots} spots of {params['window']} samples; the Mahalanobis "
+                f"space needs about {MIN_TRAINING_SPOTS} to be meaningful (the paper trains on 120)",
+                ShortTrainingWarning,
+                stacklevel=2,
+            )
         return self
+
+    def _resolved(self, sample_time: float | None) -> dict[str, Any]:
+        """The settings for the core: the sample time (the data's, else
+        the spec's 0.1 s) and the window (from ``spot_seconds`` if given)."""
+        params = self.get_params()
+        spot_seconds = params.pop("spot_seconds")
+        params["sample_time"] = SPEC_SAMPLE_TIME if sample_time is None else sample_time
+        if spot_seconds is not None:
+            params["window"] = _window(spot_seconds, params["sample_time"])
+        return params
+
+    @property
+    def sample_time_(self) -> float:
+        """The model's sample time, s: data to assess must have it."""
+        return float(self._settings()["sample_time"])
+
+    @property
+    def window_(self) -> int:
+        """Samples per spot of the model."""
+        return int(self._settings()["window"])
+
+    def _settings(self) -> dict[str, Any]:
+        return json.loads(self._fitted("model_").settings_json())
 
     @property
     def training_(self) -> Assessment:
         """The assessment of the training run (what ``assess`` gives on it)."""
         return self._fitted("_training")
 
-    def assess(self, r: Any, y: Any, strict: bool = False) -> Assessment:
-        """Assesses a run (r, y: 1-D, SI). Spots holding non-finite samples
-        are reported ``"invalid"`` (NaN MD and CV) and the next spot starts
-        clean, as the stream does; ``strict=True`` raises ``DataError``
-        instead."""
-        return Assessment._from_core(self._fitted("model_").assess(r, y, strict))
+    def assess(self, r: Any, y: Any = None, strict: bool = False) -> Assessment:
+        """Assesses a run with the fitted model.
+
+        Parameters
+        ----------
+        r, y
+            Command and measured position, 1-D, metres, at the model's
+            ``sample_time_``; or a ``hsa.Log`` as ``r`` alone, whose sample
+            time must be the model's (else ``hsa.resample`` it).
+        strict
+            Raise ``DataError`` on a non-finite sample instead of reporting
+            its spot ``"invalid"``.
+
+        Returns
+        -------
+        Assessment
+            One entry per spot of ``window_`` samples: ``cv``, ``md``,
+            ``severity``, ``health``, ``alarm``, ``status``, ...; samples
+            after the last whole spot are counted in ``tail_samples``.
+
+        Spots holding non-finite samples (or a log's gaps) are reported
+        ``"invalid"`` (NaN MD and CV) and the next spot starts clean, as
+        the stream does.
+
+        Example
+        -------
+        >>> result = assessor.assess(test.r, test.y)          # doctest: +SKIP
+        >>> result.cv.min(), result.alarm.any()               # doctest: +SKIP
+        """
+        model = self._fitted("model_")
+        r, y, _ = _signals(r, y, self.sample_time_, "assess")
+        return Assessment._from_core(model.assess(r, y, strict))
 
     def assess_many(self, runs: Any, strict: bool = False) -> list[Assessment]:
         """``assess`` on many runs at once, in parallel (the GIL released

@@ -9,8 +9,11 @@ dataclass.
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
+from typing import Any
 
 import numpy as np
+
+from hsa import _extras
 
 
 @dataclass(frozen=True, eq=False)
@@ -57,6 +60,9 @@ class Assessment:
     #: Per spot, True when the severity is above the alarm limit set for
     #: the model's ``false_alarm_rate``. None for a model file of version 1.
     alarm: np.ndarray | None
+    #: Samples after the last whole spot, too few for a spot and not
+    #: assessed (a log that is not a multiple of ``window`` samples).
+    tail_samples: int
 
     def __len__(self) -> int:
         return len(self.cv)
@@ -76,7 +82,61 @@ class Assessment:
         other = len(self) - int(assessed.sum())
         if other:
             summary += f", {other} not assessed"
+        if self.tail_samples:
+            summary += f", last {self.tail_samples} samples less than a spot"
         return f"Assessment({summary})"
+
+    def to_frame(self) -> Any:
+        """One row per spot as a pandas DataFrame: spot, time_s, status,
+        md, cv, severity_db, health, alarm, bad_samples and the MD's
+        per-feature terms contribution_1 .. contribution_p. Needs pandas
+        (``hsa.MissingExtraError`` without it)."""
+        pandas = _extras.require("pandas", "Assessment.to_frame()")
+        columns: dict[str, Any] = {
+            "spot": np.arange(len(self)),
+            "time_s": self.spot_time,
+            "status": self.status,
+            "md": self.md,
+            "cv": self.cv,
+            "severity_db": self.severity,
+            "health": self.health if self.health is not None else np.full(len(self), np.nan),
+            "alarm": self.alarm if self.alarm is not None else np.zeros(len(self), dtype=bool),
+            "bad_samples": self.bad_samples,
+        }
+        for j in range(self.contributions.shape[1]):
+            columns[f"contribution_{j + 1}"] = self.contributions[:, j]
+        return pandas.DataFrame(columns)
+
+    def plot(self, title: str = "", path: Any = None) -> Any:
+        """A figure of the spots over time: the paper's CV and the health
+        index (top), the severity with the spots in alarm marked (bottom);
+        invalid spots are shaded. Returns the matplotlib Figure (written to
+        ``path`` too if given). Needs matplotlib (``hsa[plot]``)."""
+        plt = _extras.pyplot()
+        time = self.spot_time
+        fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+        top.plot(time, self.cv, "o-", ms=3, lw=1, color="tab:blue", label="CV (paper, Eq. 17)")
+        if self.health is not None:
+            top.plot(time, self.health, "s-", ms=3, lw=1, color="tab:green", label="health")
+        top.set_ylim(0, 1.02)
+        top.set_ylabel("CV, health")
+        bottom.plot(time, self.severity, "-", lw=1, color="tab:purple", label="severity")
+        if self.alarm is not None and self.alarm.any():
+            bottom.plot(time[self.alarm], self.severity[self.alarm], "v", color="tab:red", ms=5, label="alarm")
+        bottom.set_ylabel("severity, dB")
+        bottom.set_xlabel("time, s")
+        spot = float(time[1] - time[0]) if len(time) > 1 else 1.0
+        for ax in (top, bottom):
+            for t in time[self.status != "assessed"]:
+                ax.axvspan(t, t + spot, color="0.85", lw=0)
+            ax.grid(alpha=0.3)
+            ax.legend(loc="best", fontsize=8)
+        if title:
+            fig.suptitle(title)
+        fig.tight_layout()
+        if path is not None:
+            fig.savefig(path, dpi=110)
+        return fig
 
     @classmethod
     def _from_core(cls, values: dict) -> "Assessment":

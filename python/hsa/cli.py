@@ -6,11 +6,13 @@ import argparse
 import os
 import sys
 import time
+import warnings
 
 import numpy as np
 
 import hsa
 from hsa._paths import writable_folder
+from hsa.logs import UNITS
 
 
 def _simulate(args: argparse.Namespace) -> int:
@@ -48,10 +50,124 @@ def _reproduce(args: argparse.Namespace) -> int:
     from hsa.experiment import format_table, reproduce
 
     start = time.perf_counter()
-    result = reproduce(args.out, seeds=args.seeds, noise=args.noise, progress=not args.quiet)
+    with warnings.catch_warnings():
+        # the notes are printed below, once
+        warnings.simplefilter("ignore", UserWarning)
+        result = reproduce(args.out, seeds=args.seeds, noise=args.noise, progress=not args.quiet)
     print(format_table(result))
-    print(f"wrote {args.out}/cv.csv, fig6.png, health.png, report.md in {time.perf_counter() - start:.1f} s")
+    for note in result.notes:
+        print(note)
+    print(f"wrote {args.out}/{', '.join(result.written)} in {time.perf_counter() - start:.1f} s")
     return 0
+
+
+def _log_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("log", help="CSV or Parquet log with a header (default columns t,r,y)")
+    parser.add_argument("--t", default="t", metavar="NAME", help="time column, s (default t)")
+    parser.add_argument("--r", default="r", metavar="NAME", help="command column (default r)")
+    parser.add_argument("--y", default="y", metavar="NAME", help="measured position column (default y)")
+    parser.add_argument("--units", default="m", choices=sorted(UNITS), help="unit of r and y (default m)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar, only errors")
+
+
+def _read(args: argparse.Namespace) -> "hsa.Log":
+    log = hsa.read_log(args.log, t=args.t, r=args.r, y=args.y, units=args.units)
+    if not args.quiet:
+        print(repr(log))
+        for gap in log.gaps:
+            print(f"  gap: {gap.duration:g} s ({gap.missing} samples) missing after t = {gap.after:g} s")
+    return log
+
+
+def _fit(args: argparse.Namespace) -> int:
+    writable_folder(os.path.dirname(os.path.abspath(args.output)), "folder of -o")
+    log = _read(args)
+    assessor = hsa.Assessor(spot_seconds=args.spot_seconds)
+    assessor.fit(log, progress=not args.quiet)
+    assessor.save(args.output)
+    if not args.quiet:
+        print(_summary(assessor))
+        print(f"wrote {args.output}")
+    return 0
+
+
+def _summary(assessor: "hsa.Assessor") -> str:
+    lines = [
+        f"sample time {assessor.sample_time_:g} s, spots of {assessor.window_} samples "
+        f"({assessor.window_ * assessor.sample_time_:g} s)",
+        f"observer {len(assessor.observer_.selected_)} neurons, "
+        f"threshold network {len(assessor.threshold_net_.selected_)} neurons, CV shape a = {assessor.shape_:.4g}",
+    ]
+    try:
+        training = assessor.training_
+    except hsa.NotFittedError:
+        pass  # a loaded model file keeps the model, not its training run
+    else:
+        lines.append(f"training run: {training!r}")
+    if assessor.alarm_limit_ is not None:
+        lines.append(
+            f"alarm above {assessor.alarm_limit_:.2f} dB severity "
+            f"(false-alarm rate {assessor.false_alarm_rate:g} per spot)"
+        )
+    else:
+        lines.append("no health calibration (a version-1 model or too short a training run)")
+    return "\n".join(lines)
+
+
+def _assess(args: argparse.Namespace) -> int:
+    for option in ("output", "plot", "report"):
+        path = getattr(args, option)
+        if path:
+            writable_folder(os.path.dirname(os.path.abspath(path)), f"folder of --{option}")
+    assessor = hsa.Assessor.load(args.model)
+    log = _read(args)
+    result = assessor.assess(log)
+    if args.output:
+        _write_results(result, args.output)
+    if args.plot:
+        result.plot(title=os.path.basename(args.log), path=args.plot)
+    if args.report:
+        from hsa.report import write_report
+
+        write_report(args.report, result, title=f"hsa: {os.path.basename(args.log)}", log=log, model=assessor)
+    if not args.quiet:
+        print(repr(result))
+        if result.tail_samples:
+            print(f"  the last {result.tail_samples} samples are less than a spot: not assessed")
+        if result.alarm is not None and result.alarm.any():
+            first = float(result.spot_time[np.argmax(result.alarm)])
+            print(f"  ALARM: {int(result.alarm.sum())} spots, the first at t = {first:g} s")
+        for option in ("output", "plot", "report"):
+            if getattr(args, option):
+                print(f"wrote {getattr(args, option)}")
+    return 0
+
+
+def _write_results(result: "hsa.Assessment", path: str) -> None:
+    health = result.health if result.health is not None else np.full(len(result), np.nan)
+    alarm = result.alarm if result.alarm is not None else np.zeros(len(result), dtype=bool)
+    with open(path, "w", encoding="utf-8") as f:
+        f.write("spot,time_s,status,md,cv,severity_db,health,alarm,bad_samples\n")
+        for i in range(len(result)):
+            f.write(
+                f"{i},{float(result.spot_time[i])!r},{result.status[i]},{float(result.md[i])!r},"
+                f"{float(result.cv[i])!r},{float(result.severity[i])!r},{float(health[i])!r},"
+                f"{int(alarm[i])},{int(result.bad_samples[i])}\n"
+            )
+
+
+def _info(args: argparse.Namespace) -> int:
+    assessor = hsa.Assessor.load(args.model)
+    print(f"{args.model}: hsa model file")
+    settings = assessor.get_params()
+    print("settings: " + ", ".join(f"{k}={v!r}" for k, v in settings.items() if k != "spot_seconds"))
+    print(_summary(assessor))
+    return 0
+
+
+def _show_warning(message: Warning | str, category: type, filename: str, lineno: int, file: object = None,
+                  line: str | None = None) -> None:
+    print(f"hsa: warning: {message}", file=sys.stderr)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -76,9 +192,31 @@ def main(argv: list[str] | None = None) -> int:
     rep.add_argument("--quiet", action="store_true", help="no progress bar")
     rep.set_defaults(func=_reproduce)
 
+    fit = sub.add_parser("fit", help="fit a model on a log of the healthy axis")
+    _log_arguments(fit)
+    fit.add_argument("-o", "--output", required=True, metavar="MODEL", help="model file to write (JSON)")
+    fit.add_argument("--spot-seconds", type=float, default=5.0, help="spot length, s (default 5, the paper's)")
+    fit.set_defaults(func=_fit)
+
+    assess = sub.add_parser("assess", help="assess a log with a model file")
+    assess.add_argument("model", help="model file written by hsa fit")
+    _log_arguments(assess)
+    assess.add_argument("-o", "--output", metavar="CSV", help="write one line per spot")
+    assess.add_argument("--plot", metavar="PNG", help="write a figure (needs hsa[plot])")
+    assess.add_argument("--report", metavar="HTML", help="write a self-contained HTML report (needs hsa[plot])")
+    assess.set_defaults(func=_assess)
+
+    info = sub.add_parser("info", help="describe a model file")
+    info.add_argument("model")
+    info.set_defaults(func=_info)
+
     args = parser.parse_args(argv)
     try:
-        return args.func(args)
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            return args.func(args)
+    except BrokenPipeError:
+        return 1
     except (hsa.HsaError, OSError) as err:
         print(f"hsa: error: {err}", file=sys.stderr)
         return 2

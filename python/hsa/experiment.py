@@ -10,6 +10,7 @@ orchestrates runs, averages phases and writes files.
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -17,6 +18,7 @@ from typing import Any
 import numpy as np
 
 import hsa
+from hsa import _extras
 from hsa._paths import writable_folder
 
 DURATION = 600.0
@@ -87,6 +89,10 @@ class SeedPair:
 @dataclass
 class Reproduction:
     pairs: list[SeedPair] = field(default_factory=list)
+    # the files written into the output folder, and a line for each one
+    # left out (a figure without matplotlib)
+    written: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
 
     def cv(self, test: str) -> np.ndarray:
         """CV per spot, one row per seed pair."""
@@ -157,7 +163,7 @@ def _run_pair(index: int, noise: float) -> SeedPair:
     results = dict(zip(TESTS, assessor.assess_many([runs[test] for test in TESTS])))
     sweeps = _run_sweeps(assessor, noise, seed=base + 10)
     residual = assessor.training_.residual
-    window = assessor.window
+    window = assessor.window_
     orders = np.array(
         [
             hsa.aic_order(residual[i : i + window], max_order=10)
@@ -207,34 +213,68 @@ def _window_rms(signal: np.ndarray, window: int) -> np.ndarray:
 
 
 def reproduce(out: str | os.PathLike[str], seeds: int = 1, noise: float = 2e-4, progress: bool = True) -> Reproduction:
-    """Runs the experiment for ``seeds`` seed pairs and writes the files into ``out``."""
+    """Runs the paper's experiment and writes its files into ``out``.
+
+    Parameters
+    ----------
+    out
+        Output folder (made if needed; checked writable before any work).
+    seeds
+        Number of seed pairs (training and test noise seeds), default 1.
+    noise
+        Measurement noise standard deviation on y, m (default 2e-4).
+    progress
+        A progress bar on stderr (tqdm's if installed, else plain lines).
+
+    Returns
+    -------
+    Reproduction
+        The per-pair results; ``written`` lists the files written
+        (``cv.csv``, ``fig6.png``, ``health.png``, ``report.md``) and
+        ``notes`` the ones left out (the figures without matplotlib, each
+        also a UserWarning).
+
+    Raises
+    ------
+    hsa.ParameterError
+        A bad ``seeds``.
+    hsa.FileError
+        ``out`` cannot be written.
+
+    Example
+    -------
+    >>> hsa.reproduce("results")          # doctest: +SKIP  (about a minute)
+    """
     if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
         raise hsa.ParameterError(f"seeds must be an integer of at least 1, got {seeds!r}")
     out = writable_folder(out)
     result = Reproduction()
-    bar = _progress(seeds, progress)
+    bar = _extras.progress(seeds, "seed pairs", "pair", progress)
     for i in range(seeds):
         result.pairs.append(_run_pair(i, noise))
         bar.update(1)
     bar.close()
     _write_csv(result, out / "cv.csv")
-    _write_figure(result, out / "fig6.png")
-    _write_health_figure(result, out / "health.png")
+    result.written.append("cv.csv")
+    for name, write in (("fig6.png", _write_figure), ("health.png", _write_health_figure)):
+        try:
+            write(result, out / name)
+        except _extras.MissingExtraError:
+            note = f"{name} not written: install hsa[plot]"
+            result.notes.append(note)
+            warnings.warn(note, stacklevel=2)
+        else:
+            result.written.append(name)
     report = _report(result, noise)
     (out / "report.md").write_text(report, encoding="utf-8")
+    result.written.append("report.md")
     return result
-
-
-def _progress(total: int, enabled: bool) -> Any:
-    from tqdm import tqdm
-
-    return tqdm(total=total, desc="seed pairs", unit="pair", disable=not enabled)
 
 
 def _write_csv(result: Reproduction, path: Path) -> None:
     spots = len(result.pairs[0].cv["normal"])
-    window = result.pairs[0].assessor.window
-    sample_time = result.pairs[0].assessor.sample_time
+    window = result.pairs[0].assessor.window_
+    sample_time = result.pairs[0].assessor.sample_time_
     columns = [np.arange(spots), np.arange(spots) * window * sample_time]
     columns += [result.cv(test).mean(axis=0) for test in TESTS]
     np.savetxt(
@@ -248,10 +288,7 @@ def _write_csv(result: Reproduction, path: Path) -> None:
 
 
 def _write_figure(result: Reproduction, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _extras.pyplot()
 
     titles = {
         "normal": "Test 1: normal",
@@ -286,10 +323,7 @@ def _write_figure(result: Reproduction, path: Path) -> None:
 
 
 def _write_health_figure(result: Reproduction, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = _extras.pyplot()
 
     pair = result.pairs[0]
     fig, axes = plt.subplots(4, 1, figsize=(9, 10), sharex=True)
@@ -334,7 +368,7 @@ def _report(result: Reproduction, noise: float) -> str:
         "# Reproduction of the paper's section 4",
         "",
         f"Training: a normal 600 s run, measurement noise {noise * 1e3:g} mm; tests: the four runs of"
-        f" Table 12 with other noise seeds; {n} seed pair(s). Defaults of spec method.md, not tuned.",
+        f" Table 12 with other noise seeds; {n} seed pair(s). Defaults of docs/method.md, not tuned.",
         "",
         f"| test | phase | spots | mean CV{spread_note} | paper | residual RMS (mm) |",
         "|---|---|---|---|---|---|",
@@ -378,7 +412,7 @@ def _health_report(result: Reproduction, rows: list[dict[str, Any]]) -> list[str
         " paper's features and the severity to the training spots, mapped into [0, 1] so that the"
         " median training spot has 0.9. Alarm: severity above the limit set from the training spots"
         " for a false-alarm probability per spot of at most the `false_alarm_rate` setting (1e-3)."
-        " Figure: `health.png`.",
+        + (" Figure: `health.png`." if "health.png" in result.written else ""),
         "",
         f"| test | phase | spots | mean severity (dB) ± SE{over} | mean health ± SE{over} | spots in alarm |",
         "|---|---|---|---|---|---|",

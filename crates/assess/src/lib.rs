@@ -2,7 +2,8 @@
 //! spec `method.md`): RBF networks trained by orthogonal least squares
 //! ([`rbf`]), Burg AR models ([`ar`]), the Mahalanobis space ([`mts`]) and
 //! the confidence value ([`cv`]), the whole method ([`method`]) and its
-//! sample-by-sample form ([`stream`]).
+//! sample-by-sample form ([`stream`]); beyond the paper, severity, health
+//! and alarms ([`health`]) and the time base of logged data ([`sampling`]).
 //!
 //! The default feature `train` brings the training code (pulp for the
 //! vector kernels, rayon). Without it the crate loads model files,
@@ -26,6 +27,7 @@ pub mod model_file;
 pub mod mts;
 pub mod rbf;
 pub mod samples;
+pub mod sampling;
 #[cfg(feature = "train")]
 pub mod simd;
 pub mod spot;

@@ -140,6 +140,9 @@ pub struct Assessment {
     pub health: Option<Vec<f64>>,
     /// Alarm per spot (false if not assessed); `None` without a calibration.
     pub alarm: Option<Vec<bool>>,
+    /// Samples after the last whole spot: too few for a spot, not assessed
+    /// (their residual and threshold are computed).
+    pub tail_samples: usize,
 }
 
 /// A fitted assessor and the assessment of its own training run.
@@ -773,7 +776,9 @@ impl Assessor {
             }
             Matrix::new(n, p, data)?
         };
+        let tail_samples = signals.residual.len() - n * config.window;
         Ok(Assessment {
+            tail_samples,
             residual: signals.residual,
             threshold: signals.threshold,
             features,

@@ -167,7 +167,33 @@ pub fn train_rbf(
         .map_err(assess_error)
 }
 
-/// Burg AR(order) of x (MATLAB arburg): (phi, noise_variance).
+/// Burg's AR model of a series, with MATLAB `arburg` semantics (no mean
+/// removal unless `demean`).
+///
+/// Parameters
+/// ----------
+/// x : 1-D array
+///     The series (any unit; the coefficients do not depend on its scale).
+/// order : int
+///     The AR order p, 1 <= p < len(x).
+/// demean : bool
+///     Subtract the mean first (default False, as arburg).
+///
+/// Returns
+/// -------
+/// (phi, noise_variance)
+///     phi = [phi_1 .. phi_p] with x(k) = sum phi_i x(k - i) + e(k) (the
+///     paper's sign convention), and the variance of e in x's unit squared.
+///
+/// Raises
+/// ------
+/// DataError
+///     Non-finite samples, too short a series, zero energy, or a series
+///     that is exactly predictable (Burg's recursion breaks down).
+///
+/// Example
+/// -------
+/// >>> phi, var = hsa.burg(np.sin(0.3 * np.arange(200)) + 0.01 * noise, 3)
 #[pyfunction]
 #[pyo3(signature = (x, order, demean = None))]
 pub fn burg<'py>(
@@ -201,7 +227,14 @@ pub fn reflection_coefficients<'py>(
     Ok(reflection.into_pyarray(py))
 }
 
-/// AIC(n) = N ln sigma^2(n) + 2n for n = 1..max_order.
+/// Akaike's information criterion of Burg AR models of x (the paper's
+/// Eq. 15): AIC(n) = N ln sigma^2(n) + 2n for n = 1..max_order, sigma^2(n)
+/// the noise variance of the order-n model, N = len(x).
+///
+/// Returns an array of max_order values (index 0 is order 1). Raises
+/// DataError as `burg` does, ParameterError for max_order < 1 or >= N.
+///
+/// Example: `hsa.aic(residual, 10).argmin() + 1` is `hsa.aic_order(residual, 10)`.
 #[pyfunction]
 pub fn aic<'py>(
     py: Python<'py>,
@@ -213,7 +246,10 @@ pub fn aic<'py>(
     Ok(values.into_pyarray(py))
 }
 
-/// The order of AIC's global minimum.
+/// The AR order at the global minimum of `aic(x, max_order)` (the paper
+/// chose p = 3 so). Raises as `aic`.
+///
+/// Example: `hsa.aic_order(residual, max_order=10)`.
 #[pyfunction]
 pub fn aic_order(x: &Bound<'_, PyAny>, max_order: &Bound<'_, PyAny>) -> PyResult<usize> {
     let (x, order) = (signal(x, "x")?, count(max_order, "max_order")?);
@@ -334,7 +370,14 @@ pub fn confidence_values<'py>(
     Ok(cv.into_pyarray(py))
 }
 
-/// The shape a with CV(median(d_ref), a) = level.
+/// Calibrates the confidence value's shape a (Eq. 17): the a >= 0 with
+/// CV(median(reference_distances), a) = level (default 0.9), by bisection.
+///
+/// reference_distances: the scaled MDs of healthy reference spots (>= 0,
+/// finite). Returns a float. Raises DataError for bad distances and
+/// ParameterError for a level outside (0, 1) or one no a reaches.
+///
+/// Example: `a = hsa.calibrate_shape(space.distance(training_features), 0.9)`.
 #[pyfunction]
 #[pyo3(signature = (reference_distances, level = None))]
 pub fn calibrate_shape(
@@ -347,7 +390,11 @@ pub fn calibrate_shape(
 }
 
 /// Monotonicity `|#increases - #decreases| / (n - 1)` of a sequence (1 for a
-/// strictly monotone one), as used to grade a severity sweep.
+/// strictly monotone one, 0 for as many rises as falls), the prognostics
+/// literature's score of a degradation indicator, used to grade a severity
+/// sweep. Raises DataError for fewer than 2 values or a non-finite one.
+///
+/// Example: `hsa.monotonicity([0.9, 0.8, 0.85, 0.5])` is 1/3.
 #[pyfunction]
 pub fn monotonicity(values: &Bound<'_, PyAny>) -> PyResult<f64> {
     let values = signal(values, "values")?;

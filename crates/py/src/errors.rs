@@ -177,9 +177,31 @@ pub fn interruptible<T: Send>(
     py: pyo3::Python<'_>,
     work: impl FnOnce(&mut dyn FnMut(usize) -> std::ops::ControlFlow<()>) -> T + Send,
 ) -> Result<T, PyErr> {
+    interruptible_reporting(py, None, work)
+}
+
+/// [`interruptible`], calling `progress` (a Python callable, with the GIL)
+/// with the monitor's argument whenever it changes; an exception it raises
+/// stops the work and is raised instead of its result.
+pub fn interruptible_reporting<T: Send>(
+    py: pyo3::Python<'_>,
+    progress: Option<Py<PyAny>>,
+    work: impl FnOnce(&mut dyn FnMut(usize) -> std::ops::ControlFlow<()>) -> T + Send,
+) -> Result<T, PyErr> {
     let (result, interrupt) = py.detach(|| {
         let mut signals = SignalCheck::default();
-        let result = guard(|| Ok(work(&mut |_| signals.check())));
+        let mut last = None;
+        let mut monitor = |n: usize| {
+            if let Some(callback) = progress.as_ref().filter(|_| last != Some(n)) {
+                last = Some(n);
+                if let Err(err) = pyo3::Python::attach(|py| callback.call1(py, (n,)).map(drop)) {
+                    signals.interrupt = Some(err);
+                    return std::ops::ControlFlow::Break(());
+                }
+            }
+            signals.check()
+        };
+        let result = guard(|| Ok(work(&mut monitor)));
         (result, signals.interrupt)
     });
     match interrupt {

@@ -7,6 +7,7 @@ mod convert;
 mod errors;
 mod method;
 mod plant;
+mod sampling;
 mod settings;
 mod stream;
 
@@ -65,7 +66,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simd_levels, m)?)?;
     m.add_function(wrap_pyfunction!(simd_level, m)?)?;
     m.add_function(wrap_pyfunction!(method::fit_assessor, m)?)?;
+    m.add_function(wrap_pyfunction!(method::write_atomically, m)?)?;
     m.add_class::<stream::PyStream>()?;
     m.add_class::<stream::PySpot>()?;
+    m.add_function(wrap_pyfunction!(sampling::fill_gaps, m)?)?;
+    m.add_function(wrap_pyfunction!(sampling::decimate, m)?)?;
     Ok(())
 }

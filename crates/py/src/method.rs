@@ -10,7 +10,7 @@ use pyo3::types::PyDict;
 
 use crate::assess::{PyMahalanobisSpace, PyRbfNetwork, to_pyarray2};
 use crate::convert::signal;
-use crate::errors::{DataError, assess_error, guard, interruptible};
+use crate::errors::{DataError, assess_error, guard, interruptible_reporting};
 use crate::settings::with_overrides;
 
 /// The one place that lists an assessment's fields for Python: a dict of
@@ -31,6 +31,7 @@ fn assessment_dict<'py>(py: Python<'py>, a: Assessment) -> PyResult<Bound<'py, P
     let bad: Vec<u64> = a.bad_samples.iter().map(|&n| n as u64).collect();
     dict.set_item("bad_samples", bad.into_pyarray(py))?;
     dict.set_item("severity", a.severity.into_pyarray(py))?;
+    dict.set_item("tail_samples", a.tail_samples)?;
     match (a.health, a.alarm) {
         (Some(health), Some(alarm)) => {
             dict.set_item("health", health.into_pyarray(py))?;
@@ -193,21 +194,31 @@ impl PyAssessor {
 }
 
 /// Fits the method on a normal run; returns the fitted assessor and the
-/// assessment of the training run (a dict, see `assess`). GIL released.
+/// assessment of the training run (a dict, see `assess`). GIL released;
+/// `progress(neurons)` is called after every neuron of either network.
 #[pyfunction]
-#[pyo3(signature = (r, y, **settings))]
+#[pyo3(signature = (r, y, progress=None, **settings))]
 pub fn fit_assessor<'py>(
     py: Python<'py>,
     r: &Bound<'py, PyAny>,
     y: &Bound<'py, PyAny>,
+    progress: Option<Py<PyAny>>,
     settings: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<(PyAssessor, Bound<'py, PyDict>)> {
     let config: AssessorConfig = with_overrides("Assessor", &AssessorConfig::default(), settings)?;
     let (r, y) = (signal(r, "r")?, signal(y, "y")?);
-    let fitted =
-        interruptible(py, |monitor| config.fit_with(&r, &y, monitor))?.map_err(assess_error)?;
+    let fitted = interruptible_reporting(py, progress, |monitor| config.fit_with(&r, &y, monitor))?
+        .map_err(assess_error)?;
     Ok((
         PyAssessor(fitted.assessor),
         assessment_dict(py, fitted.training)?,
     ))
+}
+
+/// Writes `text` to `path` atomically, as `Assessor.save` does: a temporary
+/// file in the same folder, synced, then renamed over `path` (which holds
+/// the old file or the whole new one, never a part).
+#[pyfunction]
+pub fn write_atomically(path: PathBuf, text: &str) -> PyResult<()> {
+    guard(|| hsa_assess::model_file::write_atomically(&path, text.as_bytes()).map_err(assess_error))
 }

@@ -284,7 +284,58 @@ fn command_from(py_command: &Bound<'_, PyAny>, config: &SimulationConfig) -> PyR
     .map_err(plant_error)
 }
 
-/// Simulates the servo axis; see the Python docstring in `_core.pyi`.
+/// Simulates the closed-loop hydraulic servo axis of the paper (RK4 at a
+/// fixed step, sampled every `sample_time`).
+///
+/// Parameters
+/// ----------
+/// scenario : "normal", "amplifier", "sensor", "leakage" or None
+///     A test of the paper's Table 12 (its fault schedule), or None for no
+///     scheduled fault.
+/// duration : float
+///     Seconds to simulate (default 600).
+/// dt : float
+///     Integration step, s (default 5e-5).
+/// sample_time : float
+///     Recording interval, s (default 0.1); a whole number of steps.
+/// noise_std : float
+///     Standard deviation of the measurement noise added to the recorded y
+///     only, m (default 0).
+/// seed : int or None
+///     Seed of the noise generator (None: from the operating system).
+/// params : PlantParams or None
+///     The plant's parameters, SI (default: the paper's values).
+/// faults : list of Fault
+///     Parameter changes at given times, added to the scenario's.
+/// command : Command, array or None
+///     The position command r, m (default: the paper's); an array holds
+///     each value for one `sample_time` from `start_time`.
+/// progress : bool
+///     Show a progress bar on stderr.
+/// start_time, initial_state
+///     Resume a run: its end time and `final_state` ([x, v, pa, pb, xs, vs]).
+///
+/// Returns
+/// -------
+/// Run
+///     t (s), r, y, x (m), force (N), current (mA), one entry per sample,
+///     and `final_state`.
+///
+/// Raises
+/// ------
+/// ParameterError
+///     A bad setting (named); too many steps for the time base.
+/// IntegrationError
+///     The state went non-finite or diverged (the time and a hint to use a
+///     smaller `dt`).
+///
+/// The GIL is released; Ctrl-C stops the run.
+///
+/// Example
+/// -------
+/// >>> run = hsa.simulate("leakage", duration=60.0, noise_std=2e-4, seed=1)
+/// >>> run.y.shape
+/// (600,)
 #[pyfunction]
 #[pyo3(signature = (
     scenario = None, *, duration = None, dt = None, sample_time = None, noise_std = None,

@@ -1,0 +1,308 @@
+//! The time base of a logged run: its sample time, read from the time
+//! stamps, and the gaps in it. The method assumes uniform sampling (spots
+//! of `window` samples, spec section 4); a real log has jitter and gaps.
+//! [`Sampling::of`] checks the stamps, [`Sampling::fill`] puts a NaN where
+//! a sample is missing, so that a gap makes its spots invalid (as a
+//! non-finite sample does) and the spots after it keep their times, and
+//! [`decimate`] brings a log to a model's slower sample time.
+
+use crate::error::{AssessError, Result};
+
+/// Missing samples between two time stamps.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gap {
+    /// Index of the first sample after the gap, in the stamps as given.
+    pub index: usize,
+    /// Time stamp of the last sample before the gap, s.
+    pub after: f64,
+    /// Samples missing in the gap.
+    pub missing: usize,
+}
+
+/// The sample time of a log and its gaps.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sampling {
+    /// The sample time, s: the span of the stamps over the samples it
+    /// holds (gaps filled), the gaps found with the median step.
+    pub sample_time: f64,
+    /// The gaps, in time order.
+    pub gaps: Vec<Gap>,
+    /// Samples once the gaps are filled.
+    pub filled_len: usize,
+}
+
+/// The most samples a filled log may have (a gap of 1e9 samples is a
+/// wrong stamp, not a log).
+pub const MAX_FILLED: usize = 1 << 30;
+
+impl Sampling {
+    /// Reads the sample time of `t` (s, strictly increasing, at least two
+    /// stamps) and its gaps: with the median step as the sample time, a step of k sample times
+    /// (k >= 2, within `jitter` sample times) misses k - 1 samples. A step
+    /// that is not within `jitter` of a whole number of sample times, or
+    /// within `jitter` of none (a stamp between two samples), is an error
+    /// naming where.
+    pub fn of(t: &[f64], jitter: f64) -> Result<Self> {
+        if !(jitter.is_finite() && (0.0..0.5).contains(&jitter)) {
+            return Err(AssessError::setting(
+                "jitter",
+                jitter,
+                "must be in [0, 0.5) sample times",
+            ));
+        }
+        if t.len() < 2 {
+            return Err(AssessError::TooShort {
+                what: "time stamps",
+                needed: 2,
+                got: t.len(),
+            });
+        }
+        if let Some(i) = t.iter().position(|v| !v.is_finite()) {
+            return Err(AssessError::NonFinite {
+                what: "time stamps",
+                position: format!("sample {i}"),
+                value: t[i],
+            });
+        }
+        let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+        if let Some(i) = steps.iter().position(|d| *d <= 0.0) {
+            let reason = if steps[i] == 0.0 {
+                "a duplicate time stamp"
+            } else {
+                "time runs backwards"
+            };
+            return Err(AssessError::OutOfRange {
+                what: "time stamp",
+                position: format!("sample {} (t = {} s after {} s)", i + 1, t[i + 1], t[i]),
+                value: t[i + 1],
+                reason: reason.into(),
+            });
+        }
+        let median = crate::cv::median(&steps)?;
+        steps.clear();
+        let mut gaps = Vec::new();
+        let mut filled_len = 1usize;
+        for (i, w) in t.windows(2).enumerate() {
+            let ratio = (w[1] - w[0]) / median;
+            let k = ratio.round();
+            if k < 1.0 || (ratio - k).abs() > jitter {
+                return Err(AssessError::OutOfRange {
+                    what: "time step",
+                    position: format!("sample {} (t = {} s)", i + 1, w[1]),
+                    value: w[1] - w[0],
+                    reason: format!(
+                        "{ratio:.3} sample times of {median} s, not a whole number \
+                         within the jitter of {jitter}: the log is not uniformly sampled"
+                    ),
+                });
+            }
+            let steps_here = if k >= MAX_FILLED as f64 {
+                MAX_FILLED
+            } else {
+                k as usize
+            };
+            filled_len = filled_len.saturating_add(steps_here);
+            if filled_len > MAX_FILLED {
+                return Err(AssessError::TooLarge {
+                    what: "log with its gaps filled",
+                    detail: format!(
+                        "more than {MAX_FILLED} samples of {median} s (a gap after t = {} s)",
+                        w[0]
+                    ),
+                });
+            }
+            if steps_here >= 2 {
+                gaps.push(Gap {
+                    index: i + 1,
+                    after: w[0],
+                    missing: steps_here - 1,
+                });
+            }
+        }
+        // the whole span over the whole count: the median step's rounding
+        // (0.00999999999999801 for stamps 0.01 apart) averages out
+        let sample_time = (t[t.len() - 1] - t[0]) / (filled_len - 1) as f64;
+        Ok(Self {
+            sample_time,
+            gaps,
+            filled_len,
+        })
+    }
+
+    /// `x` (one value per stamp given to [`Self::of`]) with a NaN for every
+    /// missing sample.
+    pub fn fill(&self, x: &[f64]) -> Result<Vec<f64>> {
+        self.fill_with(x, |_, _| f64::NAN)
+    }
+
+    /// The stamps `t` given to [`Self::of`] with the missing ones put in,
+    /// one sample time apart after the stamp before the gap.
+    pub fn fill_times(&self, t: &[f64]) -> Result<Vec<f64>> {
+        self.fill_with(t, |gap, j| gap.after + (j + 1) as f64 * self.sample_time)
+    }
+
+    fn fill_with(&self, x: &[f64], missing: impl Fn(&Gap, usize) -> f64) -> Result<Vec<f64>> {
+        let given = self.filled_len - self.gaps.iter().map(|g| g.missing).sum::<usize>();
+        if x.len() != given {
+            return Err(AssessError::Shape {
+                what: "signal to fill",
+                detail: format!("{} values for {given} time stamps", x.len()),
+            });
+        }
+        let mut out = Vec::with_capacity(self.filled_len);
+        let mut from = 0;
+        for gap in &self.gaps {
+            out.extend_from_slice(&x[from..gap.index]);
+            out.extend((0..gap.missing).map(|j| missing(gap, j)));
+            from = gap.index;
+        }
+        out.extend_from_slice(&x[from..]);
+        Ok(out)
+    }
+}
+
+/// Taps of the anti-aliasing filter per unit of the decimation factor.
+const TAPS_PER_FACTOR: usize = 8;
+
+/// `x` low-pass filtered below the new Nyquist frequency and then every
+/// `factor`-th sample kept (starting with the first): a windowed-sinc FIR
+/// (Hamming window, 2 * 8 * factor + 1 taps, cut-off at 0.8 of the new
+/// Nyquist frequency, unit gain at DC), applied centred so that the output
+/// is not delayed, the ends padded with their edge values. A NaN (a gap)
+/// makes NaN every output whose filter reaches it.
+pub fn decimate(x: &[f64], factor: usize) -> Result<Vec<f64>> {
+    if factor == 0 {
+        return Err(AssessError::setting("factor", factor, "must be >= 1"));
+    }
+    if factor == 1 {
+        return Ok(x.to_vec());
+    }
+    let half = TAPS_PER_FACTOR
+        .checked_mul(factor)
+        .filter(|h| *h <= 1 << 20)
+        .ok_or_else(|| AssessError::setting("factor", factor, "must be <= 131072"))?;
+    let cutoff = 0.8 / factor as f64; // cycles per input sample x 2 (Nyquist = 1)
+    let pi = std::f64::consts::PI;
+    let mut taps: Vec<f64> = (0..=2 * half)
+        .map(|i| {
+            let m = i as f64 - half as f64;
+            let sinc = if m == 0.0 {
+                cutoff
+            } else {
+                (pi * cutoff * m).sin() / (pi * m)
+            };
+            let window = 0.54 - 0.46 * (2.0 * pi * i as f64 / (2 * half) as f64).cos();
+            sinc * window
+        })
+        .collect();
+    let gain: f64 = taps.iter().sum();
+    taps.iter_mut().for_each(|t| *t /= gain);
+    let n = x.len();
+    let last = n.saturating_sub(1);
+    let out = (0..n)
+        .step_by(factor)
+        .map(|centre| {
+            taps.iter()
+                .enumerate()
+                .map(|(i, tap)| {
+                    let j = (centre + i).saturating_sub(half).min(last);
+                    tap * x[j]
+                })
+                .sum()
+        })
+        .collect();
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn regular_stamps_have_no_gaps() {
+        let t: Vec<f64> = (0..100).map(|k| 5.0 + k as f64 * 0.01).collect();
+        let s = Sampling::of(&t, 0.01).unwrap();
+        assert!((s.sample_time - 0.01).abs() < 1e-15);
+        assert!(s.gaps.is_empty());
+        assert_eq!(s.filled_len, 100);
+    }
+
+    #[test]
+    fn a_gap_is_found_and_filled_with_nans() {
+        // samples 10..13 missing
+        let t: Vec<f64> = (0..20)
+            .filter(|k| !(10..13).contains(k))
+            .map(|k| k as f64 * 0.1)
+            .collect();
+        let x: Vec<f64> = (0..20)
+            .filter(|k| !(10..13).contains(k))
+            .map(|k| k as f64)
+            .collect();
+        let s = Sampling::of(&t, 0.01).unwrap();
+        assert_eq!(s.gaps.len(), 1);
+        assert_eq!(s.gaps[0].index, 10);
+        assert_eq!(s.gaps[0].missing, 3);
+        assert!((s.gaps[0].after - 0.9).abs() < 1e-12);
+        let filled = s.fill(&x).unwrap();
+        assert_eq!(filled.len(), 20);
+        for (k, v) in filled.iter().enumerate() {
+            if (10..13).contains(&k) {
+                assert!(v.is_nan());
+            } else {
+                assert_eq!(*v, k as f64);
+            }
+        }
+        assert!(s.fill(&x[1..]).is_err());
+        let times = s.fill_times(&t).unwrap();
+        for (k, v) in times.iter().enumerate() {
+            assert!((v - k as f64 * 0.1).abs() < 1e-12, "{k}: {v}");
+        }
+    }
+
+    #[test]
+    fn bad_stamps_are_errors() {
+        assert!(Sampling::of(&[0.0], 0.01).is_err());
+        assert!(Sampling::of(&[0.0, f64::NAN, 0.2], 0.01).is_err());
+        let duplicate = Sampling::of(&[0.0, 0.1, 0.1, 0.2], 0.01).unwrap_err();
+        assert!(duplicate.to_string().contains("duplicate"), "{duplicate}");
+        assert!(Sampling::of(&[0.0, 0.1, 0.05, 0.2], 0.01).is_err());
+        // a stamp half-way between samples
+        let t = [0.0, 0.1, 0.2, 0.35, 0.45, 0.55];
+        assert!(Sampling::of(&t, 0.01).is_err());
+        // jitter within the tolerance is fine
+        let t = [0.0, 0.1005, 0.2, 0.2996, 0.4];
+        assert!(Sampling::of(&t, 0.01).unwrap().gaps.is_empty());
+        assert!(Sampling::of(&[0.0, 0.1, 0.2, 1e12], 0.01).is_err());
+        assert!(Sampling::of(&[0.0, 0.1], f64::NAN).is_err());
+    }
+
+    #[test]
+    fn decimation_keeps_slow_signals_and_removes_fast_ones() {
+        let n = 4000;
+        let slow: Vec<f64> = (0..n)
+            .map(|k| (2.0 * std::f64::consts::PI * 0.002 * k as f64).sin() + 0.5)
+            .collect();
+        let fast: Vec<f64> = (0..n)
+            .map(|k| (std::f64::consts::PI * 0.9 * k as f64).sin())
+            .collect();
+        let d = decimate(&slow, 10).unwrap();
+        assert_eq!(d.len(), 400);
+        // away from the ends, the slow sine passes unchanged to 1e-3
+        for (i, v) in d.iter().enumerate().skip(20).take(360) {
+            assert!(
+                (v - slow[10 * i]).abs() < 1e-3,
+                "{i}: {v} vs {}",
+                slow[10 * i]
+            );
+        }
+        // a tone at 0.9 of the old Nyquist frequency would alias: removed
+        let f = decimate(&fast, 10).unwrap();
+        assert!(f.iter().skip(20).take(360).all(|v| v.abs() < 1e-2));
+        assert_eq!(decimate(&slow, 1).unwrap(), slow);
+        assert!(decimate(&slow, 0).is_err());
+        let mut gap = slow.clone();
+        gap[2000] = f64::NAN;
+        let g = decimate(&gap, 10).unwrap();
+        assert!(g[200].is_nan() && g[190].is_finite());
+    }
+}

@@ -1,0 +1,105 @@
+"""A fleet on a Dask cluster: fit and assess long-format Dask DataFrames
+(one row per axis and sample) partition by partition (``hsa[dask]``).
+
+The frame is shuffled on the axis column, so that every axis's rows are
+in one partition and its spots are assessed in time order; each partition
+is then handled by ``hsa.Fleet`` as in process (``map_partitions`` with
+an explicit ``meta``). For ``assess`` the fitted fleet is scattered to the
+workers once, not shipped with every task. Results equal the in-process
+``Fleet`` exactly: the same Rust code runs on the same rows.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from hsa import _core, _extras
+from hsa._estimators import Assessor
+from hsa.fleet import Fleet, _plain, empty_result
+
+
+def _dask() -> Any:
+    _extras.require("dask", "hsa.dask")
+    return _extras.require("dask.dataframe", "hsa.dask")
+
+
+def assess(ddf: Any, fleet: Fleet, *, client: Any = None, unknown: str = "error") -> Any:
+    """``Fleet.assess`` on a Dask DataFrame: a Dask DataFrame of one row
+    per axis and spot (the columns of ``Fleet.assess``), lazily.
+
+    ``client``: a ``distributed.Client`` to scatter the fleet to every
+    worker once (default: the current client, if any; without one the
+    fleet travels inside the graph). ``unknown`` as for ``Fleet.assess``.
+    """
+    _dask()
+    fleet._models()  # NotFittedError before any work
+    shuffled = _by_axis(ddf, fleet.by)
+    model = _shipped(fleet, client)
+    meta = empty_result(fleet.by, ddf[fleet.by].dtype)
+    return shuffled.map_partitions(_assess_partition, model, fleet.by, unknown, meta=meta)
+
+
+def fit(ddf: Any, fleet: Fleet | None = None, *, client: Any = None) -> Fleet:
+    """``Fleet.fit`` on a Dask DataFrame: one Assessor per axis, fitted on
+    the workers; returns the fitted Fleet (computed, in this process).
+    ``fleet`` gives the columns and settings (default ``hsa.Fleet()``)."""
+    _dask()
+    fleet = fleet if fleet is not None else Fleet()
+    pandas = _extras.require("pandas", "hsa.dask.fit")
+    shuffled = _by_axis(ddf, fleet.by)
+    meta = pandas.DataFrame(
+        {"axis": pandas.Series(dtype=ddf[fleet.by].dtype), "model": pandas.Series(dtype=object)}
+    )
+    models = shuffled.map_partitions(_fit_partition, fleet._unfitted(n_jobs=1), meta=meta)
+    table = models.compute() if client is None else client.compute(models).result()
+    fitted = fleet._unfitted()
+    fitted.models_ = {
+        _plain(axis): Assessor._from_model(_core.Assessor(text))
+        for axis, text in sorted(zip(table["axis"], table["model"]), key=lambda p: p[0])
+    }
+    return fitted
+
+
+def _by_axis(ddf: Any, by: str) -> Any:
+    if by not in ddf.columns:
+        raise _core.DataError(f"the frame has no column {by!r} (columns: {', '.join(map(str, ddf.columns))})")
+    return ddf.shuffle(on=by)
+
+
+def _shipped(fleet: Fleet, client: Any) -> Any:
+    """The fleet as a task argument: scattered to every worker once when
+    there is a client (a Future wrapped in a Delayed), else in the graph."""
+    import dask
+
+    if client is None:
+        try:
+            from distributed import get_client
+
+            client = get_client()
+        except (ImportError, ValueError):
+            client = None
+    if client is None:
+        return dask.delayed(fleet, pure=True)
+    future = client.scatter(fleet, broadcast=True, hash=False)
+    return dask.delayed(future)
+
+
+def _assess_partition(rows: Any, fleet: Fleet, by: str, unknown: str) -> Any:
+    if len(rows) == 0:
+        return empty_result(by, rows[by].dtype)
+    table = fleet.assess(rows, unknown=unknown)
+    return table.astype({by: rows[by].dtype})
+
+
+def _fit_partition(rows: Any, fleet: Fleet) -> Any:
+    import pandas
+
+    if len(rows) == 0:
+        return pandas.DataFrame({"axis": pandas.Series(dtype=rows[fleet.by].dtype),
+                                 "model": pandas.Series(dtype=object)})
+    # a new fleet: a worker may share the argument between its tasks
+    fleet = fleet._unfitted(n_jobs=1).fit(rows)
+    axes = list(fleet)
+    return pandas.DataFrame({"axis": pandas.Series(axes, dtype=rows[fleet.by].dtype),
+                             "model": [fleet[a].model_.to_json() for a in axes]})
+

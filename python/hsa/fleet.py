@@ -1,0 +1,275 @@
+"""A fleet of axes: one fitted Assessor per axis id, fitted from and
+applied to long-format frames (one row per axis and sample).
+
+``Fleet.fit(frame)`` groups the rows by the axis column, reads each
+group as a log (``hsa.read_log``: sample time, gaps, units) and fits one
+Assessor per axis, in parallel threads (each fit releases the GIL).
+``Fleet.assess(frame)`` gives one row per axis and spot. An axis of the
+frame without a model is an error by default (``unknown="error"``), or is
+left out and listed in the result's ``attrs["unknown_axes"]``
+(``unknown="skip"``); any other problem of an axis (a missing column, a
+time step different from its model's, duplicate time stamps) is an error
+naming the axis. On a cluster, ``hsa.dask`` runs the same per partition.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from concurrent.futures import ThreadPoolExecutor
+from typing import Any, Iterator
+
+import numpy as np
+
+from hsa import _core, _extras
+from hsa._estimators import Assessor
+from hsa.logs import read_log
+
+#: The columns of ``Fleet.assess``'s result, in order (after the axis).
+RESULT_COLUMNS = ("spot", "time_s", "status", "md", "cv", "severity_db", "health", "alarm", "bad_samples")
+#: Fleet files: the format name and the version this code writes.
+FORMAT, VERSION = "hsa-fleet", 1
+
+
+class Fleet:
+    """One fitted ``hsa.Assessor`` per axis.
+
+    Parameters
+    ----------
+    by : str
+        The axis-id column of the frames (default ``"axis"``).
+    t, r, y, units
+        The log columns and unit, as for ``hsa.read_log``.
+    settings : dict
+        ``hsa.Assessor`` settings for every axis (default: the Assessor's,
+        with ``spot_seconds=5.0``, the paper's spot length at any rate).
+    n_jobs : int or None
+        Threads for fitting and assessing (default: the CPU count).
+
+    After ``fit``: ``models_`` (axis -> Assessor), ``fleet[axis]``,
+    ``len(fleet)``, ``list(fleet)`` (the axes). A fleet pickles, and
+    ``save`` / ``load`` keep it in one versioned JSON file.
+
+    Example
+    -------
+    >>> fleet = hsa.Fleet().fit(healthy)       # columns axis, t, r, y  # doctest: +SKIP
+    >>> spots = fleet.assess(today)             # axis, spot, time_s, cv, ... # doctest: +SKIP
+    """
+
+    def __init__(
+        self,
+        by: str = "axis",
+        t: str = "t",
+        r: str = "r",
+        y: str = "y",
+        units: str = "m",
+        settings: dict[str, Any] | None = None,
+        n_jobs: int | None = None,
+    ) -> None:
+        self.by, self.t, self.r, self.y, self.units = by, t, r, y, units
+        self.settings = settings
+        self.n_jobs = n_jobs
+
+    # -- fitting -----------------------------------------------------------
+
+    def fit(self, frame: Any) -> "Fleet":
+        """Fits one Assessor per axis of ``frame`` (a pandas DataFrame, long
+        format: the axis column, t, r, y); returns self."""
+        groups = self._groups(frame)
+        settings = {"spot_seconds": 5.0, **(self.settings or {})}
+        Assessor(**settings)  # unknown settings fail here, before any work
+
+        def fit_one(item: tuple[Any, Any]) -> tuple[Any, Assessor]:
+            axis, rows = item
+            return axis, _for_axis(axis, lambda: Assessor(**settings).fit(self._log(rows, axis)))
+
+        self.models_ = dict(self._map(fit_one, groups))
+        return self
+
+    # -- assessing ---------------------------------------------------------
+
+    def assess(self, frame: Any, unknown: str = "error") -> Any:
+        """One row per axis and spot of ``frame`` (pandas DataFrame):
+        ``axis, spot, time_s, status, md, cv, severity_db, health, alarm,
+        bad_samples``; axes in sorted order, spots in time order.
+
+        ``unknown``: ``"error"`` (default) raises ``DataError`` naming the
+        axes of the frame without a model; ``"skip"`` leaves them out and
+        lists them in the result's ``attrs["unknown_axes"]``."""
+        models = self._models()
+        if unknown not in ("error", "skip"):
+            raise _core.ParameterError(f"unknown must be 'error' or 'skip', got {unknown!r}")
+        groups = self._groups(frame)
+        missing = [axis for axis, _ in groups if axis not in models]
+        if missing and unknown == "error":
+            raise _core.DataError(
+                f"no model for axis {', '.join(map(repr, missing[:10]))}"
+                + (f" and {len(missing) - 10} more" if len(missing) > 10 else "")
+                + " (fit them, or assess with unknown='skip')"
+            )
+
+        def assess_one(item: tuple[Any, Any]) -> tuple[Any, Any]:
+            axis, rows = item
+            return axis, _for_axis(axis, lambda: models[axis].assess(self._log(rows, axis)))
+
+        results = self._map(assess_one, [(a, rows) for a, rows in groups if a in models])
+        table = result_frame(results, self.by)
+        table.attrs["unknown_axes"] = missing
+        return table
+
+    # -- access, persistence ---------------------------------------------
+
+    def __getitem__(self, axis: Any) -> Assessor:
+        models = self._models()
+        try:
+            return models[axis]
+        except KeyError:
+            raise KeyError(f"no model for axis {axis!r}") from None
+
+    def __len__(self) -> int:
+        return len(self._models())
+
+    def __iter__(self) -> Iterator[Any]:
+        return iter(self._models())
+
+    def __contains__(self, axis: Any) -> bool:
+        return axis in self._models()
+
+    def __repr__(self) -> str:
+        fitted = f", {len(self.models_)} axes" if "models_" in self.__dict__ else ""
+        return f"Fleet(by={self.by!r}{fitted})"
+
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Writes the fleet as one versioned JSON file (each axis's model
+        file inside), atomically as ``Assessor.save`` does."""
+        models = self._models()
+        document = {
+            "format": FORMAT,
+            "version": VERSION,
+            "columns": {"by": self.by, "t": self.t, "r": self.r, "y": self.y, "units": self.units},
+            "settings": self.settings,
+            "axes": [[_axis_json(axis), json.loads(m.model_.to_json())] for axis, m in models.items()],
+        }
+        _core.write_atomically(os.fspath(path), json.dumps(document))
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> "Fleet":
+        """Reads a file written by ``save``."""
+        try:
+            with open(path, encoding="utf-8") as f:
+                document = json.load(f)
+        except OSError as err:
+            raise _core.FileError(f"cannot read {os.fspath(path)!r}: {err.strerror or err}") from None
+        except (UnicodeDecodeError, json.JSONDecodeError) as err:
+            raise _core.FileError(f"{os.fspath(path)!r} is not a fleet file: {err}") from None
+        if not isinstance(document, dict) or document.get("format") != FORMAT:
+            raise _core.FileError(f"{os.fspath(path)!r} is not a fleet file (format {FORMAT!r})")
+        if document.get("version") != VERSION:
+            raise _core.FileError(
+                f"fleet file version {document.get('version')!r} is not supported (this hsa reads {VERSION})"
+            )
+        try:
+            fleet = cls(**document["columns"], settings=document["settings"])
+            fleet.models_ = {
+                axis: Assessor._from_model(_core.Assessor(json.dumps(model)))
+                for axis, model in document["axes"]
+            }
+        except (KeyError, TypeError, ValueError) as err:
+            raise _core.FileError(f"{os.fspath(path)!r}: invalid fleet file: {err}") from None
+        return fleet
+
+    # -- helpers -----------------------------------------------------------
+
+    def _unfitted(self, n_jobs: int | None = None) -> "Fleet":
+        """A new unfitted fleet with these settings (``n_jobs`` if given)."""
+        return Fleet(self.by, self.t, self.r, self.y, self.units, self.settings,
+                     self.n_jobs if n_jobs is None else n_jobs)
+
+    def _models(self) -> dict[Any, Assessor]:
+        try:
+            return self.__dict__["models_"]
+        except KeyError:
+            from hsa._estimators import NotFittedError
+
+            raise NotFittedError("this Fleet is not fitted yet: call fit() first") from None
+
+    def _groups(self, frame: Any) -> list[tuple[Any, Any]]:
+        """(axis, rows) per axis, axes sorted, rows in time order."""
+        if not hasattr(frame, "groupby") or not hasattr(frame, "columns"):
+            raise _core.ParameterError(f"a fleet frame is a pandas DataFrame, got {type(frame).__name__}")
+        missing = [c for c in (self.by, self.t, self.r, self.y) if c not in frame.columns]
+        if missing:
+            raise _core.DataError(
+                f"the frame has no column {', '.join(map(repr, missing))} (columns: "
+                f"{', '.join(map(str, frame.columns))}); name them with by=, t=, r=, y="
+            )
+        return [
+            (_plain(axis), rows.sort_values(self.t, kind="stable"))
+            for axis, rows in frame.groupby(self.by, sort=True)
+        ]
+
+    def _log(self, rows: Any, axis: Any) -> Any:
+        return read_log(rows, t=self.t, r=self.r, y=self.y, units=self.units)
+
+    def _map(self, work: Any, items: list[Any]) -> list[Any]:
+        jobs = self.n_jobs or os.cpu_count() or 1
+        if jobs == 1 or len(items) < 2:
+            return [work(item) for item in items]
+        with ThreadPoolExecutor(max_workers=jobs) as pool:
+            return list(pool.map(work, items))
+
+
+def result_frame(results: list[tuple[Any, Any]], by: str = "axis") -> Any:
+    """The long result frame of (axis, Assessment) pairs."""
+    pandas = _extras.require("pandas", "a fleet's result frame")
+    parts = []
+    for axis, a in results:
+        n = len(a)
+        parts.append(
+            {
+                by: [axis] * n,
+                "spot": np.arange(n),
+                "time_s": a.spot_time,
+                "status": a.status.astype(str),
+                "md": a.md,
+                "cv": a.cv,
+                "severity_db": a.severity,
+                "health": a.health if a.health is not None else np.full(n, np.nan),
+                "alarm": a.alarm if a.alarm is not None else np.zeros(n, dtype=bool),
+                "bad_samples": a.bad_samples.astype(np.int64),
+            }
+        )
+    if not parts:
+        return empty_result(by)
+    columns = {name: np.concatenate([np.asarray(p[name]) for p in parts]) for name in (by, *RESULT_COLUMNS)}
+    return pandas.DataFrame(columns)
+
+
+def empty_result(by: str = "axis", axis_dtype: Any = object) -> Any:
+    """A result frame with no rows and the result's dtypes (Dask's ``meta``)."""
+    pandas = _extras.require("pandas", "a fleet's result frame")
+    dtypes = {
+        by: axis_dtype, "spot": np.int64, "time_s": np.float64, "status": object, "md": np.float64,
+        "cv": np.float64, "severity_db": np.float64, "health": np.float64, "alarm": bool,
+        "bad_samples": np.int64,
+    }
+    return pandas.DataFrame({name: pandas.Series(dtype=dtype) for name, dtype in dtypes.items()})
+
+
+def _for_axis(axis: Any, work: Any) -> Any:
+    """``work()``, an hsa error re-raised as the same class naming the axis."""
+    try:
+        return work()
+    except _core.HsaError as err:
+        raise type(err)(f"axis {axis!r}: {err}") from None
+
+
+def _plain(axis: Any) -> Any:
+    """A NumPy scalar axis id as the Python int / str / float it holds."""
+    return axis.item() if isinstance(axis, np.generic) else axis
+
+
+def _axis_json(axis: Any) -> Any:
+    if isinstance(axis, (str, int, float)) and not isinstance(axis, bool):
+        return axis
+    raise _core.ParameterError(f"a saved fleet's axis ids are str, int or float, got {axis!r}")

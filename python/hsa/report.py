@@ -1,0 +1,184 @@
+"""One self-contained HTML page for a maintenance engineer: the assessment
+of a logged run, its figure embedded, to open in a browser and forward.
+
+``write_report(path, assessment, ...)`` is what ``hsa assess --report``
+writes. It needs matplotlib for the figure (``hsa[plot]``). No script, no
+external file: the page is one file.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import os
+from typing import Any
+
+import numpy as np
+
+from hsa.assessment import Assessment
+
+#: Spots listed in the table of the worst ones.
+WORST = 15
+#: The CV the paper calls healthy ("about 0.9") and the level below which a
+#: spot is listed as low.
+LOW_CV = 0.5
+
+
+def write_report(
+    path: str | os.PathLike[str],
+    assessment: Assessment,
+    *,
+    title: str = "hsa assessment",
+    log: Any = None,
+    model: Any = None,
+) -> None:
+    """Writes the HTML page of ``assessment`` to ``path``.
+
+    ``log`` (a ``hsa.Log``) adds its source, sample time and gaps; ``model``
+    (a fitted ``hsa.Assessor``) its alarm limit and training summary.
+    Raises ``hsa.MissingExtraError`` without matplotlib.
+    """
+    figure = _figure_png(assessment, title)
+    page = _page(assessment, title, figure, log, model)
+    with open(path, "w", encoding="utf-8") as f:
+        f.write(page)
+
+
+def _figure_png(assessment: Assessment, title: str) -> str:
+    fig = assessment.plot(title=title)
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=100)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return base64.b64encode(buffer.getvalue()).decode("ascii")
+
+
+def _page(a: Assessment, title: str, figure: str, log: Any, model: Any) -> str:
+    e = html.escape
+    assessed = a.status == "assessed"
+    rows: list[tuple[str, str]] = [("spots", f"{len(a)} of {_spot_seconds(a):g} s")]
+    if log is not None:
+        rows.insert(0, ("log", f"{e(str(log.source))}: {len(log)} samples of {log.sample_time:g} s"))
+        for gap in log.gaps:
+            rows.append(("gap", f"{gap.duration:g} s missing after t = {gap.after:g} s"))
+    not_assessed = int((~assessed).sum())
+    if not_assessed:
+        spots = "spot" if not_assessed == 1 else "spots"
+        rows.append(("not assessed", f"{not_assessed} {spots} (gaps, non-finite or degenerate windows)"))
+    if a.tail_samples:
+        rows.append(("tail", f"the last {a.tail_samples} samples are less than a spot and were not assessed"))
+    verdict = "no assessed spot"
+    if assessed.any():
+        cv = a.cv[assessed]
+        rows.append(("CV (paper)", f"mean {cv.mean():.3f}, min {cv.min():.3f} at t = {a.spot_time[assessed][cv.argmin()]:g} s"))
+        rows.append(("severity", f"mean {np.nanmean(a.severity):.1f} dB, max {np.nanmax(a.severity):.1f} dB"))
+        if a.health is not None and np.isfinite(a.health).any():
+            h = a.health
+            rows.append(("health", f"mean {np.nanmean(h):.3f}, min {np.nanmin(h):.3f}"))
+        if a.alarm is not None:
+            n = int(a.alarm.sum())
+            if n:
+                first = float(a.spot_time[np.argmax(a.alarm)])
+                verdict = f"FAULT: {n} of {int(assessed.sum())} spots in alarm, the first at t = {first:g} s"
+            else:
+                verdict = f"healthy: no spot of {int(assessed.sum())} in alarm"
+        else:
+            verdict = "no alarm decision (a version-1 model has no health calibration)"
+    if model is not None and getattr(model, "alarm_limit_", None) is not None:
+        rows.append(("alarm limit", f"severity above {model.alarm_limit_:.2f} dB "
+                                    f"(false-alarm rate {model.false_alarm_rate:g} per spot)"))
+    summary = "\n".join(f"<tr><th>{e(k)}</th><td>{v}</td></tr>" for k, v in rows)
+    return _TEMPLATE.format(
+        title=e(title),
+        verdict_class="fault" if verdict.startswith("FAULT") else "ok",
+        verdict=e(verdict),
+        summary=summary,
+        figure=figure,
+        worst=_worst_table(a),
+        explanation=_EXPLANATION,
+    )
+
+
+def _spot_seconds(a: Assessment) -> float:
+    return float(a.spot_time[1] - a.spot_time[0]) if len(a) > 1 else 0.0
+
+
+def _worst_table(a: Assessment) -> str:
+    """The spots in alarm or below LOW_CV, worst health (else CV) first,
+    with the feature that dominates each one's MD."""
+    assessed = a.status == "assessed"
+    listed = assessed & (a.cv < LOW_CV)
+    if a.alarm is not None:
+        listed |= a.alarm
+    index = np.flatnonzero(listed)
+    if index.size == 0:
+        return "<p>No spot in alarm or with a CV below 0.5.</p>"
+    score = a.health if a.health is not None else a.cv
+    index = index[np.argsort(score[index], kind="stable")][:WORST]
+    lines = [
+        "<table class='spots'><tr><th>spot</th><th>time, s</th><th>CV</th><th>health</th>"
+        "<th>severity, dB</th><th>alarm</th><th>MD dominated by</th></tr>"
+    ]
+    for i in index:
+        terms = a.contributions[i]
+        j = int(np.argmax(np.abs(terms)))
+        share = abs(terms[j]) / max(float(np.abs(terms).sum()), 1e-300)
+        health = f"{a.health[i]:.3f}" if a.health is not None else "–"
+        alarm = "yes" if a.alarm is not None and a.alarm[i] else ""
+        lines.append(
+            f"<tr><td>{i}</td><td>{a.spot_time[i]:g}</td><td>{a.cv[i]:.3f}</td><td>{health}</td>"
+            f"<td>{a.severity[i]:.1f}</td><td>{alarm}</td><td>AR coefficient {j + 1} ({share:.0%})</td></tr>"
+        )
+    lines.append("</table>")
+    more = int(listed.sum()) - len(index)
+    if more > 0:
+        lines.append(f"<p>and {more} more.</p>")
+    return "\n".join(lines)
+
+
+_EXPLANATION = """
+<p><b>CV</b> is the paper's confidence value: about 0.9 while the tracking
+error looks like the healthy training run, lower when its shape changed.
+<b>Severity</b> is the tracking error's power over the adaptive threshold's,
+in dB (about &minus;4 dB on a healthy axis; +10 dB is ten times the power),
+so it grades how large a fault is. <b>Health</b> (0 to 1) combines both:
+0.9 is a typical healthy spot and it keeps falling as a fault grows.
+<b>Alarm</b> is the decision: the severity above a limit set from the
+training run so that a healthy spot is in alarm at most at the stated
+false-alarm rate.</p>
+<p><b>MD dominated by</b> names the paper's feature (the difference of
+an AR coefficient between the residual and the threshold) that contributes
+most to the spot's Mahalanobis distance, with its share of the distance.</p>
+"""
+
+_TEMPLATE = """<!DOCTYPE html>
+<html lang="en">
+<head>
+<meta charset="utf-8">
+<title>{title}</title>
+<style>
+body {{ font-family: sans-serif; max-width: 60em; margin: 2em auto; color: #222; }}
+.verdict {{ font-size: 1.3em; padding: 0.5em 0.8em; border-radius: 4px; }}
+.ok {{ background: #e3f4e3; }}
+.fault {{ background: #fbe1e1; }}
+table {{ border-collapse: collapse; margin: 1em 0; }}
+th, td {{ text-align: left; padding: 0.2em 0.8em; border-bottom: 1px solid #ddd; }}
+img {{ max-width: 100%; }}
+</style>
+</head>
+<body>
+<h1>{title}</h1>
+<p class="verdict {verdict_class}" id="verdict">{verdict}</p>
+<table class="summary">
+{summary}
+</table>
+<img id="figure" alt="CV, health and severity per spot" src="data:image/png;base64,{figure}">
+<h2>Spots to look at</h2>
+{worst}
+<h2>What the numbers mean</h2>
+{explanation}
+</body>
+</html>
+"""

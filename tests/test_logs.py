@@ -1,0 +1,214 @@
+"""Logs of your own axis (issue 11): reading CSV, Parquet and frames,
+sampling checks and gaps, units, sample times of models, partial spots."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import hsa
+
+DT = 0.01
+
+
+@pytest.fixture(scope="module")
+def run():
+    # 60 s at 0.01 s, the simulator's own run (command and measured position)
+    return hsa.simulate("normal", duration=60.0, sample_time=DT, noise_std=2e-4, seed=3)
+
+
+def write_csv(path, t, r, y, header="t,r,y", scale=1.0):
+    with open(path, "w") as f:
+        f.write(header + "\n")
+        for row in zip(t, r * scale, y * scale):
+            f.write(",".join(repr(float(v)) for v in row) + "\n")
+    return path
+
+
+def with_gap(run, start, length):
+    keep = np.r_[0:start, start + length : len(run.t)]
+    return run.t[keep], run.r[keep], run.y[keep]
+
+
+def test_a_csv_log_gives_its_sample_time_and_gaps(run, tmp_path):
+    t, r, y = with_gap(run, 1234, 37)
+    log = hsa.read_log(write_csv(tmp_path / "a.csv", t, r, y))
+    assert log.sample_time == pytest.approx(DT, rel=1e-9)
+    assert len(log) == len(run.t)
+    assert len(log.gaps) == 1
+    gap = log.gaps[0]
+    assert gap.missing == 37 and gap.after == pytest.approx(run.t[1233]) and gap.duration == pytest.approx(0.37)
+    # the gap is NaN samples; the stamps are filled in; the rest is the run
+    assert np.isnan(log.r[1234:1271]).all() and np.isnan(log.y[1234:1271]).all()
+    np.testing.assert_allclose(log.t, run.t, atol=1e-9)
+    np.testing.assert_array_equal(log.y[:1234], run.y[:1234])
+    np.testing.assert_array_equal(log.y[1271:], run.y[1271:])
+    assert "1 gap" in repr(log)
+
+
+def test_units_and_time_units_are_converted(run, tmp_path):
+    path = tmp_path / "mm.csv"
+    with open(path, "w") as f:
+        f.write("time_ms,cmd,pos\n")
+        for t, r, y in zip(run.t[:500] * 1e3, run.r[:500] * 1e3, run.y[:500] * 1e3):
+            f.write(f"{float(t)!r},{float(r)!r},{float(y)!r}\n")
+    log = hsa.read_log(path, t="time_ms", r="cmd", y="pos", units="mm", time_units="ms")
+    np.testing.assert_allclose(log.y, run.y[:500], rtol=1e-12)
+    assert log.sample_time == pytest.approx(DT)
+
+
+def test_millimetres_read_as_metres_get_a_hint(run, tmp_path):
+    path = write_csv(tmp_path / "mm.csv", run.t, run.r, run.y, scale=1e3)
+    # the paper's axis moves +-10 mm; as metres that spans 20 m
+    with pytest.warns(hsa.UnitsWarning, match="units='mm'"):
+        hsa.read_log(path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        hsa.read_log(path, units="mm")
+
+
+def test_r_and_y_in_different_units_get_a_hint(run):
+    with pytest.warns(hsa.UnitsWarning, match="same unit"):
+        hsa.read_log({"t": run.t, "r": run.r * 1e3 / 1e3, "y": run.y * 1e-3})
+
+
+def test_frames_and_parquet(run, tmp_path):
+    pd = pytest.importorskip("pandas")
+    pl = pytest.importorskip("polars")
+    frame = pd.DataFrame({"t": run.t, "r": run.r, "y": run.y, "other": 0.0})
+    expected = hsa.read_log({"t": run.t, "r": run.r, "y": run.y})
+    for source in (frame, pl.from_pandas(frame)):
+        log = hsa.read_log(source)
+        np.testing.assert_array_equal(log.y, expected.y)
+        assert log.sample_time == expected.sample_time
+    path = tmp_path / "log.parquet"
+    pl.from_pandas(frame).write_parquet(path)
+    np.testing.assert_array_equal(hsa.read_log(path).r, expected.r)
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (lambda t: np.r_[t[:10], t[9], t[11:]], "duplicate time stamp"),
+        (lambda t: np.r_[t[:10], t[9] - 0.005, t[11:]], "backwards"),
+        (lambda t: t + np.where(np.arange(len(t)) == 20, 0.004, 0.0), "not uniformly sampled"),
+        (lambda t: np.r_[t[:10], np.nan, t[11:]], "non-finite"),
+    ],
+    ids=["duplicate", "backwards", "off-grid", "nan-stamp"],
+)
+def test_bad_time_stamps_are_errors(run, change, message):
+    t = change(run.t[:200].copy())
+    with pytest.raises(hsa.DataError, match=message):
+        hsa.read_log({"t": t, "r": run.r[:200], "y": run.y[:200]})
+
+
+def test_bad_files_are_errors(run, tmp_path):
+    with pytest.raises(hsa.DataError, match="no column 'y'.*columns: t, r, x"):
+        hsa.read_log(write_csv(tmp_path / "a.csv", run.t[:9], run.r[:9], run.y[:9], header="t,r,x"))
+    bad = tmp_path / "b.csv"
+    bad.write_text("t,r,y\n0.0,0.0,0.0\n0.01,abc,0.0\n")
+    with pytest.raises(hsa.DataError, match="line 3: r = 'abc' is not a number"):
+        hsa.read_log(bad)
+    empty = tmp_path / "c.csv"
+    empty.write_text("")
+    with pytest.raises(hsa.DataError, match="empty"):
+        hsa.read_log(empty)
+    with pytest.raises(hsa.FileError, match="no log file"):
+        hsa.read_log(tmp_path / "missing.csv")
+    with pytest.raises(hsa.ParameterError, match="units"):
+        hsa.read_log(bad, units="inch")
+    with pytest.raises(hsa.ParameterError, match="a log is a path"):
+        hsa.read_log(42)
+
+
+def test_an_empty_field_is_a_missing_sample(tmp_path):
+    path = tmp_path / "a.csv"
+    rows = [f"{k * 0.1!r},{float(np.sin(k * 0.1))!r},{'' if k == 5 else repr(float(np.sin(k * 0.1 - 0.05)))}" for k in range(20)]
+    path.write_text("t,r,y\n" + "\n".join(rows) + "\n")
+    log = hsa.read_log(path)
+    assert np.isnan(log.y[5]) and np.isfinite(np.delete(log.y, 5)).all()
+
+
+@pytest.fixture(scope="module")
+def fitted(run):
+    log = hsa.read_log({"t": run.t, "r": run.r, "y": run.y})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # 60 spots: no short-training warning
+        return hsa.Assessor(spot_seconds=1.0).fit(log), log
+
+
+def test_a_model_takes_the_logs_sample_time_and_spot_seconds(fitted):
+    assessor, log = fitted
+    assert assessor.sample_time_ == pytest.approx(DT) and assessor.window_ == 100
+    assert assessor.sample_time is None and assessor.spot_seconds == 1.0  # settings unchanged
+    result = assessor.assess(log)
+    np.testing.assert_allclose(result.spot_time, np.arange(60) * 1.0, atol=1e-9)
+
+def test_a_saved_model_keeps_its_sample_time(fitted, tmp_path):
+    assessor, log = fitted
+    assessor.save(tmp_path / "m.json")
+    loaded = hsa.Assessor.load(tmp_path / "m.json")
+    assert loaded.sample_time_ == pytest.approx(DT) and loaded.window_ == 100
+    np.testing.assert_array_equal(loaded.assess(log).cv, assessor.assess(log).cv)
+
+
+def test_another_sample_time_is_an_error_that_offers_resample(fitted, run):
+    assessor, _ = fitted
+    slow = hsa.read_log({"t": run.t[::10], "r": run.r[::10], "y": run.y[::10]})
+    with pytest.raises(hsa.DataError, match=r"every 0.1 s, the model every 0.01 s.*hsa.resample"):
+        assessor.assess(slow)
+    with pytest.raises(hsa.DataError, match="every 0.01 s, the model every 0.1 s"):
+        hsa.Assessor(sample_time=0.1).fit(hsa.read_log({"t": run.t, "r": run.r, "y": run.y}))
+
+
+def test_resample_brings_a_log_to_a_slower_rate(run):
+    log = hsa.read_log({"t": run.t, "r": run.r, "y": run.y})
+    slow = hsa.resample(log, 0.1)
+    assert slow.sample_time == pytest.approx(0.1) and len(slow) == 600
+    np.testing.assert_allclose(slow.t, run.t[::10])
+    # the command is slow against 5 Hz: it passes the anti-aliasing filter
+    # unchanged away from the ends (to 1 % of its range)
+    inner = slice(20, -20)
+    span = np.ptp(run.r)
+    assert np.max(np.abs(slow.r[inner] - run.r[::10][inner])) < 0.01 * span
+    with pytest.raises(hsa.ParameterError, match="whole multiple"):
+        hsa.resample(log, 0.015)
+    with pytest.raises(hsa.ParameterError, match="takes a Log"):
+        hsa.resample(run, 0.1)
+
+
+def test_spot_seconds_must_be_whole_samples(run):
+    log = hsa.read_log({"t": run.t, "r": run.r, "y": run.y})
+    with pytest.raises(hsa.ParameterError, match="spot_seconds"):
+        hsa.Assessor(spot_seconds=1.005).fit(log)
+
+
+def test_a_partial_last_spot_is_reported(fitted, run):
+    assessor, _ = fitted
+    result = assessor.assess(run.r[:1023], run.y[:1023])
+    assert len(result) == 10 and result.tail_samples == 23
+    assert "last 23 samples" in repr(result)
+    assert assessor.assess(run.r[:1000], run.y[:1000]).tail_samples == 0
+
+
+def test_a_gap_makes_its_spots_invalid_and_keeps_later_times(fitted, run):
+    assessor, _ = fitted
+    t, r, y = with_gap(run, 2050, 120)  # spots 20 and 21 lose samples
+    result = assessor.assess(hsa.read_log({"t": t, "r": r, "y": y}))
+    assert list(result.status[19:23]) == ["assessed", "invalid", "invalid", "assessed"]
+    assert result.bad_samples[20] == 50 and result.bad_samples[21] == 70
+    np.testing.assert_allclose(result.spot_time, np.arange(60) * 1.0, atol=1e-9)
+
+
+def test_too_short_a_training_run_warns_with_the_number(run):
+    log = hsa.read_log({"t": run.t[:2000], "r": run.r[:2000], "y": run.y[:2000]})
+    with pytest.warns(hsa.ShortTrainingWarning, match="has 20 spots"):
+        hsa.Assessor(spot_seconds=1.0).fit(log)
+
+
+def test_fit_and_assess_take_r_and_y_or_a_log(fitted, run):
+    assessor, log = fitted
+    with pytest.raises(hsa.ParameterError, match="r and y, or a hsa.Log"):
+        assessor.assess(run.r)
+    with pytest.raises(hsa.ParameterError, match="alone"):
+        assessor.assess(log, run.y)
