@@ -443,9 +443,12 @@ def row_many(size, repeat, quick):
         train = hsa.simulate("normal", duration=max(duration, 150.0), noise_std=2e-4, seed=1)
         assessor = hsa.Assessor().fit(train.r, train.y)
         pairs = [(np.asarray(r.r), np.asarray(r.y)) for r in loop_simulate()]
-        loop_time, results = best_of(repeat, lambda: [assessor.assess(r, y) for r, y in pairs])
+        # an assessment takes milliseconds: best of 5 (the first call also
+        # starts the thread pool)
+        tries = max(repeat, 5)
+        loop_time, results = best_of(tries, lambda: [assessor.assess(r, y) for r, y in pairs])
         try:
-            many_time, batch = best_of(repeat, lambda: assessor.assess_many(pairs))
+            many_time, batch = best_of(tries, lambda: assessor.assess_many(pairs))
         except Exception as error:
             print(f"many: Assessor.assess_many(list of (r, y)) failed: {error!r}")
             rows.append((work, f"call failed: {type(error).__name__}", fmt_s(loop_time), "—", target))

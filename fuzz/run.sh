@@ -8,6 +8,10 @@
 #
 # Environment:
 #   FUZZ_TARGETS="a b"  only these targets (default: every target)
+#   FUZZ_TIMEOUT=N      an input running N s is a hang, reported as a crash
+#                       (default 60: this machine was seen to stall a process
+#                       for 20-25 s, host steal time, which 10 s mistook for
+#                       hangs)
 #   FUZZ_IN_PLACE=1     add new inputs to the committed corpus/<target>/
 #                       (default: to target/corpus/<target>/, which is not
 #                       committed; the committed corpus is read either way)
@@ -47,7 +51,12 @@ if ! cargo fuzz build -s none; then
 	exit 2
 fi
 
-declare -A extra=([model_file]="-dict=$here/model_file.dict")
+# model_file: JSON and field-name tokens, and room to grow past the
+# 3.6 KB seed; stream_push: up to 512 samples (10 spots of the model)
+declare -A extra=(
+	[model_file]="-dict=$here/model_file.dict -max_len=8192"
+	[stream_push]="-max_len=8192"
+)
 failed=()
 summary=()
 for target in $targets; do
@@ -60,9 +69,8 @@ for target in $targets; do
 	mkdir -p "corpus/$target"
 	log="$logs/$target.log"
 	echo "run.sh: $target for ${seconds}s (log: $log)" >&2
-	# -timeout: a single input running 10 s is reported as a hang (a crash)
 	cargo fuzz run -s none "$target" "${corpora[@]}" -- \
-		-max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+		-max_total_time="$seconds" -timeout="${FUZZ_TIMEOUT:-60}" -rss_limit_mb=2048 \
 		-print_final_stats=1 ${extra[$target]:-} >"$log" 2>&1
 	status=$?
 	execs="$(sed -n 's/^stat::number_of_executed_units: *//p' "$log" | tail -1)"

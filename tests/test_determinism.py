@@ -25,7 +25,7 @@ import hashlib, json
 import numpy as np
 import hsa
 
-train = hsa.simulate("normal", duration=100.0, noise_std=2e-4, seed=3)
+train = hsa.simulate("normal", duration=150.0, noise_std=2e-4, seed=3)
 test = hsa.simulate(None, duration=100.0, noise_std=2e-4, seed=4,
                     faults=[hsa.Fault(time=50.0, clearance=1.0e-3)])
 assessor = hsa.Assessor().fit(train.r, train.y)
@@ -37,7 +37,8 @@ net = hsa.RBFNetwork(spread=2.0, max_neurons=25).fit(X, t)
 parts = {
     "simulation": [train.y, test.y, train.x],
     "model file": [assessor.model_.to_json()],
-    "assessment": [result.residual, result.threshold, result.features, result.md, result.cv],
+    "assessment": [result.residual, result.threshold, result.features, result.md, result.cv,
+                   result.severity, result.health, result.alarm],
     "rbf": [net.model_.to_json(), net.predict(X)],
 }
 digests = {}

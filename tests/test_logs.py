@@ -1,6 +1,7 @@
 """Logs of your own axis (issue 11): reading CSV, Parquet and frames,
 sampling checks and gaps, units, sample times of models, partial spots."""
 
+import sys
 import warnings
 
 import numpy as np
@@ -212,3 +213,59 @@ def test_fit_and_assess_take_r_and_y_or_a_log(fitted, run):
         assessor.assess(run.r)
     with pytest.raises(hsa.ParameterError, match="alone"):
         assessor.assess(log, run.y)
+
+
+def test_to_frame_has_one_row_per_spot(fitted, run):
+    pd = pytest.importorskip("pandas")
+    assessor, log = fitted
+    result = assessor.assess(log)
+    table = result.to_frame()
+    assert isinstance(table, pd.DataFrame) and len(table) == len(result) == 60
+    assert list(table.columns[:9]) == ["spot", "time_s", "status", "md", "cv", "severity_db", "health",
+                                       "alarm", "bad_samples"]
+    np.testing.assert_array_equal(table["cv"], result.cv)
+    np.testing.assert_array_equal(table["health"], result.health)
+    # the MD's per-feature terms, one column each, summing to the MD
+    terms = table[[f"contribution_{j}" for j in (1, 2, 3)]].to_numpy()
+    np.testing.assert_allclose(terms.sum(axis=1), result.md, rtol=1e-12)
+
+
+def test_plot_draws_cv_health_and_severity(fitted, tmp_path):
+    pytest.importorskip("matplotlib")
+    assessor, log = fitted
+    fig = assessor.assess(log).plot(title="axis", path=tmp_path / "a.png")
+    top, bottom = fig.axes
+    assert {line.get_label() for line in top.get_lines()} == {"CV (paper, Eq. 17)", "health"}
+    assert bottom.get_ylabel() == "severity, dB"
+    assert (tmp_path / "a.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_repr_summarises_the_spots(fitted, run):
+    assessor, _ = fitted
+    r, y = run.r[:2050].copy(), run.y[:2050].copy()
+    y[500] = np.nan
+    text = repr(assessor.assess(r, y))
+    assert text.startswith("Assessment(20 spots, CV mean ") and "1 not assessed" in text
+    assert "last 50 samples less than a spot" in text and "in alarm" in text
+
+
+def test_fit_shows_progress_per_neuron(run, capsys, monkeypatch):
+    from hsa import _extras
+
+    monkeypatch.setitem(sys.modules, "tqdm", None)  # the plain-line fallback: countable
+    monkeypatch.setattr(_extras._Lines, "update", _count_updates)
+    _Counted.calls = []
+    log = hsa.read_log({"t": run.t, "r": run.r, "y": run.y})
+    assessor = hsa.Assessor(spot_seconds=1.0).fit(log, progress=True)
+    picked = len(assessor.observer_.selected_) + len(assessor.threshold_net_.selected_)
+    # the bar moves forward only, and ends at the neurons of both networks
+    assert all(n >= 0 for n in _Counted.calls) and sum(_Counted.calls) == picked
+
+
+class _Counted:
+    calls: list = []
+
+
+def _count_updates(self, n=1):
+    self.n += n
+    _Counted.calls.append(n)

@@ -4,6 +4,7 @@ small model file and CSV (built without the `train` feature)."""
 import math
 import os
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -89,3 +90,59 @@ def test_stream_example_on_a_small_model(model, tmp_path):
     np.testing.assert_array_equal(rows[:, 0], np.arange(6))
     np.testing.assert_array_equal(rows[:, 2], expected.md)  # shortest round-trip text, exact
     np.testing.assert_array_equal(rows[:, 3], expected.cv)
+
+
+@pytest.fixture(scope="module")
+def stream_exe():
+    """The stream example, built as the README builds it (lean, release)."""
+    subprocess.run(
+        ["cargo", "build", "--release", "-q", "-p", "hsa-assess", "--no-default-features", "--example", "stream"],
+        cwd=ROOT, check=True, timeout=900,
+    )
+    return os.path.join(ROOT, "target", "release", "examples", "stream")
+
+
+def test_stream_example_reads_the_packages_own_csv(model, stream_exe, tmp_path):
+    # hsa simulate --csv writes t,r,y,x,force,current: read as it is
+    path = tmp_path / "model.json"
+    model.save(path)
+    done = subprocess.run([sys.executable, "-m", "hsa", "simulate", "leakage", "--duration", "20",
+                           "--noise", "2e-4", "--seed", "4", "--csv", str(tmp_path / "sim-")],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    csv_text = (tmp_path / "sim-leakage.csv").read_text()
+    assert csv_text.startswith("t,r,y,x,force,current\n")
+    proc = subprocess.run([stream_exe, str(path)], input=csv_text, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0 and proc.stderr == "", proc.stderr
+    rows = np.array([line.split(",") for line in proc.stdout.strip().splitlines()[1:]], dtype=float)
+    run = hsa.simulate("leakage", duration=20.0, noise_std=2e-4, seed=4)
+    np.testing.assert_array_equal(rows[:, 3], model.assess(run.r, run.y).cv)
+    # t,r,y with the columns in another order, and the times of the file
+    reordered = "y,t,r\n" + "".join(f"{float(y)!r},{float(t)!r},{float(r)!r}\n" for t, r, y in zip(run.t, run.r, run.y))
+    again = subprocess.run([stream_exe, str(path)], input=reordered, capture_output=True, text=True, timeout=60)
+    assert again.returncode == 0 and again.stdout == proc.stdout
+
+
+def test_stream_example_help_and_all_malformed_input(model, stream_exe, tmp_path):
+    help_ = subprocess.run([stream_exe, "--help"], capture_output=True, text=True, timeout=60)
+    assert help_.returncode == 0 and help_.stdout.startswith("usage: stream MODEL.json")
+    path = tmp_path / "model.json"
+    model.save(path)
+    bad = subprocess.run([stream_exe, str(path)], input="r,y\nfoo,bar\n1,2,3\n",
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 1 and "line 2" in bad.stderr and "line 3" in bad.stderr
+    missing = subprocess.run([stream_exe, str(tmp_path / "none.json")], capture_output=True, text=True, timeout=60)
+    assert missing.returncode == 2 and "none.json" in missing.stderr
+
+
+def test_stream_example_ignores_a_closed_stderr(model, stream_exe, tmp_path):
+    path = tmp_path / "model.json"
+    model.save(path)
+    # malformed lines make it write to stderr, which is closed (2>&-)
+    samples = tmp_path / "in.csv"
+    samples.write_text("r,y\n" + "0.0,0.0\n" * 60 + "x,y\n" + "0.001,0.0009\n" * 40)
+    proc = subprocess.run(f"'{stream_exe}' '{path}' < '{samples}' 2>&-", shell=True,
+                          capture_output=False, stdout=subprocess.PIPE, text=True, timeout=60)
+    assert proc.returncode == 0
+    assert proc.stdout.splitlines()[0] == "spot,time_s,md,cv,severity_db,health,alarm"
+    assert len(proc.stdout.splitlines()) == 3  # header and two spots

@@ -21,7 +21,11 @@ fn check(columns: &Columns, line: &str) {
     let number = |i: usize| fields[i].trim().parse::<f64>();
     match result {
         Ok(sample) => {
-            assert_eq!(fields.len(), columns.count, "{line:?}: Ok with a wrong count");
+            assert_eq!(
+                fields.len(),
+                columns.count,
+                "{line:?}: Ok with a wrong count"
+            );
             assert!(same(sample.r, number(columns.r).unwrap()), "{line:?}: r");
             assert!(same(sample.y, number(columns.y).unwrap()), "{line:?}: y");
             match (columns.t, sample.t) {
@@ -36,7 +40,10 @@ fn check(columns: &Columns, line: &str) {
             assert_ne!(found, expected, "{line:?}: count error on the right count");
         }
         Err(LineError::NotANumber { field }) => {
-            assert!(field >= 1 && field <= columns.count.min(fields.len()), "{line:?}");
+            assert!(
+                field >= 1 && field <= columns.count.min(fields.len()),
+                "{line:?}"
+            );
             let i = field - 1;
             assert!(
                 i == columns.r || i == columns.y || Some(i) == columns.t,
@@ -53,7 +60,10 @@ fuzz_target!(|data: &[u8]| {
     let header = lines.next().unwrap_or("");
     let parsed = Columns::from_header(header);
     if let Some(c) = parsed {
-        assert!(c.r != c.y && Some(c.r) != c.t && Some(c.y) != c.t, "{header:?}: {c:?}");
+        assert!(
+            c.r != c.y && Some(c.r) != c.t && Some(c.y) != c.t,
+            "{header:?}: {c:?}"
+        );
         assert!(c.r < c.count && c.y < c.count, "{header:?}: {c:?}");
         assert!(c.t.is_none_or(|t| t < c.count), "{header:?}: {c:?}");
     }

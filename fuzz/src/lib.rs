@@ -8,7 +8,9 @@ use hsa_assess::{Assessor, AssessorConfig, SpotOutcome, SpotStatus};
 /// One thread for rayon (the fitting and the batch prediction use it): a
 /// fuzzer process keeps to one core. Call from a target's `init`.
 pub fn one_thread() {
-    let _ = rayon::ThreadPoolBuilder::new().num_threads(1).build_global();
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build_global();
 }
 
 /// The synthetic "axis" of the crate's own tests: `r = 0.1 sin(0.0159 k)`,
@@ -72,7 +74,10 @@ pub fn check_spots(model: &Assessor, r: &[f64], y: &[f64], checks: Checks) -> us
     let Ok(mut stream) = model.stream() else {
         // stream() validates the model again; a model that from_json or
         // fit gave must pass.
-        panic!("stream() refused a validated model: {:?}", model.stream().err());
+        panic!(
+            "stream() refused a validated model: {:?}",
+            model.stream().err()
+        );
     };
     let mut spots = Vec::new();
     for (k, (&rk, &yk)) in r.iter().zip(y).enumerate() {
@@ -94,20 +99,47 @@ pub fn check_spots(model: &Assessor, r: &[f64], y: &[f64], checks: Checks) -> us
                     "spot {}: {bad_samples} bad samples, window {window}",
                     spot.index
                 ),
-                SpotOutcome::Assessed { md, cv } if checks.values => {
+                SpotOutcome::Assessed {
+                    md,
+                    cv,
+                    severity,
+                    health,
+                    alarm,
+                } if checks.values => {
                     assert!(
                         md.is_finite() && md >= -1e-9,
                         "spot {}: md {md:e}",
                         spot.index
                     );
                     assert!((0.0..=1.0).contains(&cv), "spot {}: cv {cv:e}", spot.index);
+                    // NaN only where the settled window has no AR model
+                    assert!(!severity.is_infinite(), "spot {}: severity", spot.index);
+                    if let Some(h) = health {
+                        assert!(
+                            h.is_nan() || (0.0..=1.0).contains(&h),
+                            "spot {}: health {h:e}",
+                            spot.index
+                        );
+                    }
+                    assert_eq!(
+                        health.is_some(),
+                        model.health.is_some(),
+                        "spot {}: health without a calibration or the reverse",
+                        spot.index
+                    );
+                    assert_eq!(alarm.is_some(), health.is_some(), "spot {}", spot.index);
                 }
                 _ => {}
             }
             spots.push(spot);
         }
     }
-    assert_eq!(spots.len(), r.len() / window, "spots of {} samples", r.len());
+    assert_eq!(
+        spots.len(),
+        r.len() / window,
+        "spots of {} samples",
+        r.len()
+    );
 
     if let Ok(batch) = model.assess(r, y) {
         assert_eq!(batch.status.len(), spots.len(), "batch spots");
@@ -121,13 +153,35 @@ pub fn check_spots(model: &Assessor, r: &[f64], y: &[f64], checks: Checks) -> us
                 batch.spot_time[i]
             );
             match spot.outcome {
-                SpotOutcome::Assessed { md, cv } => {
+                SpotOutcome::Assessed {
+                    md,
+                    cv,
+                    severity,
+                    health,
+                    alarm,
+                } => {
                     assert!(
                         same(md, batch.md[i]) && same(cv, batch.cv[i]),
                         "spot {i}: stream md {md:e} cv {cv:e}, batch md {:e} cv {:e}",
                         batch.md[i],
                         batch.cv[i]
                     );
+                    assert!(
+                        same(severity, batch.severity[i]),
+                        "spot {i}: stream severity {severity:e}, batch {:e}",
+                        batch.severity[i]
+                    );
+                    let batch_health = batch.health.as_ref().map(|h| h[i]);
+                    assert!(
+                        match (health, batch_health) {
+                            (Some(a), Some(b)) => same(a, b),
+                            (None, None) => true,
+                            _ => false,
+                        },
+                        "spot {i}: stream health {health:?}, batch {batch_health:?}"
+                    );
+                    let batch_alarm = batch.alarm.as_ref().map(|a| a[i]);
+                    assert_eq!(alarm, batch_alarm, "spot {i}: alarm");
                 }
                 SpotOutcome::Invalid { bad_samples } => {
                     assert_eq!(bad_samples, batch.bad_samples[i], "spot {i}: bad samples");
