@@ -188,3 +188,15 @@ def test_simulate_csv_is_read_by_fit_as_it_is(tmp_path):
     fit = hsa_command("fit", tmp_path / "sim-normal.csv", "-o", tmp_path / "m.json", "--quiet")
     assert fit.returncode == 0 and fit.stdout == "", fit.stderr
     assert hsa.Assessor.load(tmp_path / "m.json").window_ == 50
+
+
+def test_fit_reads_time_stamps_in_milliseconds(tmp_path):
+    run = hsa.simulate("normal", duration=160.0, noise_std=2e-4, seed=6)
+    path = tmp_path / "ms.csv"
+    with open(path, "w") as f:
+        f.write("t,r,y\n")
+        for t, r, y in zip(run.t, run.r, run.y):
+            f.write(f"{float(t) * 1e3!r},{float(r)!r},{float(y)!r}\n")
+    done = hsa_command("fit", path, "-o", tmp_path / "m.json", "--time-units", "ms", "--quiet")
+    assert done.returncode == 0, done.stderr
+    assert hsa.Assessor.load(tmp_path / "m.json").sample_time_ == 0.1

@@ -269,3 +269,49 @@ class _Counted:
 def _count_updates(self, n=1):
     self.n += n
     _Counted.calls.append(n)
+
+
+def test_semicolons_tabs_a_bom_and_windows_line_ends_are_read(run, tmp_path):
+    expected = hsa.read_log({"t": run.t[:300], "r": run.r[:300], "y": run.y[:300]})
+    for name, sep, end, bom in (("semi", ";", "\n", ""), ("tab", "\t", "\r\n", ""), ("bom", ",", "\r\n", "\ufeff")):
+        path = tmp_path / f"{name}.csv"
+        lines = [sep.join(("t", "r", "y"))] + [
+            sep.join(repr(float(v)) for v in row) for row in zip(run.t[:300], run.r[:300], run.y[:300])
+        ]
+        path.write_text(bom + end.join(lines) + end, encoding="utf-8", newline="")
+        log = hsa.read_log(path)
+        np.testing.assert_array_equal(log.y, expected.y, err_msg=name)
+
+
+def test_header_only_and_duplicates_name_the_file(run, tmp_path):
+    header_only = tmp_path / "hdr.csv"
+    header_only.write_text("t,r,y\n")
+    with pytest.raises(hsa.DataError, match=r"hdr.csv: no samples"):
+        hsa.read_log(header_only)
+    t = run.t[:200].copy()
+    t[100] = t[99]
+    path = write_csv(tmp_path / "dup.csv", t, run.r[:200], run.y[:200])
+    with pytest.raises(hsa.DataError, match=r"dup.csv: .*sample 100.*duplicate time stamp \(sample 99 has the same\)"):
+        hsa.read_log(path)
+
+
+def test_the_sample_time_has_no_rounding_noise(run):
+    # stamps k * 0.01 computed in floating point: the sample time is 0.01
+    log = hsa.read_log({"t": np.arange(3000) * 0.01, "r": run.r[:3000], "y": run.y[:3000]})
+    assert log.sample_time == 0.01
+
+
+def test_spot_times_count_from_the_logs_first_stamp(fitted, run):
+    assessor, _ = fitted
+    start = 1.7e9  # an epoch time stamp
+    log = hsa.read_log({"t": start + np.arange(2000) * DT, "r": run.r[:2000], "y": run.y[:2000]})
+    result = assessor.assess(log)
+    np.testing.assert_allclose(result.spot_time, start + np.arange(20) * 1.0, rtol=0, atol=1e-6)
+    assert "t = 1700000000 to 1700000019.99 s" in repr(log)
+
+
+def test_spot_seconds_must_be_positive(run):
+    log = hsa.read_log({"t": run.t, "r": run.r, "y": run.y})
+    for bad in (0.0, -1.0):
+        with pytest.raises(hsa.ParameterError, match="spot_seconds must be > 0"):
+            hsa.Assessor(spot_seconds=bad).fit(log)

@@ -8,6 +8,7 @@ every computation is in ``hsa._core``.
 
 from __future__ import annotations
 
+import dataclasses
 import inspect
 import json
 import math
@@ -47,10 +48,18 @@ def _signals(r: Any, y: Any, sample_time: float | None, what: str) -> tuple[Any,
     if sample_time is not None and not math.isclose(log.sample_time, sample_time, rel_tol=1e-6):
         raise _core.DataError(
             f"the log is sampled every {log.sample_time:g} s, the model every {sample_time:g} s: "
-            f"bring it to the model's rate with hsa.resample(log, {sample_time:g})"
-            + (" or fit with sample_time=None" if what == "fit" else "")
+            + ("fit with sample_time=None to use the log's" if what == "fit" else
+               "fit a model on logs of this rate (hsa.resample changes the noise the model sees)")
         )
     return log.r, log.y, log.sample_time
+
+
+def _start_time(data: Any) -> float:
+    """The first time stamp of a Log (its spots' times count from it), 0
+    for plain arrays."""
+    from hsa.logs import Log
+
+    return float(data.t[0]) if isinstance(data, Log) else 0.0
 
 
 def _window(spot_seconds: Any, sample_time: float) -> int:
@@ -59,7 +68,9 @@ def _window(spot_seconds: Any, sample_time: float) -> int:
         ratio = float(spot_seconds) / sample_time
     except (TypeError, ValueError):
         raise _core.ParameterError(f"spot_seconds must be a number of seconds, got {spot_seconds!r}") from None
-    window = round(ratio) if math.isfinite(ratio) else 0
+    if not (math.isfinite(ratio) and ratio > 0):
+        raise _core.ParameterError(f"spot_seconds must be > 0 s, got {spot_seconds!r}")
+    window = round(ratio)
     if window < 1 or abs(ratio - window) > 1e-6 * ratio:
         raise _core.ParameterError(
             f"spot_seconds = {spot_seconds} s is not a whole number of sample times of {sample_time:g} s"
@@ -381,6 +392,7 @@ class Assessor(_Estimator):
             neurons = bar(params["observer_neurons"] + params["threshold_neurons"], "fit", "neuron")
             try:
                 model, training = _core.fit_assessor(r, y, progress=_NeuronCount(neurons), **params)
+                neurons.total = neurons.n  # a fit that met its goal early ends here
             finally:
                 neurons.close()
         else:
@@ -440,7 +452,8 @@ class Assessor(_Estimator):
         Returns
         -------
         Assessment
-            One entry per spot of ``window_`` samples: ``cv``, ``md``,
+            One entry per spot of ``window_`` samples (``spot_time`` from
+            a Log's first time stamp, else from 0): ``cv``, ``md``,
             ``severity``, ``health``, ``alarm``, ``status``, ...; samples
             after the last whole spot are counted in ``tail_samples``.
 
@@ -454,8 +467,10 @@ class Assessor(_Estimator):
         >>> result.cv.min(), result.alarm.any()               # doctest: +SKIP
         """
         model = self._fitted("model_")
+        start = _start_time(r)
         r, y, _ = _signals(r, y, self.sample_time_, "assess")
-        return Assessment._from_core(model.assess(r, y, strict))
+        result = Assessment._from_core(model.assess(r, y, strict))
+        return result if start == 0.0 else dataclasses.replace(result, spot_time=result.spot_time + start)
 
     def assess_many(self, runs: Any, strict: bool = False) -> list[Assessment]:
         """``assess`` on many runs at once, in parallel (the GIL released

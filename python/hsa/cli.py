@@ -12,7 +12,7 @@ import numpy as np
 
 import hsa
 from hsa._paths import writable_folder
-from hsa.logs import UNITS
+from hsa.logs import TIME_UNITS, UNITS
 
 
 def _simulate(args: argparse.Namespace) -> int:
@@ -67,15 +67,16 @@ def _log_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--r", default="r", metavar="NAME", help="command column (default r)")
     parser.add_argument("--y", default="y", metavar="NAME", help="measured position column (default y)")
     parser.add_argument("--units", default="m", choices=sorted(UNITS), help="unit of r and y (default m)")
+    parser.add_argument("--time-units", default="s", choices=sorted(TIME_UNITS), help="unit of t (default s)")
     parser.add_argument("--quiet", action="store_true", help="no progress bar, only errors")
 
 
 def _read(args: argparse.Namespace) -> "hsa.Log":
-    log = hsa.read_log(args.log, t=args.t, r=args.r, y=args.y, units=args.units)
+    log = hsa.read_log(args.log, t=args.t, r=args.r, y=args.y, units=args.units, time_units=args.time_units)
     if not args.quiet:
         print(repr(log))
         for gap in log.gaps:
-            print(f"  gap: {gap.duration:g} s ({gap.missing} samples) missing after t = {gap.after:g} s")
+            print(f"  gap: {gap.duration:g} s ({gap.missing} samples) missing after t = {gap.after:.12g} s")
     return log
 
 
@@ -136,7 +137,7 @@ def _assess(args: argparse.Namespace) -> int:
             print(f"  the last {result.tail_samples} samples are less than a spot: not assessed")
         if result.alarm is not None and result.alarm.any():
             first = float(result.spot_time[np.argmax(result.alarm)])
-            print(f"  ALARM: {int(result.alarm.sum())} spots, the first at t = {first:g} s")
+            print(f"  ALARM: {int(result.alarm.sum())} spots, the first at t = {first:.12g} s")
         for option in ("output", "plot", "report"):
             if getattr(args, option):
                 print(f"wrote {getattr(args, option)}")
@@ -150,7 +151,7 @@ def _write_results(result: "hsa.Assessment", path: str) -> None:
         f.write("spot,time_s,status,md,cv,severity_db,health,alarm,bad_samples\n")
         for i in range(len(result)):
             f.write(
-                f"{i},{float(result.spot_time[i])!r},{result.status[i]},{float(result.md[i])!r},"
+                f"{i},{round(float(result.spot_time[i]), 9)!r},{result.status[i]},{float(result.md[i])!r},"
                 f"{float(result.cv[i])!r},{float(result.severity[i])!r},{float(health[i])!r},"
                 f"{int(alarm[i])},{int(result.bad_samples[i])}\n"
             )
@@ -176,7 +177,8 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
 
     sim = sub.add_parser("simulate", help="simulate the paper's tests and print a summary")
-    sim.add_argument("scenario", nargs="*", choices=[*hsa.SCENARIOS, []], help="default: all four")
+    sim.add_argument("scenario", nargs="*", choices=[*hsa.SCENARIOS, []], metavar="SCENARIO",
+                     help=f"one or more of {', '.join(hsa.SCENARIOS)} (default: all four)")
     sim.add_argument("--duration", type=float, default=600.0, help="seconds (default 600)")
     sim.add_argument("--dt", type=float, default=5e-5, help="integration step, s")
     sim.add_argument("--noise", type=float, default=0.0, help="measurement noise std on y, m")

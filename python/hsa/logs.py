@@ -83,7 +83,7 @@ class Log:
         source = f"{self.source!r}, " if self.source else ""
         return (
             f"Log({source}{len(self)} samples of {self.sample_time:g} s, "
-            f"t = {float(self.t[0]):g} to {float(self.t[-1]):g} s{gaps})"
+            f"t = {float(self.t[0]):.12g} to {float(self.t[-1]):.12g} s{gaps})"
         )
 
 
@@ -103,7 +103,8 @@ def read_log(
     ----------
     source
         A path to a CSV file (a header line naming the columns, then one
-        sample per line; an empty field is a missing sample) or a Parquet
+        sample per line; fields separated by commas, or by semicolons or
+        tabs; an empty field is a missing sample) or a Parquet
         file (``.parquet``, needs pandas or polars with pyarrow), or a
         pandas or polars DataFrame, or a dict of arrays.
     t, r, y
@@ -146,7 +147,12 @@ def read_log(
     columns, description = _columns(source, list(names.values()))
     tt = columns[t] * TIME_UNITS[time_units]
     rr, yy = columns[r] * UNITS[units], columns[y] * UNITS[units]
-    filled = _core.fill_gaps(tt, [rr, yy], jitter)
+    if len(tt) == 0:
+        raise _core.DataError(f"{description}: no samples (only a header?)")
+    try:
+        filled = _core.fill_gaps(tt, [rr, yy], jitter)
+    except _core.HsaError as err:
+        raise type(err)(f"{description}: {err}") from None
     sample_time = float(filled["sample_time"])
     gaps = tuple(Gap(after=float(a), missing=int(m), duration=m * sample_time) for _, a, m in filled["gaps"])
     r_si, y_si = filled["signals"]
@@ -157,7 +163,13 @@ def read_log(
 def resample(log: Log, sample_time: float) -> Log:
     """The log at a slower ``sample_time`` (s), a whole multiple of its own:
     low-pass filtered (anti-aliased) and decimated. A gap spreads over the
-    filter's length (8 new samples either side)."""
+    filter's length (8 new samples either side).
+
+    The filter also lowers the measurement noise, which the method's
+    features see: assess a resampled log only with a model fitted on a log
+    resampled the same way (a model fitted on data logged at the slow rate
+    scores a resampled healthy log low). Better still, fit a model at the
+    rate you log."""
     if not isinstance(log, Log):
         raise _core.ParameterError(f"resample takes a Log (hsa.read_log), got {type(log).__name__}")
     ratio = float(sample_time) / log.sample_time
@@ -194,8 +206,8 @@ def _columns(source: Any, wanted: list[str]) -> tuple[dict[str, np.ndarray], str
 
 def _read_csv(path: str, wanted: list[str]) -> dict[str, np.ndarray]:
     try:
-        with open(path, newline="", encoding="utf-8") as f:
-            reader = csv.reader(f)
+        with open(path, newline="", encoding="utf-8-sig") as f:
+            reader = csv.reader(f, delimiter=_delimiter(f))
             header = next(reader, None)
             if header is None:
                 raise _core.DataError(f"{path}: the file is empty")
@@ -220,6 +232,18 @@ def _read_csv(path: str, wanted: list[str]) -> dict[str, np.ndarray]:
     except OSError as err:
         raise _core.FileError(f"cannot read {path}: {err.strerror or err}") from None
     return {name: np.array(v, dtype=np.float64) for name, v in values.items()}
+
+
+def _delimiter(f: Any) -> str:
+    """The field separator of the header line: a comma, unless the header
+    has none and a semicolon or a tab instead; the file is rewound."""
+    header = f.readline()
+    f.seek(0)
+    if "," not in header:
+        for candidate in (";", "\t"):
+            if candidate in header:
+                return candidate
+    return ","
 
 
 def _read_parquet(path: str) -> Any:
@@ -263,7 +287,7 @@ def _indices(header: list[str], wanted: list[str], description: str) -> dict[str
     if missing:
         raise _core.DataError(
             f"{description}: no column {', '.join(map(repr, missing))} (columns: {', '.join(header)}); "
-            "name them with t=, r=, y="
+            "name them with t=, r=, y= (hsa fit/assess: --t, --r, --y)"
         )
     return {name: header.index(name) for name in wanted}
 
@@ -280,7 +304,7 @@ def _check_units(r: np.ndarray, y: np.ndarray, units: str, description: str) -> 
         if span > _MAX_SPAN_M:
             warnings.warn(
                 f"{description}: {name} spans {span:g} m, more than an axis moves; "
-                f"if the log is in millimetres, read it with units='mm' (given: {units!r})",
+                f"if the log is in millimetres, read it with units='mm' (hsa fit/assess: --units mm; given: {units!r})",
                 UnitsWarning,
                 stacklevel=3,
             )

@@ -62,7 +62,7 @@ def _page(a: Assessment, title: str, figure: str, log: Any, model: Any) -> str:
     if log is not None:
         rows.insert(0, ("log", f"{e(str(log.source))}: {len(log)} samples of {log.sample_time:g} s"))
         for gap in log.gaps:
-            rows.append(("gap", f"{gap.duration:g} s missing after t = {gap.after:g} s"))
+            rows.append(("gap", f"{gap.duration:g} s missing after t = {gap.after:.12g} s"))
     not_assessed = int((~assessed).sum())
     if not_assessed:
         spots = "spot" if not_assessed == 1 else "spots"
@@ -81,7 +81,7 @@ def _page(a: Assessment, title: str, figure: str, log: Any, model: Any) -> str:
             n = int(a.alarm.sum())
             if n:
                 first = float(a.spot_time[np.argmax(a.alarm)])
-                verdict = f"FAULT: {n} of {int(assessed.sum())} spots in alarm, the first at t = {first:g} s"
+                verdict = f"FAULT: {n} of {int(assessed.sum())} assessed spots in alarm, the first at t = {first:.12g} s"
             else:
                 verdict = f"healthy: no spot of {int(assessed.sum())} in alarm"
         else:

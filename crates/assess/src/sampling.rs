@@ -67,15 +67,15 @@ impl Sampling {
         let mut steps: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
         if let Some(i) = steps.iter().position(|d| *d <= 0.0) {
             let reason = if steps[i] == 0.0 {
-                "a duplicate time stamp"
+                format!("a duplicate time stamp (sample {i} has the same)")
             } else {
-                "time runs backwards"
+                format!("time runs backwards (sample {i} is at {} s)", t[i])
             };
             return Err(AssessError::OutOfRange {
                 what: "time stamp",
-                position: format!("sample {} (t = {} s after {} s)", i + 1, t[i + 1], t[i]),
+                position: format!("sample {}", i + 1),
                 value: t[i + 1],
-                reason: reason.into(),
+                reason,
             });
         }
         let median = crate::cv::median(&steps)?;
@@ -119,9 +119,11 @@ impl Sampling {
                 });
             }
         }
-        // the whole span over the whole count: the median step's rounding
-        // (0.00999999999999801 for stamps 0.01 apart) averages out
-        let sample_time = (t[t.len() - 1] - t[0]) / (filled_len - 1) as f64;
+        // the whole span over the whole count, to 12 significant digits:
+        // the stamps' own rounding (0.00999999999999801 for stamps 0.01
+        // apart) goes; formatting is exact, so this is the same everywhere
+        let span = (t[t.len() - 1] - t[0]) / (filled_len - 1) as f64;
+        let sample_time = format!("{span:.11e}").parse::<f64>().unwrap_or(span);
         Ok(Self {
             sample_time,
             gaps,

@@ -291,7 +291,9 @@ fn command_from(py_command: &Bound<'_, PyAny>, config: &SimulationConfig) -> PyR
 /// ----------
 /// scenario : "normal", "amplifier", "sensor", "leakage" or None
 ///     A test of the paper's Table 12 (its fault schedule), or None for no
-///     scheduled fault.
+///     scheduled fault: amplifier gain Ka 50 -> 30 mA/m at 200 s, sensor
+///     gain Ks 1 -> 0.75 at 200 s, leakage clearance 1.0 / 1.1 / 1.2 mm at
+///     150 / 300 / 450 s. A run that ends before its fault has none.
 /// duration : float
 ///     Seconds to simulate (default 600).
 /// dt : float
@@ -333,9 +335,9 @@ fn command_from(py_command: &Bound<'_, PyAny>, config: &SimulationConfig) -> PyR
 ///
 /// Example
 /// -------
-/// >>> run = hsa.simulate("leakage", duration=60.0, noise_std=2e-4, seed=1)
-/// >>> run.y.shape
-/// (600,)
+/// >>> run = hsa.simulate("leakage", duration=200.0, noise_std=2e-4, seed=1)
+/// >>> run.y.shape          # the leak from 150 s
+/// (2000,)
 #[pyfunction]
 #[pyo3(signature = (
     scenario = None, *, duration = None, dt = None, sample_time = None, noise_std = None,
