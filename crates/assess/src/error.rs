@@ -98,16 +98,7 @@ impl Shown for i32 {
     }
 }
 
-/// A number as a person reads it: plain between 1e-4 and 1e15, in
-/// exponent form outside (1e300 is not 301 digits).
-pub fn readable(value: f64) -> String {
-    let size = value.abs();
-    if value == 0.0 || !value.is_finite() || (1e-4..1e15).contains(&size) {
-        format!("{value}")
-    } else {
-        format!("{value:e}")
-    }
-}
+pub use hsa_math::readable;
 
 pub type Result<T, E = AssessError> = std::result::Result<T, E>;
 

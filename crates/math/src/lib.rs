@@ -13,6 +13,8 @@
 //! - [`tanh`]: from [`exp`], for the plant's valve law;
 //! - [`atan`], [`ln`], [`sin`]: the `libm` crate (a Rust port of musl's
 //!   libm), compiled in, never the system's.
+//!
+//! And [`readable`], the one way the crates' error messages show a number.
 
 /// log2(e).
 const LOG2_E: f64 = std::f64::consts::LOG2_E;
@@ -219,6 +221,17 @@ pub fn tanh(x: f64) -> f64 {
         libm::tanh(a)
     };
     t.copysign(x)
+}
+
+/// A number as a person reads it: plain between 1e-4 and 1e15, in
+/// exponent form outside (1e300 is not 301 digits).
+pub fn readable(value: f64) -> String {
+    let size = value.abs();
+    if value == 0.0 || !value.is_finite() || (1e-4..1e15).contains(&size) {
+        format!("{value}")
+    } else {
+        format!("{value:e}")
+    }
 }
 
 #[cfg(test)]
