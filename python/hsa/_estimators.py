@@ -20,6 +20,7 @@ import numpy as np
 
 from hsa import _core
 from hsa.assessment import Assessment
+from hsa.logs import Log
 
 
 #: The spec's sample time, s (method.md), for runs given as plain arrays.
@@ -36,8 +37,6 @@ class ShortTrainingWarning(UserWarning):
 def _signals(r: Any, y: Any, sample_time: float | None, what: str) -> tuple[Any, Any, float | None]:
     """(r, y, sample time) of ``r, y`` or of a Log given as ``r``, the
     Log's sample time checked against ``sample_time`` (None: any)."""
-    from hsa.logs import Log
-
     if not isinstance(r, Log):
         if y is None:
             raise _core.ParameterError(f"{what} takes r and y, or a hsa.Log")
@@ -57,8 +56,6 @@ def _signals(r: Any, y: Any, sample_time: float | None, what: str) -> tuple[Any,
 def _start_time(data: Any) -> float:
     """The first time stamp of a Log (its spots' times count from it), 0
     for plain arrays."""
-    from hsa.logs import Log
-
     return float(data.t[0]) if isinstance(data, Log) else 0.0
 
 
@@ -468,7 +465,8 @@ class Assessor(_Estimator):
         """
         model = self._fitted("model_")
         start = _start_time(r)
-        r, y, _ = _signals(r, y, self.sample_time_, "assess")
+        # the model's sample time (its settings' JSON) only to check a Log
+        r, y, _ = _signals(r, y, self.sample_time_ if isinstance(r, Log) else None, "assess")
         result = Assessment._from_core(model.assess(r, y, strict))
         return result if start == 0.0 else dataclasses.replace(result, spot_time=result.spot_time + start)
 

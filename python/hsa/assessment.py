@@ -16,6 +16,10 @@ import numpy as np
 from hsa import _extras
 
 
+#: The per-spot outputs as columns, in order (``Assessment.spot_columns``).
+SPOT_COLUMNS = ("spot", "time_s", "status", "md", "cv", "severity_db", "health", "alarm", "bad_samples")
+
+
 @dataclass(frozen=True, eq=False)
 class Assessment:
     """The assessment of one run: per sample (``residual``, ``threshold``)
@@ -86,26 +90,34 @@ class Assessment:
             summary += f", last {self.tail_samples} samples less than a spot"
         return f"Assessment({summary})"
 
-    def to_frame(self) -> Any:
-        """One row per spot as a pandas DataFrame: spot, time_s, status,
-        md, cv, severity_db, health, alarm, bad_samples and the MD's
-        per-feature terms contribution_1 .. contribution_p. Needs pandas
-        (``hsa.MissingExtraError`` without it)."""
-        pandas = _extras.require("pandas", "Assessment.to_frame()")
-        columns: dict[str, Any] = {
-            "spot": np.arange(len(self)),
+    def spot_columns(self) -> dict[str, np.ndarray]:
+        """One array per spot output, by name: the ``SPOT_COLUMNS``, then
+        the MD's per-feature terms contribution_1 .. contribution_p (health
+        NaN and alarm False without a health calibration). What
+        ``to_frame``, ``hsa assess -o`` and ``Fleet.assess`` are made of."""
+        n = len(self)
+        columns: dict[str, np.ndarray] = {
+            "spot": np.arange(n),
             "time_s": self.spot_time,
             "status": self.status,
             "md": self.md,
             "cv": self.cv,
             "severity_db": self.severity,
-            "health": self.health if self.health is not None else np.full(len(self), np.nan),
-            "alarm": self.alarm if self.alarm is not None else np.zeros(len(self), dtype=bool),
+            "health": self.health if self.health is not None else np.full(n, np.nan),
+            "alarm": self.alarm if self.alarm is not None else np.zeros(n, dtype=bool),
             "bad_samples": self.bad_samples,
         }
         for j in range(self.contributions.shape[1]):
             columns[f"contribution_{j + 1}"] = self.contributions[:, j]
-        return pandas.DataFrame(columns)
+        return columns
+
+    def to_frame(self) -> Any:
+        """One row per spot as a pandas DataFrame of ``spot_columns()``:
+        spot, time_s, status, md, cv, severity_db, health, alarm,
+        bad_samples and contribution_1 .. contribution_p. Needs pandas
+        (``hsa.MissingExtraError`` without it)."""
+        pandas = _extras.require("pandas", "Assessment.to_frame()")
+        return pandas.DataFrame(self.spot_columns())
 
     def plot(self, title: str = "", path: Any = None) -> Any:
         """A figure of the spots over time: the paper's CV and the health

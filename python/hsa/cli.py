@@ -12,6 +12,7 @@ import numpy as np
 
 import hsa
 from hsa._paths import writable_folder
+from hsa.assessment import SPOT_COLUMNS
 from hsa.logs import TIME_UNITS, UNITS
 
 
@@ -145,16 +146,21 @@ def _assess(args: argparse.Namespace) -> int:
 
 
 def _write_results(result: "hsa.Assessment", path: str) -> None:
-    health = result.health if result.health is not None else np.full(len(result), np.nan)
-    alarm = result.alarm if result.alarm is not None else np.zeros(len(result), dtype=bool)
+    columns = result.spot_columns()
+    # spot times to the nanosecond: 15.0, not 15.000000000000002
+    columns["time_s"] = np.round(columns["time_s"], 9)
+
+    def text(value: object) -> str:
+        if isinstance(value, (bool, np.bool_)):
+            return str(int(value))
+        if isinstance(value, (int, np.integer, str, np.str_)):
+            return str(value)
+        return repr(float(value))
+
     with open(path, "w", encoding="utf-8") as f:
-        f.write("spot,time_s,status,md,cv,severity_db,health,alarm,bad_samples\n")
+        f.write(",".join(SPOT_COLUMNS) + "\n")
         for i in range(len(result)):
-            f.write(
-                f"{i},{round(float(result.spot_time[i]), 9)!r},{result.status[i]},{float(result.md[i])!r},"
-                f"{float(result.cv[i])!r},{float(result.severity[i])!r},{float(health[i])!r},"
-                f"{int(alarm[i])},{int(result.bad_samples[i])}\n"
-            )
+            f.write(",".join(text(columns[name][i]) for name in SPOT_COLUMNS) + "\n")
 
 
 def _info(args: argparse.Namespace) -> int:

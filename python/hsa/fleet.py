@@ -22,11 +22,12 @@ from typing import Any, Iterator
 import numpy as np
 
 from hsa import _core, _extras
-from hsa._estimators import Assessor
+from hsa._estimators import Assessor, NotFittedError
+from hsa.assessment import SPOT_COLUMNS
 from hsa.logs import read_log
 
 #: The columns of ``Fleet.assess``'s result, in order (after the axis).
-RESULT_COLUMNS = ("spot", "time_s", "status", "md", "cv", "severity_db", "health", "alarm", "bad_samples")
+RESULT_COLUMNS = SPOT_COLUMNS
 #: Fleet files: the format name and the version this code writes.
 FORMAT, VERSION = "hsa-fleet", 1
 
@@ -81,7 +82,7 @@ class Fleet:
 
         def fit_one(item: tuple[Any, Any]) -> tuple[Any, Assessor]:
             axis, rows = item
-            return axis, _for_axis(axis, lambda: Assessor(**settings).fit(self._log(rows, axis)))
+            return axis, _for_axis(axis, lambda: Assessor(**settings).fit(self._log(rows)))
 
         self.models_ = dict(self._map(fit_one, groups))
         return self
@@ -110,7 +111,7 @@ class Fleet:
 
         def assess_one(item: tuple[Any, Any]) -> tuple[Any, Any]:
             axis, rows = item
-            return axis, _for_axis(axis, lambda: models[axis].assess(self._log(rows, axis)))
+            return axis, _for_axis(axis, lambda: models[axis].assess(self._log(rows)))
 
         results = self._map(assess_one, [(a, rows) for a, rows in groups if a in models])
         table = result_frame(results, self.by)
@@ -189,8 +190,6 @@ class Fleet:
         try:
             return self.__dict__["models_"]
         except KeyError:
-            from hsa._estimators import NotFittedError
-
             raise NotFittedError("this Fleet is not fitted yet: call fit() first") from None
 
     def _groups(self, frame: Any) -> list[tuple[Any, Any]]:
@@ -208,7 +207,7 @@ class Fleet:
             for axis, rows in frame.groupby(self.by, sort=True)
         ]
 
-    def _log(self, rows: Any, axis: Any) -> Any:
+    def _log(self, rows: Any) -> Any:
         return read_log(rows, t=self.t, r=self.r, y=self.y, units=self.units)
 
     def _map(self, work: Any, items: list[Any]) -> list[Any]:
@@ -224,25 +223,12 @@ def result_frame(results: list[tuple[Any, Any]], by: str = "axis") -> Any:
     pandas = _extras.require("pandas", "a fleet's result frame")
     parts = []
     for axis, a in results:
-        n = len(a)
-        parts.append(
-            {
-                by: [axis] * n,
-                "spot": np.arange(n),
-                "time_s": a.spot_time,
-                "status": a.status.astype(str),
-                "md": a.md,
-                "cv": a.cv,
-                "severity_db": a.severity,
-                "health": a.health if a.health is not None else np.full(n, np.nan),
-                "alarm": a.alarm if a.alarm is not None else np.zeros(n, dtype=bool),
-                "bad_samples": a.bad_samples.astype(np.int64),
-            }
-        )
+        columns = a.spot_columns()
+        parts.append({by: np.asarray([axis] * len(a)), **{name: columns[name] for name in RESULT_COLUMNS}})
     if not parts:
         return empty_result(by)
-    columns = {name: np.concatenate([np.asarray(p[name]) for p in parts]) for name in (by, *RESULT_COLUMNS)}
-    return pandas.DataFrame(columns)
+    table = pandas.DataFrame({name: np.concatenate([p[name] for p in parts]) for name in (by, *RESULT_COLUMNS)})
+    return table.astype({"bad_samples": np.int64})
 
 
 def empty_result(by: str = "axis", axis_dtype: Any = object) -> Any:

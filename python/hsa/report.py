@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from hsa import _extras
 from hsa.assessment import Assessment
 
 #: Spots listed in the table of the worst ones.
@@ -49,9 +50,7 @@ def _figure_png(assessment: Assessment, title: str) -> str:
     fig = assessment.plot(title=title)
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=100)
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)
+    _extras.pyplot().close(fig)
     return base64.b64encode(buffer.getvalue()).decode("ascii")
 
 
