@@ -33,7 +33,7 @@ import pytest
 import hsa
 from hsa import _core
 
-pd = pytest.importorskip("pandas")
+import pandas as pd  # noqa: E402  (a test dependency: missing, the module fails)
 
 ParameterError = hsa.ParameterError
 DataError = hsa.DataError

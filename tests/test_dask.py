@@ -12,9 +12,9 @@ import pytest
 import hsa
 import hsa.dask
 
-pd = pytest.importorskip("pandas")
-dd = pytest.importorskip("dask.dataframe")
-distributed = pytest.importorskip("distributed")
+import dask.dataframe as dd  # noqa: E402
+import distributed  # noqa: E402
+import pandas as pd  # noqa: E402
 
 from test_fleet import AXES, fleet, long_frame, runs, today  # noqa: E402,F401  (fixtures)
 

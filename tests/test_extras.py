@@ -44,7 +44,7 @@ def test_progress_without_tqdm_is_silent_when_disabled(without, capsys):
 
 
 def test_progress_uses_tqdm_when_installed():
-    tqdm = pytest.importorskip("tqdm")
+    import tqdm
     bar = _extras.progress(1, "x", "it", enabled=False)
     assert isinstance(bar, tqdm.tqdm)
     bar.close()

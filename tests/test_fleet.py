@@ -10,7 +10,7 @@ import pytest
 
 import hsa
 
-pd = pytest.importorskip("pandas")
+import pandas as pd  # noqa: E402
 
 AXES = 20
 DURATION = 150.0  # 30 spots of 5 s

@@ -74,8 +74,8 @@ def test_r_and_y_in_different_units_get_a_hint(run):
 
 
 def test_frames_and_parquet(run, tmp_path):
-    pd = pytest.importorskip("pandas")
-    pl = pytest.importorskip("polars")
+    import pandas as pd
+    import polars as pl
     frame = pd.DataFrame({"t": run.t, "r": run.r, "y": run.y, "other": 0.0})
     expected = hsa.read_log({"t": run.t, "r": run.r, "y": run.y})
     for source in (frame, pl.from_pandas(frame)):
@@ -216,7 +216,7 @@ def test_fit_and_assess_take_r_and_y_or_a_log(fitted, run):
 
 
 def test_to_frame_has_one_row_per_spot(fitted, run):
-    pd = pytest.importorskip("pandas")
+    import pandas as pd
     assessor, log = fitted
     result = assessor.assess(log)
     table = result.to_frame()
@@ -231,7 +231,6 @@ def test_to_frame_has_one_row_per_spot(fitted, run):
 
 
 def test_plot_draws_cv_health_and_severity(fitted, tmp_path):
-    pytest.importorskip("matplotlib")
     assessor, log = fitted
     fig = assessor.assess(log).plot(title="axis", path=tmp_path / "a.png")
     top, bottom = fig.axes
