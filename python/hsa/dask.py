@@ -63,7 +63,9 @@ def fit(ddf: Any, fleet: Fleet | None = None, *, client: Any = None) -> Fleet:
 def _by_axis(ddf: Any, by: str) -> Any:
     if by not in ddf.columns:
         raise _core.DataError(f"the frame has no column {by!r} (columns: {', '.join(map(str, ddf.columns))})")
-    return ddf.shuffle(on=by)
+    # the task-based shuffle: its tasks are recomputed from their inputs
+    # when a worker dies (the P2P shuffle may cancel the whole computation)
+    return ddf.shuffle(on=by, shuffle_method="tasks")
 
 
 def _shipped(fleet: Fleet, client: Any) -> Any:
