@@ -125,7 +125,7 @@ def main() -> None:
         start = time.perf_counter()
         partitions = max(2, min(axes, 16))
         dfleet = hsa.dask.fit(dd.from_pandas(train, npartitions=partitions), client=client)
-        dresult = hsa.dask.assess(dd.from_pandas(today, npartitions=partitions), dfleet, client=client).compute()
+        dresult = hsa.dask.assess(dd.from_pandas(today, npartitions=partitions), dfleet).compute()
         on_cluster = time.perf_counter() - start
         workers = client.run(lambda: resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
     dresult = dresult.sort_values(["axis", "spot"]).reset_index(drop=True)

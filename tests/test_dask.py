@@ -30,7 +30,7 @@ def test_dask_assess_equals_in_process_on_two_worker_processes(cluster, fleet, t
     client = cluster
     ddf = dd.from_pandas(today, npartitions=4)
     with distributed.get_task_stream(client) as stream:
-        result = hsa.dask.assess(ddf, fleet, client=client).compute()
+        result = hsa.dask.assess(ddf, fleet).compute()
     result = result.sort_values(["axis", "spot"]).reset_index(drop=True)
     pd.testing.assert_frame_equal(result, fleet.assess(today), check_dtype=False)
     # the work was spread over both worker processes
@@ -49,7 +49,7 @@ def test_dask_assess_survives_a_worker_killed_mid_run(cluster, fleet, today):
     client = cluster
     ddf = dd.from_pandas(today, npartitions=8)
     pids = client.run(os.getpid)
-    future = client.compute(hsa.dask.assess(ddf, fleet, client=client))
+    future = client.compute(hsa.dask.assess(ddf, fleet))
     # kill a worker process as soon as it is running a task of this graph;
     # its nanny starts a new one and the scheduler reruns what was lost
     killed = False

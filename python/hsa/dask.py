@@ -4,9 +4,12 @@
 The frame is shuffled on the axis column, so that every axis's rows are
 in one partition and its spots are assessed in time order; each partition
 is then handled by ``hsa.Fleet`` as in process (``map_partitions`` with
-an explicit ``meta``). For ``assess`` the fitted fleet is scattered to the
-workers once, not shipped with every task. Results equal the in-process
-``Fleet`` exactly: the same Rust code runs on the same rows.
+an explicit ``meta``). For ``assess`` the fitted fleet is one task of the
+graph: sent to each worker that needs it, and recomputed if its worker
+dies (a scattered copy, whose spare replicas the scheduler may drop, can
+be lost with its last worker, and the whole computation with it).
+Results equal the in-process ``Fleet`` exactly: the same Rust code runs
+on the same rows.
 """
 
 from __future__ import annotations
@@ -19,22 +22,21 @@ from hsa.fleet import Fleet, _plain, empty_result
 
 
 def _dask() -> Any:
-    _extras.require("dask", "hsa.dask")
-    return _extras.require("dask.dataframe", "hsa.dask")
+    """dask (with dask.dataframe imported), or MissingExtraError."""
+    _extras.require("dask.dataframe", "hsa.dask")
+    return _extras.require("dask", "hsa.dask")
 
 
-def assess(ddf: Any, fleet: Fleet, *, client: Any = None, unknown: str = "error") -> Any:
+def assess(ddf: Any, fleet: Fleet, *, unknown: str = "error") -> Any:
     """``Fleet.assess`` on a Dask DataFrame: a Dask DataFrame of one row
-    per axis and spot (the columns of ``Fleet.assess``), lazily.
-
-    ``client``: a ``distributed.Client`` to scatter the fleet to every
-    worker once (default: the current client, if any; without one the
-    fleet travels inside the graph). ``unknown`` as for ``Fleet.assess``.
+    per axis and spot (the columns of ``Fleet.assess``), lazily; compute it
+    with ``.compute()`` or ``client.compute(...)``. ``unknown`` as for
+    ``Fleet.assess``.
     """
-    _dask()
+    dask = _dask()
     fleet._models()  # NotFittedError before any work
     shuffled = _by_axis(ddf, fleet.by)
-    model = _shipped(fleet, client)
+    model = dask.delayed(fleet, pure=True)
     meta = empty_result(fleet.by, ddf[fleet.by].dtype)
     return shuffled.map_partitions(_assess_partition, model, fleet.by, unknown, meta=meta)
 
@@ -66,24 +68,6 @@ def _by_axis(ddf: Any, by: str) -> Any:
     # the task-based shuffle: its tasks are recomputed from their inputs
     # when a worker dies (the P2P shuffle may cancel the whole computation)
     return ddf.shuffle(on=by, shuffle_method="tasks")
-
-
-def _shipped(fleet: Fleet, client: Any) -> Any:
-    """The fleet as a task argument: scattered to every worker once when
-    there is a client (a Future wrapped in a Delayed), else in the graph."""
-    import dask
-
-    if client is None:
-        try:
-            from distributed import get_client
-
-            client = get_client()
-        except (ImportError, ValueError):
-            client = None
-    if client is None:
-        return dask.delayed(fleet, pure=True)
-    future = client.scatter(fleet, broadcast=True, hash=False)
-    return dask.delayed(future)
 
 
 def _assess_partition(rows: Any, fleet: Fleet, by: str, unknown: str) -> Any:

@@ -144,14 +144,18 @@ pub fn min_norm_solve(qr: &Qr) -> Result<Vec<Vec<f64>>> {
 
 /// One-sided Jacobi SVD of a square n x n matrix `a` (row-major):
 /// `a = U diag(s) V'`, U and V row-major n x n. Cyclic sweeps in a fixed
-/// order until every column pair is orthogonal to working precision.
-fn jacobi_svd(n: usize, mut a: Vec<f64>) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>)> {
-    let mut v = vec![0.0; n * n];
-    for i in 0..n {
-        v[i * n + i] = 1.0;
-    }
-    let column_dot =
-        |a: &[f64], p: usize, q: usize| (0..n).map(|i| a[i * n + p] * a[i * n + q]).sum::<f64>();
+/// order until every column pair is orthogonal to working precision. The
+/// work is done on columns (each contiguous): a rotation is two vector
+/// updates, and a pair's three dot products run in one pass, each summed
+/// in row order.
+fn jacobi_svd(n: usize, a: Vec<f64>) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>)> {
+    // column j of a and of v
+    let mut a: Vec<Vec<f64>> = (0..n)
+        .map(|j| (0..n).map(|i| a[i * n + j]).collect())
+        .collect();
+    let mut v: Vec<Vec<f64>> = (0..n)
+        .map(|j| (0..n).map(|i| if i == j { 1.0 } else { 0.0 }).collect())
+        .collect();
     // A pair counts as orthogonal when |a_p'a_q| <= n eps |a_p||a_q|; a
     // column below eps of the largest is numerically zero (its singular
     // value falls under the solver's cutoff anyway) and is not rotated.
@@ -161,14 +165,12 @@ fn jacobi_svd(n: usize, mut a: Vec<f64>) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>
         if converged {
             break;
         }
-        let largest = (0..n).map(|j| column_dot(&a, j, j)).fold(0.0, f64::max);
+        let largest = a.iter().map(|c| dots(c, c).0).fold(0.0, f64::max);
         let negligible = largest * f64::EPSILON * f64::EPSILON;
         let mut rotated = false;
         for p in 0..n - 1 {
             for q in p + 1..n {
-                let alpha = column_dot(&a, p, p);
-                let beta = column_dot(&a, q, q);
-                let gamma = column_dot(&a, p, q);
+                let (alpha, beta, gamma) = dots(&a[p], &a[q]);
                 if alpha <= negligible
                     || beta <= negligible
                     || gamma.abs() <= tol * (alpha * beta).sqrt()
@@ -185,10 +187,9 @@ fn jacobi_svd(n: usize, mut a: Vec<f64>) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>
                 let c = 1.0 / (1.0 + t * t).sqrt();
                 let s = c * t;
                 for m in [&mut a, &mut v] {
-                    for i in 0..n {
-                        let (x, y) = (m[i * n + p], m[i * n + q]);
-                        m[i * n + p] = c * x - s * y;
-                        m[i * n + q] = s * x + c * y;
+                    let (left, right) = m.split_at_mut(q);
+                    for (x, y) in left[p].iter_mut().zip(right[0].iter_mut()) {
+                        (*x, *y) = (c * *x - s * *y, s * *x + c * *y);
                     }
                 }
             }
@@ -202,16 +203,34 @@ fn jacobi_svd(n: usize, mut a: Vec<f64>) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>
     }
     let mut s = vec![0.0; n];
     let mut u = vec![0.0; n * n];
-    for j in 0..n {
-        let norm = column_dot(&a, j, j).sqrt();
+    for (j, column) in a.iter().enumerate() {
+        let norm = dots(column, column).0.sqrt();
         s[j] = norm;
         if norm > 0.0 {
-            for i in 0..n {
-                u[i * n + j] = a[i * n + j] / norm;
+            for (i, x) in column.iter().enumerate() {
+                u[i * n + j] = x / norm;
             }
         }
     }
-    Ok((u, s, v))
+    let mut v_rows = vec![0.0; n * n];
+    for (j, column) in v.iter().enumerate() {
+        for (i, x) in column.iter().enumerate() {
+            v_rows[i * n + j] = *x;
+        }
+    }
+    Ok((u, s, v_rows))
+}
+
+/// (x'x, y'y, x'y), each a plain sum in index order (as `Iterator::sum`,
+/// from -0), in one pass: three independent chains.
+fn dots(x: &[f64], y: &[f64]) -> (f64, f64, f64) {
+    let (mut xx, mut yy, mut xy) = (-0.0, -0.0, -0.0);
+    for (a, b) in x.iter().zip(y) {
+        xx += a * a;
+        yy += b * b;
+        xy += a * b;
+    }
+    (xx, yy, xy)
 }
 
 #[cfg(test)]

@@ -116,6 +116,8 @@ pub const MAX_TIES: usize = 8;
 pub(crate) mod kernel;
 #[cfg(feature = "train")]
 mod ols;
+#[cfg(feature = "train")]
+mod predict;
 
 /// The network's Gaussian of a squared distance d^2, `exp(-b^2 d^2)`
 /// (newrb's `radbas(dist * b)` without the square root), given
@@ -124,8 +126,15 @@ mod ols;
 /// and prediction both use it.
 #[inline(always)]
 pub(crate) fn gaussian(squared_distance: f64, neg_b2: f64) -> f64 {
-    let g = crate::math::exp_nonpositive(neg_b2 * squared_distance);
-    if squared_distance == 0.0 { 1.0 } else { g }
+    gaussian_in(crate::math::Scalar, squared_distance, neg_b2)
+}
+
+/// [`gaussian`] on the lanes of `squared` with the lanes of `neg_b2` (the
+/// vectorised kernels and predictions).
+#[inline(always)]
+pub(crate) fn gaussian_in<A: crate::math::Lanewise>(a: A, squared: A::F, neg_b2: A::F) -> A::F {
+    let g = crate::math::exp_nonpositive_in(a, a.mul(neg_b2, squared));
+    a.select_equal(squared, a.splat(0.0), a.splat(1.0), g)
 }
 
 /// The scale of a computation on inputs up to `largest` in size: a power
@@ -310,17 +319,14 @@ impl RbfNetwork {
         })?;
         let mut out = crate::matrix::zeros(len, "RBF prediction")?;
         let chunk = s.max(1);
-        let largest = self.largest_center();
         #[cfg(feature = "train")]
-        {
-            use rayon::prelude::*;
-            out.par_chunks_mut(chunk)
-                .enumerate()
-                .for_each(|(i, o)| self.predict_scaled_into(x.row(i), largest, o));
-        }
+        self.predict_rows(x, &mut out);
         #[cfg(not(feature = "train"))]
-        for (i, o) in out.chunks_mut(chunk).enumerate() {
-            self.predict_scaled_into(x.row(i), largest, o);
+        {
+            let largest = self.largest_center();
+            for (i, o) in out.chunks_mut(chunk).enumerate() {
+                self.predict_scaled_into(x.row(i), largest, o);
+            }
         }
         crate::error::check_finite("RBF prediction (the weights overflow it)", &out, |i| {
             format!("row {}", i / chunk)

@@ -1,10 +1,13 @@
-//! Runtime choice of the vector instruction set for the training kernels.
+//! Runtime choice of the vector instruction set for the training kernels
+//! and batch predictions.
 //!
-//! The kernels ([`crate::rbf`] training) are written as plain loops over
-//! fixed groups of 8 lanes, with every sum in a fixed order, so the
-//! compiler's vector code computes each lane exactly as the scalar code
-//! would: every level gives bit-identical results, only the speed differs.
-//! [`dispatch`] runs such a loop compiled for the level in force.
+//! The kernels ([`crate::rbf`] training and prediction) work on fixed
+//! groups of lanes with pulp's vectors of the level (2, 4 or 8 lanes a
+//! vector), every lane with the operations the scalar code uses (IEEE +,
+//! -, x, never fused; the exponential through [`Batch`], which is
+//! [`hsa_math::Lanewise`]) and every sum in a fixed order: every level
+//! gives bit-identical results, only the speed differs. [`dispatch`] runs
+//! such a kernel compiled for the level in force.
 //!
 //! The level is the best the CPU offers, or the one named by the
 //! environment variable `HSA_SIMD` (`baseline`, `avx2` or `avx512`; read
@@ -103,6 +106,110 @@ pub(crate) fn dispatch<Op: pulp::WithSimd>(level: Level, op: Op) -> Op::Output {
     }
     let _ = level;
     Simd::vectorize(pulp::Scalar::new(), op)
+}
+
+/// Lanes in a [`Batch`].
+pub(crate) const BATCH: usize = 16;
+
+/// [`hsa_math::Lanewise`] on [`BATCH`] lanes held in vectors of a level:
+/// the same operations lane by lane, so each lane gets the bits the scalar
+/// code gives. Each operation is applied to every vector of the batch
+/// before the next, so that their independent dependency chains stand side
+/// by side in the instruction stream: a processor with a small scheduler
+/// (AMD Zen 1's FP unit) then still overlaps them. (One vector at a time,
+/// an exponential runs 40% slower there.)
+#[derive(Clone, Copy)]
+pub(crate) struct Batch<S>(pub S);
+
+impl<S: pulp::Simd> Batch<S> {
+    /// The vectors in use (the array's rest is never touched).
+    #[inline(always)]
+    pub(crate) fn len_of() -> usize {
+        BATCH / S::F64_LANES
+    }
+
+    /// The lanes into vectors.
+    #[inline(always)]
+    pub(crate) fn load(self, lanes: &[f64; BATCH]) -> [S::f64s; BATCH] {
+        let mut out = [self.0.splat_f64s(0.0); BATCH];
+        out[..Self::len_of()].copy_from_slice(S::as_simd_f64s(lanes).0);
+        out
+    }
+
+    /// The vectors back into lanes.
+    #[inline(always)]
+    pub(crate) fn store(self, vectors: &[S::f64s; BATCH], lanes: &mut [f64; BATCH]) {
+        S::as_mut_simd_f64s(lanes)
+            .0
+            .copy_from_slice(&vectors[..Self::len_of()]);
+    }
+}
+
+/// `[e(0), e(1), ...]` over the vectors in use of a [`Batch`] (a loop, not
+/// a closure: a closure left out of line would lose the level's target
+/// features).
+macro_rules! each {
+    ($fill:expr, |$i:ident| $e:expr) => {{
+        let mut out = [$fill; BATCH];
+        for $i in 0..Self::len_of() {
+            out[$i] = $e;
+        }
+        out
+    }};
+}
+
+impl<S: pulp::Simd> hsa_math::Lanewise for Batch<S> {
+    type F = [S::f64s; BATCH];
+    #[inline(always)]
+    fn splat(self, x: f64) -> Self::F {
+        [self.0.splat_f64s(x); BATCH]
+    }
+    #[inline(always)]
+    fn add(self, a: Self::F, b: Self::F) -> Self::F {
+        each!(a[0], |i| self.0.add_f64s(a[i], b[i]))
+    }
+    #[inline(always)]
+    fn sub(self, a: Self::F, b: Self::F) -> Self::F {
+        each!(a[0], |i| self.0.sub_f64s(a[i], b[i]))
+    }
+    #[inline(always)]
+    fn mul(self, a: Self::F, b: Self::F) -> Self::F {
+        each!(a[0], |i| self.0.mul_f64s(a[i], b[i]))
+    }
+    #[inline(always)]
+    fn max(self, a: Self::F, b: Self::F) -> Self::F {
+        // maxpd gives its second operand where either is NaN, as f64::max
+        // gives the number
+        each!(a[0], |i| self.0.max_f64s(a[i], b[i]))
+    }
+    #[inline(always)]
+    fn select_less(self, a: Self::F, b: Self::F, yes: Self::F, no: Self::F) -> Self::F {
+        each!(a[0], |i| self.0.select_f64s(
+            self.0.less_than_f64s(a[i], b[i]),
+            yes[i],
+            no[i]
+        ))
+    }
+    #[inline(always)]
+    fn select_equal(self, a: Self::F, b: Self::F, yes: Self::F, no: Self::F) -> Self::F {
+        each!(a[0], |i| self.0.select_f64s(
+            self.0.equal_f64s(a[i], b[i]),
+            yes[i],
+            no[i]
+        ))
+    }
+    #[inline(always)]
+    fn power_of_two(self, shifted: Self::F) -> Self::F {
+        each!(shifted[0], |i| {
+            let mut lanes = self.0.transmute_u64s_f64s(shifted[i]);
+            let bits =
+                pulp::bytemuck::cast_slice_mut::<S::u64s, u64>(std::slice::from_mut(&mut lanes));
+            for b in bits {
+                *b = hsa_math::power_of_two_bits(*b).to_bits();
+            }
+            self.0.transmute_f64s_u64s(lanes)
+        })
+    }
 }
 
 #[cfg(test)]

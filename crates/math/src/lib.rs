@@ -22,8 +22,10 @@ const LOG2_E: f64 = std::f64::consts::LOG2_E;
 /// LN2_HI` is exact for every |k| < 2^21 (here |k| <= 1023).
 const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
 const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
-/// 1.5 * 2^52: adding it rounds to an integer held in the low mantissa bits.
-const SHIFTER: f64 = 6_755_399_441_055_744.0;
+/// 1.5 * 2^52 + 1023: adding it rounds to an integer k + 1023 held in the
+/// low mantissa bits (for |k| < 1023, in the lowest 12 bits), so that
+/// shifting the bits left by 52 gives 2^k.
+const SHIFTER: f64 = 6_755_399_441_055_744.0 + 1023.0;
 /// Below this the result would be subnormal: [`exp`] gives 0 there.
 pub const EXP_MIN_ARGUMENT: f64 = -708.0;
 /// Above this the result overflows: [`exp`] gives +inf there.
@@ -70,37 +72,130 @@ pub fn exp(x: f64) -> f64 {
 /// exponent of a Gaussian kernel. Not for NaN or positive x.
 #[inline(always)]
 pub fn exp_nonpositive(x: f64) -> f64 {
-    let y = exp_reduced(x.max(EXP_MIN_ARGUMENT));
-    if x < EXP_MIN_ARGUMENT { 0.0 } else { y }
+    exp_nonpositive_in(Scalar, x)
+}
+
+/// The IEEE operations [`exp`] is written in, applied lane by lane: on
+/// single numbers ([`Scalar`]) or on vectors of lanes (the RBF kernels of
+/// hsa-assess). One text of the algorithm then serves both, and each lane
+/// of a vector gets the bits the scalar code gives.
+pub trait Lanewise: Copy {
+    /// A number, or a vector of them.
+    type F: Copy;
+    /// `x` in every lane.
+    fn splat(self, x: f64) -> Self::F;
+    fn add(self, a: Self::F, b: Self::F) -> Self::F;
+    fn sub(self, a: Self::F, b: Self::F) -> Self::F;
+    /// The product, rounded (never fused with an addition).
+    fn mul(self, a: Self::F, b: Self::F) -> Self::F;
+    /// `a.max(b)` for a number `b` (b if `a` is NaN).
+    fn max(self, a: Self::F, b: Self::F) -> Self::F;
+    /// `if a < b { yes } else { no }`, lane by lane.
+    fn select_less(self, a: Self::F, b: Self::F, yes: Self::F, no: Self::F) -> Self::F;
+    /// `if a == b { yes } else { no }`, lane by lane.
+    fn select_equal(self, a: Self::F, b: Self::F, yes: Self::F, no: Self::F) -> Self::F;
+    /// 2^k from `k + SHIFTER` (an integer k, |k| < 1023, held with its bias
+    /// 1023 in the low 12 mantissa bits): the bits shifted left by 52.
+    fn power_of_two(self, shifted: Self::F) -> Self::F;
+}
+
+/// [`Lanewise`] on single numbers.
+#[derive(Debug, Clone, Copy)]
+pub struct Scalar;
+
+impl Lanewise for Scalar {
+    type F = f64;
+    #[inline(always)]
+    fn splat(self, x: f64) -> f64 {
+        x
+    }
+    #[inline(always)]
+    fn add(self, a: f64, b: f64) -> f64 {
+        a + b
+    }
+    #[inline(always)]
+    fn sub(self, a: f64, b: f64) -> f64 {
+        a - b
+    }
+    #[inline(always)]
+    fn mul(self, a: f64, b: f64) -> f64 {
+        a * b
+    }
+    #[inline(always)]
+    fn max(self, a: f64, b: f64) -> f64 {
+        a.max(b)
+    }
+    #[inline(always)]
+    fn select_less(self, a: f64, b: f64, yes: f64, no: f64) -> f64 {
+        if a < b { yes } else { no }
+    }
+    #[inline(always)]
+    fn select_equal(self, a: f64, b: f64, yes: f64, no: f64) -> f64 {
+        if a == b { yes } else { no }
+    }
+    #[inline(always)]
+    fn power_of_two(self, shifted: f64) -> f64 {
+        power_of_two_bits(shifted.to_bits())
+    }
+}
+
+/// 2^k from the bits of `k + SHIFTER` (see [`Lanewise::power_of_two`]):
+/// the shift keeps only the biased exponent k + 1023.
+#[inline(always)]
+pub fn power_of_two_bits(shifted: u64) -> f64 {
+    f64::from_bits(shifted << 52)
+}
+
+/// [`exp_nonpositive`] on the lanes of `x`.
+#[inline(always)]
+pub fn exp_nonpositive_in<A: Lanewise>(a: A, x: A::F) -> A::F {
+    let min = a.splat(EXP_MIN_ARGUMENT);
+    let y = exp_in_range(a, a.max(x, min));
+    a.select_less(x, min, a.splat(0.0), y)
 }
 
 /// e^x for x in [[`EXP_MIN_ARGUMENT`], [`EXP_MAX_ARGUMENT`]].
 #[inline(always)]
 fn exp_reduced(x: f64) -> f64 {
-    let shifted = x * LOG2_E + SHIFTER;
-    let k = shifted - SHIFTER;
-    let r = (x - k * LN2_HI) - k * LN2_LO;
+    exp_in_range(Scalar, x)
+}
+
+/// [`exp`] on the lanes of `x`, every lane in [[`EXP_MIN_ARGUMENT`],
+/// [`EXP_MAX_ARGUMENT`]] (no clamp: the caller knows they are). No
+/// closures here: a closure that is not inlined would lose the vector
+/// code's target features.
+#[inline(always)]
+pub fn exp_in_range<A: Lanewise>(a: A, x: A::F) -> A::F {
     let c = &TAYLOR;
-    let r2 = r * r;
-    let r4 = r2 * r2;
-    let r8 = r4 * r4;
-    let p01 = c[0] + c[1] * r;
-    let p23 = c[2] + c[3] * r;
-    let p45 = c[4] + c[5] * r;
-    let p67 = c[6] + c[7] * r;
-    let p89 = c[8] + c[9] * r;
-    let p1011 = c[10] + c[11] * r;
-    let q0 = p01 + p23 * r2;
-    let q1 = p45 + p67 * r2;
-    let q2 = p89 + p1011 * r2;
-    let o0 = q0 + q1 * r4;
-    let o1 = q2 + c[12] * r4;
-    let q = o0 + o1 * r8;
-    let e_r = 1.0 + r * q;
-    // k as a two's-complement integer, then 2^k = bits (k + 1023) << 52
-    let k_int = shifted.to_bits().wrapping_sub(SHIFTER.to_bits());
-    let scale = f64::from_bits(k_int.wrapping_add(1023) << 52);
-    e_r * scale
+    let shifted = a.add(a.mul(x, a.splat(LOG2_E)), a.splat(SHIFTER));
+    let k = a.sub(shifted, a.splat(SHIFTER));
+    let r = a.sub(
+        a.sub(x, a.mul(k, a.splat(LN2_HI))),
+        a.mul(k, a.splat(LN2_LO)),
+    );
+    let r2 = a.mul(r, r);
+    let r4 = a.mul(r2, r2);
+    let r8 = a.mul(r4, r4);
+    let p01 = linear(a, c[0], c[1], r);
+    let p23 = linear(a, c[2], c[3], r);
+    let p45 = linear(a, c[4], c[5], r);
+    let p67 = linear(a, c[6], c[7], r);
+    let p89 = linear(a, c[8], c[9], r);
+    let p1011 = linear(a, c[10], c[11], r);
+    let q0 = a.add(p01, a.mul(p23, r2));
+    let q1 = a.add(p45, a.mul(p67, r2));
+    let q2 = a.add(p89, a.mul(p1011, r2));
+    let o0 = a.add(q0, a.mul(q1, r4));
+    let o1 = a.add(q2, a.mul(a.splat(c[12]), r4));
+    let q = a.add(o0, a.mul(o1, r8));
+    let e_r = a.add(a.splat(1.0), a.mul(r, q));
+    a.mul(e_r, a.power_of_two(shifted))
+}
+
+/// `c0 + c1 r`, lane by lane.
+#[inline(always)]
+fn linear<A: Lanewise>(a: A, c0: f64, c1: f64, r: A::F) -> A::F {
+    a.add(a.splat(c0), a.mul(a.splat(c1), r))
 }
 
 /// The power-of-two scale 2^-e with e = [`binary_exponent`] of `x`:

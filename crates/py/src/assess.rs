@@ -4,7 +4,7 @@
 
 use hsa_assess::mts::MahalanobisSpace;
 use hsa_assess::{GoalMetric, Matrix, RbfConfig, RbfNetwork, ar, cv};
-use numpy::{IntoPyArray, PyArray1, PyArray2};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use serde::Serialize;
 use serde::de::DeserializeOwned;
@@ -13,11 +13,7 @@ use crate::convert::{count, matrix, real, signal};
 use crate::errors::{DataError, ParameterError, assess_error, guard, interruptible};
 
 pub fn to_pyarray2<'py>(py: Python<'py>, m: &Matrix) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let rows: Vec<Vec<f64>> = (0..m.rows()).map(|i| m.row(i).to_vec()).collect();
-    if m.rows() == 0 {
-        return Ok(numpy::PyArray2::zeros(py, [0, m.cols()], false));
-    }
-    PyArray2::from_vec2(py, &rows).map_err(|e| DataError::new_err(e.to_string()))
+    PyArray1::from_slice(py, m.as_slice()).reshape([m.rows(), m.cols()])
 }
 
 fn to_json<T: Serialize>(value: &T) -> PyResult<String> {

@@ -17,6 +17,12 @@ fn float_array<'py>(
     name: &str,
     ndim: usize,
 ) -> PyResult<Bound<'py, PyAny>> {
+    // a float64 array of the right shape passes every check below as it is
+    if value.cast::<numpy::PyArray1<f64>>().is_ok()
+        || (ndim == 2 && value.cast::<numpy::PyArray2<f64>>().is_ok())
+    {
+        return Ok(value.clone());
+    }
     let py = value.py();
     let numpy = py.import("numpy")?;
     let array = numpy.call_method1("asarray", (value,)).map_err(|e| {

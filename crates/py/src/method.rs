@@ -16,6 +16,17 @@ use crate::settings::with_overrides;
 /// The one place that lists an assessment's fields for Python: a dict of
 /// float64 arrays (status: an array of str), which the facade turns into
 /// its frozen `hsa.Assessment` dataclass.
+/// A spot status as numpy's `U10` (the longest name has 10 letters).
+type Status = numpy::PyFixedUnicode<10>;
+
+fn fixed_unicode(name: &str) -> Status {
+    let mut code_points = [0; 10];
+    for (c, ch) in code_points.iter_mut().zip(name.chars()) {
+        *c = ch as u32;
+    }
+    Status::from(code_points)
+}
+
 fn assessment_dict<'py>(py: Python<'py>, a: Assessment) -> PyResult<Bound<'py, PyDict>> {
     let dict = PyDict::new(py);
     dict.set_item("residual", a.residual.into_pyarray(py))?;
@@ -25,9 +36,8 @@ fn assessment_dict<'py>(py: Python<'py>, a: Assessment) -> PyResult<Bound<'py, P
     dict.set_item("cv", a.cv.into_pyarray(py))?;
     dict.set_item("spot_time", a.spot_time.into_pyarray(py))?;
     dict.set_item("contributions", to_pyarray2(py, &a.contributions)?)?;
-    let status: Vec<&str> = a.status.iter().map(|s| s.name()).collect();
-    let numpy = py.import("numpy")?;
-    dict.set_item("status", numpy.call_method1("array", (status, "U10"))?)?;
+    let status: Vec<Status> = a.status.iter().map(|s| fixed_unicode(s.name())).collect();
+    dict.set_item("status", status.into_pyarray(py))?;
     let bad: Vec<u64> = a.bad_samples.iter().map(|&n| n as u64).collect();
     dict.set_item("bad_samples", bad.into_pyarray(py))?;
     dict.set_item("severity", a.severity.into_pyarray(py))?;

@@ -10,20 +10,30 @@
 //!
 //! Every result is the same on every machine, level and thread count:
 //! - lanes are fixed groups of [`LANES`] rows, each lane computed with the
-//!   same scalar operations ([`crate::math::exp`], no FMA), so the vector
-//!   width the compiler uses (SSE2, AVX2, AVX-512) changes nothing;
+//!   same operations as the scalar code ([`crate::rbf::gaussian`] through
+//!   [`crate::math::Lanewise`], no FMA), so the vector width (SSE2, AVX2,
+//!   AVX-512) changes nothing;
 //! - a tile pair's partial sums are computed by one task in a fixed order,
 //!   and row i's result adds the partial sums of the tile pairs holding it
 //!   in tile order, whichever thread computed them;
 //! - the one sum across lanes is a fixed tree ([`lane_sum`]).
+//!
+//! Speed (issue 10): the distances and products are written with the
+//! level's vectors (the compiler left the distances scalar); the
+//! exponentials run [`BATCH`] lanes at a time, each operation over the
+//! whole batch before the next, so that a small out-of-order scheduler
+//! (AMD Zen 1) still overlaps their chains; and a kernel whose every
+//! exponent is within exp's range skips the clamp ([`Form`]).
 
 use std::ops::ControlFlow;
 
 use rayon::prelude::*;
 
 use crate::error::{AssessError, Result};
+use crate::math::{Lanewise, exp_in_range, exp_nonpositive_in};
 use crate::matrix::{Matrix, zeros};
-use crate::simd::{self, Level};
+use crate::simd::{self, BATCH, Batch, Level};
+use pulp::Simd;
 
 /// Rows per lane group.
 pub const LANES: usize = 8;
@@ -55,6 +65,8 @@ pub struct Kernel {
     padded: usize,
     /// -b^2, the factor of the squared distance in the exponent.
     neg_b2: f64,
+    /// How the exponentials are evaluated.
+    form: Form,
     level: Level,
     /// Per tile pair (in [`Kernel::pairs`] order), its entries as the
     /// products read them: lane group by lane group, row j by row j.
@@ -74,8 +86,125 @@ struct PairSums {
 /// Where a tile pair's entries come from, lane group by lane group.
 trait Entries {
     /// The entries between the lane group at row g of tile I and every row
-    /// of tile J, in `buffer` (length: the rows of J) or borrowed.
-    fn row<'a>(&'a self, g: usize, buffer: &'a mut [Lanes]) -> &'a [Lanes];
+    /// of tile J, in `buffer` (length: the rows of J) or borrowed, computed
+    /// with the vectors of `simd`.
+    fn row<'a, S: Simd>(&'a self, simd: S, g: usize, buffer: &'a mut [Lanes]) -> &'a [Lanes];
+}
+
+/// A lane group in registers: its first `LANES / S::F64_LANES` vectors
+/// (the rest unused and optimised away).
+type Group<S> = [<S as Simd>::f64s; LANES];
+
+/// The number of vectors of `S` in a lane group.
+#[inline(always)]
+fn parts<S: Simd>() -> usize {
+    LANES / S::F64_LANES
+}
+
+/// The lanes as vectors of `S` (a view, no copy).
+#[inline(always)]
+fn vectors<S: Simd>(lanes: &Lanes) -> &[S::f64s] {
+    S::as_simd_f64s(lanes).0
+}
+
+#[inline(always)]
+fn vectors_mut<S: Simd>(lanes: &mut Lanes) -> &mut [S::f64s] {
+    S::as_mut_simd_f64s(lanes).0
+}
+
+/// A lane group loaded into registers.
+#[inline(always)]
+fn load<S: Simd>(simd: S, lanes: &Lanes) -> Group<S> {
+    let mut group = [simd.splat_f64s(0.0); LANES];
+    group[..parts::<S>()].copy_from_slice(vectors::<S>(lanes));
+    group
+}
+
+/// A lane group stored back from registers.
+#[inline(always)]
+fn store<S: Simd>(group: &Group<S>, lanes: &mut Lanes) {
+    vectors_mut::<S>(lanes).copy_from_slice(&group[..parts::<S>()]);
+}
+
+/// `sum += a * b`, lane by lane (rounded product, then the sum).
+#[inline(always)]
+fn add_product<S: Simd>(simd: S, sum: S::f64s, a: S::f64s, b: S::f64s) -> S::f64s {
+    simd.add_f64s(sum, simd.mul_f64s(a, b))
+}
+
+/// How [`gaussians`] evaluates exp(-b^2 d^2); each form gives the bits of
+/// [`crate::rbf::gaussian`] on the kernel's inputs, with fewer operations.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Form {
+    /// b^2 finite and -b^2 d^2 >= [`crate::math::EXP_MIN_ARGUMENT`] for
+    /// every pair: the exponential without its clamp (and -b^2 0 = -0 has
+    /// the exponential 1 exactly, so d = 0 needs no select).
+    InRange,
+    /// b^2 finite: [`exp_nonpositive_in`], its clamp included.
+    Clamped,
+    /// b^2 infinite: the select for d = 0 too.
+    General,
+}
+
+impl Form {
+    /// The form for inputs whose per-column ranges (max - min) are
+    /// `ranges`: their sum of squares, summed in the kernel's order, bounds
+    /// every computed d^2 (rounding is monotonic), so it bounds -b^2 d^2.
+    fn of(ranges: &[f64], neg_b2: f64) -> Self {
+        if !neg_b2.is_finite() {
+            return Form::General;
+        }
+        let largest = ranges.iter().fold(0.0, |sum, r| sum + r * r);
+        if neg_b2 * largest >= crate::math::EXP_MIN_ARGUMENT {
+            Form::InRange
+        } else {
+            Form::Clamped
+        }
+    }
+}
+
+/// exp(-b^2 d^2) of every squared distance in `buffer`, in place,
+/// [`BATCH`] lanes at a time, in the kernel's [`Form`]. Its own vectorised
+/// function (one per level, called once per lane group of a tile), not
+/// inlined into every kernel product.
+#[inline(always)]
+fn gaussians<S: Simd>(simd: S, buffer: &mut [Lanes], neg_b2: f64, form: Form) {
+    struct Gaussians<'a> {
+        buffer: &'a mut [Lanes],
+        neg_b2: f64,
+        form: Form,
+    }
+    impl pulp::WithSimd for Gaussians<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn with_simd<S: Simd>(self, simd: S) {
+            let (batch, neg_b2) = (Batch(simd), self.neg_b2);
+            let count = Batch::<S>::len_of();
+            let mut chunks = self.buffer.chunks_exact_mut(BATCH / LANES);
+            for chunk in &mut chunks {
+                let flat = pulp::bytemuck::cast_slice_mut::<Lanes, f64>(chunk);
+                let mut x = batch.splat(0.0);
+                x[..count].copy_from_slice(S::as_simd_f64s(flat).0);
+                let exponent = batch.mul(batch.splat(neg_b2), x);
+                let y = match self.form {
+                    Form::InRange => exp_in_range(batch, exponent),
+                    Form::Clamped => exp_nonpositive_in(batch, exponent),
+                    Form::General => crate::rbf::gaussian_in(batch, x, batch.splat(neg_b2)),
+                };
+                S::as_mut_simd_f64s(flat).0.copy_from_slice(&y[..count]);
+            }
+            for lanes in chunks.into_remainder() {
+                for v in lanes.iter_mut() {
+                    *v = crate::rbf::gaussian(*v, neg_b2);
+                }
+            }
+        }
+    }
+    simd.vectorize(Gaussians {
+        buffer,
+        neg_b2,
+        form,
+    })
 }
 
 /// Entries computed from the inputs, R of them known at compile time. The
@@ -90,24 +219,34 @@ struct Computed<'a, const R: usize> {
 
 impl<const R: usize> Entries for Computed<'_, R> {
     #[inline(always)]
-    fn row<'a>(&'a self, g: usize, buffer: &'a mut [Lanes]) -> &'a [Lanes] {
+    fn row<'a, S: Simd>(&'a self, simd: S, g: usize, buffer: &'a mut [Lanes]) -> &'a [Lanes] {
+        self.distances(simd, g, buffer);
+        gaussians(simd, buffer, self.kernel.neg_b2, self.kernel.form);
+        buffer
+    }
+}
+
+impl<const R: usize> Computed<'_, R> {
+    /// The squared distances of the row's entries, in `buffer`.
+    #[inline(always)]
+    fn distances<S: Simd>(&self, simd: S, g: usize, buffer: &mut [Lanes]) {
         let k = self.kernel;
-        let mut group = [[0.0; LANES]; R];
-        group.copy_from_slice(k.group(self.i0 + g));
+        let mut group = [[simd.splat_f64s(0.0); LANES]; R];
+        for (v, lanes) in group.iter_mut().zip(k.group(self.i0 + g)) {
+            *v = load(simd, lanes);
+        }
         let points = &k.points[self.j0 * R..(self.j0 + buffer.len()) * R];
         for (s, xj) in buffer.iter_mut().zip(points.chunks_exact(R)) {
-            *s = [0.0; LANES];
-            for c in 0..R {
-                for l in 0..LANES {
-                    let d = group[c][l] - xj[c];
-                    s[l] += d * d;
+            let mut sum = [simd.splat_f64s(0.0); LANES];
+            for (v, x) in group.iter().zip(xj) {
+                let x = simd.splat_f64s(*x);
+                for h in 0..parts::<S>() {
+                    let d = simd.sub_f64s(v[h], x);
+                    sum[h] = add_product(simd, sum[h], d, d);
                 }
             }
+            store::<S>(&sum, s);
         }
-        for s in buffer.iter_mut() {
-            *s = k.gaussians(s);
-        }
-        buffer
     }
 }
 
@@ -121,22 +260,30 @@ struct ComputedAny<'a> {
 
 impl Entries for ComputedAny<'_> {
     #[inline(always)]
-    fn row<'a>(&'a self, g: usize, buffer: &'a mut [Lanes]) -> &'a [Lanes] {
+    fn row<'a, S: Simd>(&'a self, simd: S, g: usize, buffer: &'a mut [Lanes]) -> &'a [Lanes] {
+        self.distances(simd, g, buffer);
+        gaussians(simd, buffer, self.kernel.neg_b2, self.kernel.form);
+        buffer
+    }
+}
+
+impl ComputedAny<'_> {
+    /// The squared distances of the row's entries, in `buffer`.
+    #[inline(always)]
+    fn distances<S: Simd>(&self, simd: S, g: usize, buffer: &mut [Lanes]) {
         let k = self.kernel;
         let group = k.group(self.i0 + g);
         for (jj, s) in buffer.iter_mut().enumerate() {
-            *s = [0.0; LANES];
+            let mut sum = [simd.splat_f64s(0.0); LANES];
             for (lanes, x) in group.iter().zip(k.point(self.j0 + jj)) {
-                for (sl, xl) in s.iter_mut().zip(lanes) {
-                    let d = xl - x;
-                    *sl += d * d;
+                let (v, x) = (vectors::<S>(lanes), simd.splat_f64s(*x));
+                for h in 0..parts::<S>() {
+                    let d = simd.sub_f64s(v[h], x);
+                    sum[h] = add_product(simd, sum[h], d, d);
                 }
             }
+            store::<S>(&sum, s);
         }
-        for s in buffer.iter_mut() {
-            *s = k.gaussians(s);
-        }
-        buffer
     }
 }
 
@@ -148,7 +295,7 @@ struct Cached<'a> {
 
 impl Entries for Cached<'_> {
     #[inline(always)]
-    fn row<'a>(&'a self, g: usize, _: &'a mut [Lanes]) -> &'a [Lanes] {
+    fn row<'a, S: Simd>(&'a self, _: S, g: usize, _: &'a mut [Lanes]) -> &'a [Lanes] {
         let start = g / LANES * self.columns;
         &self.block[start..start + self.columns]
     }
@@ -236,6 +383,15 @@ impl Kernel {
                 groups.push(lanes);
             }
         }
+        let ranges: Vec<f64> = (0..inputs)
+            .map(|c| {
+                let column = points[..rows * inputs].iter().skip(c).step_by(inputs);
+                let (lo, hi) = column.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                    (lo.min(*v), hi.max(*v))
+                });
+                hi - lo
+            })
+            .collect();
         let mut kernel = Self {
             points,
             groups,
@@ -243,6 +399,7 @@ impl Kernel {
             rows,
             padded,
             neg_b2,
+            form: Form::of(&ranges, neg_b2),
             level,
             cache: None,
         };
@@ -295,16 +452,6 @@ impl Kernel {
         &self.points[j * self.inputs..(j + 1) * self.inputs]
     }
 
-    /// exp(-b^2 d^2) of every lane ([`crate::rbf::gaussian`]).
-    #[inline(always)]
-    fn gaussians(&self, squared: &Lanes) -> Lanes {
-        let mut out = [0.0; LANES];
-        for (o, s) in out.iter_mut().zip(squared) {
-            *o = crate::rbf::gaussian(*s, self.neg_b2);
-        }
-        out
-    }
-
     /// Column j of K (the candidate column p_j), padded length; the padded
     /// rows hold values that no product uses.
     pub fn column(&self, j: usize, out: &mut [f64]) {
@@ -316,14 +463,17 @@ impl Kernel {
         impl pulp::WithSimd for Column<'_> {
             type Output = ();
             #[inline(always)]
-            fn with_simd<S: pulp::Simd>(self, _: S) {
+            fn with_simd<S: pulp::Simd>(self, simd: S) {
                 let k = self.kernel;
-                let mut buffer = [[0.0; LANES]; 1];
+                let whole = self.out.len() / LANES * LANES;
+                let lanes = pulp::bytemuck::cast_slice_mut::<f64, Lanes>(&mut self.out[..whole]);
+                // every squared distance first, then the Gaussians in batches
                 with_computed!(k, 0, self.j, source => {
-                    for (g, chunk) in self.out.chunks_exact_mut(LANES).enumerate() {
-                        chunk.copy_from_slice(&source.row(g * LANES, &mut buffer)[0]);
+                    for (g, entry) in lanes.iter_mut().enumerate() {
+                        source.distances(simd, g * LANES, std::slice::from_mut(entry));
                     }
-                })
+                });
+                gaussians(simd, lanes, k.neg_b2, k.form);
             }
         }
         simd::dispatch(
@@ -365,7 +515,7 @@ impl Kernel {
         impl pulp::WithSimd for Block<'_> {
             type Output = Vec<Lanes>;
             #[inline(always)]
-            fn with_simd<S: pulp::Simd>(self, _: S) -> Vec<Lanes> {
+            fn with_simd<S: pulp::Simd>(self, simd: S) -> Vec<Lanes> {
                 let k = self.kernel;
                 let (ti, tj) = self.tiles;
                 let (i0, li) = (ti * TILE, k.tile_len(ti));
@@ -374,7 +524,7 @@ impl Kernel {
                 let mut buffer = vec![[0.0; LANES]; lj];
                 with_computed!(k, i0, j0, source => {
                     for g in (0..li).step_by(LANES) {
-                        out.extend_from_slice(source.row(g, &mut buffer));
+                        out.extend_from_slice(source.row(simd, g, &mut buffer));
                     }
                 });
                 out
@@ -506,7 +656,7 @@ impl Kernel {
         impl pulp::WithSimd for Pair<'_> {
             type Output = PairSums;
             #[inline(always)]
-            fn with_simd<S: pulp::Simd>(self, _: S) -> PairSums {
+            fn with_simd<S: pulp::Simd>(self, simd: S) -> PairSums {
                 let k = self.kernel;
                 let (ti, tj) = self.tiles;
                 let (i0, j0) = (ti * TILE, tj * TILE);
@@ -514,25 +664,27 @@ impl Kernel {
                 // the number of vectors known at compile time keeps the
                 // accumulators in registers
                 macro_rules! sums {
-                    ($source:expr) => {
-                        match vectors.len() {
-                            0 => {
-                                k.pair_sums::<0, _>(ti, tj, fixed(vectors), squares, mask, $source)
-                            }
-                            1 => {
-                                k.pair_sums::<1, _>(ti, tj, fixed(vectors), squares, mask, $source)
-                            }
-                            2 => {
-                                k.pair_sums::<2, _>(ti, tj, fixed(vectors), squares, mask, $source)
-                            }
-                            3 => {
-                                k.pair_sums::<3, _>(ti, tj, fixed(vectors), squares, mask, $source)
-                            }
-                            _ => {
-                                k.pair_sums::<4, _>(ti, tj, fixed(vectors), squares, mask, $source)
-                            }
+                    ($source:expr) => {{
+                        macro_rules! with {
+                            ($m:literal) => {
+                                k.pair_sums::<S, $m, _>(
+                                    simd,
+                                    (ti, tj),
+                                    fixed(vectors),
+                                    squares,
+                                    mask,
+                                    $source,
+                                )
+                            };
                         }
-                    };
+                        match vectors.len() {
+                            0 => with!(0),
+                            1 => with!(1),
+                            2 => with!(2),
+                            3 => with!(3),
+                            _ => with!(4),
+                        }
+                    }};
                 }
                 match self.cached {
                     Some(block) => {
@@ -562,10 +714,10 @@ impl Kernel {
     /// is whole there). The rows of J get one partial sum per lane, over
     /// the lane groups of I in order, and a fixed [`lane_sum`] at the end.
     #[inline(always)]
-    fn pair_sums<const M: usize, E: Entries>(
+    fn pair_sums<S: Simd, const M: usize, E: Entries>(
         &self,
-        ti: usize,
-        tj: usize,
+        simd: S,
+        (ti, tj): (usize, usize),
         vectors: [&[f64]; M],
         squares: bool,
         mask: &[f64],
@@ -575,58 +727,66 @@ impl Kernel {
         let (i0, li) = (ti * TILE, self.tile_len(ti));
         let (j0, lj) = (tj * TILE, self.tile_len(tj));
         let off_diagonal = ti != tj;
+        let zero = simd.splat_f64s(0.0);
         let mut rows_i = vec![0.0; li * m];
         let mut squares_i = vec![0.0; if squares { li } else { 0 }];
         let mut lanes_j = vec![[0.0; LANES]; if off_diagonal { lj * m } else { 0 }];
         let mut lanes_sq_j = vec![[0.0; LANES]; if squares && off_diagonal { lj } else { 0 }];
-        let mut weights = [[0.0; LANES]; M];
-        let mut acc = [[0.0; LANES]; M];
         let mut buffer = vec![[0.0; LANES]; lj];
         for g in (0..li).step_by(LANES) {
-            let row = source.row(g, &mut buffer);
+            let row = source.row(simd, g, &mut buffer);
+            let mut weights = [[zero; LANES]; M];
             for (w, v) in weights.iter_mut().zip(vectors) {
-                w.copy_from_slice(&v[i0 + g..i0 + g + LANES]);
+                let mut lanes = [0.0; LANES];
+                lanes.copy_from_slice(&v[i0 + g..i0 + g + LANES]);
+                *w = load(simd, &lanes);
             }
-            let mut mask_i = [0.0; LANES];
-            mask_i.copy_from_slice(&mask[i0 + g..i0 + g + LANES]);
-            for a in acc.iter_mut() {
-                *a = [0.0; LANES];
-            }
-            let mut acc_sq = [0.0; LANES];
+            let mut mask_lanes = [0.0; LANES];
+            mask_lanes.copy_from_slice(&mask[i0 + g..i0 + g + LANES]);
+            let mask_i = load(simd, &mask_lanes);
+            let mut acc = [[zero; LANES]; M];
+            let mut acc_sq = [zero; LANES];
             for (jj, k) in row.iter().enumerate() {
                 let j = j0 + jj;
+                let k = load(simd, k);
                 for (a, v) in acc.iter_mut().zip(vectors) {
-                    let vj = v[j];
-                    for (al, kl) in a.iter_mut().zip(k) {
-                        *al += kl * vj;
+                    let vj = simd.splat_f64s(v[j]);
+                    for h in 0..parts::<S>() {
+                        a[h] = add_product(simd, a[h], k[h], vj);
                     }
                 }
                 if off_diagonal {
                     for (lanes, w) in lanes_j[jj * m..(jj + 1) * m].iter_mut().zip(&weights) {
-                        for ((s, kl), wl) in lanes.iter_mut().zip(k).zip(w) {
-                            *s += kl * wl;
+                        let s = vectors_mut::<S>(lanes);
+                        for h in 0..parts::<S>() {
+                            s[h] = add_product(simd, s[h], k[h], w[h]);
                         }
                     }
                 }
                 if squares {
-                    let mj = mask[j];
-                    for (s, kl) in acc_sq.iter_mut().zip(k) {
-                        *s += kl * kl * mj;
+                    let mj = simd.splat_f64s(mask[j]);
+                    for h in 0..parts::<S>() {
+                        acc_sq[h] = add_product(simd, acc_sq[h], simd.mul_f64s(k[h], k[h]), mj);
                     }
                     if off_diagonal {
-                        for ((s, kl), mi) in lanes_sq_j[jj].iter_mut().zip(k).zip(&mask_i) {
-                            *s += kl * kl * mi;
+                        let s = vectors_mut::<S>(&mut lanes_sq_j[jj]);
+                        for h in 0..parts::<S>() {
+                            s[h] = add_product(simd, s[h], simd.mul_f64s(k[h], k[h]), mask_i[h]);
                         }
                     }
                 }
             }
             for (v, a) in acc.iter().enumerate() {
-                for (l, al) in a.iter().enumerate() {
+                let mut lanes = [0.0; LANES];
+                store::<S>(a, &mut lanes);
+                for (l, al) in lanes.iter().enumerate() {
                     rows_i[(g + l) * m + v] = *al;
                 }
             }
             if squares {
-                squares_i[g..g + LANES].copy_from_slice(&acc_sq);
+                let mut lanes = [0.0; LANES];
+                store::<S>(&acc_sq, &mut lanes);
+                squares_i[g..g + LANES].copy_from_slice(&lanes);
             }
         }
         PairSums {
@@ -700,6 +860,44 @@ mod tests {
             kernel.column(5, &mut column);
             for (i, c) in column.iter().take(q).enumerate() {
                 assert_eq!(*c, direct(&x, width, i, 5), "entry {i} of column 5");
+            }
+        }
+    }
+
+    #[test]
+    fn every_form_gives_the_gaussians_bits() {
+        // 0.4: every exponent in range; 60: far pairs under exp's range
+        // (clamped, 0); 1e200: b^2 overflows (only d = 0 gives 1)
+        let x = inputs(300, 3);
+        for (width, form) in [
+            (0.4, Form::InRange),
+            (60.0, Form::Clamped),
+            (1e200, Form::General),
+        ] {
+            for level in Level::available() {
+                let kernel = Kernel::new(&x, width, level, 0, &mut go).unwrap();
+                assert_eq!(kernel.form, form, "width {width}");
+                let mut column = vec![0.0; kernel.padded_rows()];
+                for j in [0, 7, 299] {
+                    kernel.column(j, &mut column);
+                    for (i, c) in column.iter().take(300).enumerate() {
+                        let want = direct(&x, width, i, j);
+                        assert_eq!(
+                            c.to_bits(),
+                            want.to_bits(),
+                            "width {width}, {level:?}, ({i}, {j})"
+                        );
+                    }
+                }
+                let v: Vec<f64> = (0..kernel.padded_rows())
+                    .map(|i| if i < 300 { 1.0 } else { 0.0 })
+                    .collect();
+                let (products, _) = kernel.products(&[&v], false, &mut go).unwrap();
+                let want: f64 = (0..300).map(|j| direct(&x, width, 5, j)).sum();
+                assert!(
+                    (products[0][5] - want).abs() <= 1e-12 * want.abs().max(1.0),
+                    "width {width}"
+                );
             }
         }
     }
