@@ -302,20 +302,91 @@ const TANH_ONE: f64 = 19.1;
 /// Below this, 1 - 2 / (e^2x + 1) loses digits to cancellation.
 const TANH_SMALL: f64 = 0.55;
 
-/// Hyperbolic tangent within 3 ulp: 1 - 2 / (e^2|x| + 1) from [`exp`] for
-/// |x| in [0.55, 19.1], exactly 1 above, musl's `tanh` below; odd.
-#[inline]
+/// Hyperbolic tangent within 3 ulp, odd: exactly 1 for |x| >= 19.1;
+/// 1 - 2E(1 - E) with E = e^-2|x| to the few digits it needs for |x| in
+/// [10, 19.1) ([`tanh_tail`]; the plant's valve law calls it there
+/// nearly always); 1 - 2 / (e^2|x| + 1) from [`exp`] in [0.55, 10); musl's
+/// `tanh` below. Out of line: [`tanh_pair`] inlines only its fast case.
+#[inline(never)]
 pub fn tanh(x: f64) -> f64 {
     let a = x.abs();
     let t = if a >= TANH_ONE {
         1.0
-    } else if a >= TANH_SMALL {
-        // 2|x| is within exp's range here: no clamp needed
+    } else if a >= TANH_TAIL {
+        1.0 - tanh_tail(a)
+    } else {
+        tanh_below_tail(a)
+    };
+    t.copysign(x)
+}
+
+/// `(tanh(x), tanh(y))`, the same bits; when both are in [`tanh_tail`]'s
+/// range the two are computed side by side (two independent chains in one
+/// stream of instructions, as a valve's two metering edges need them).
+#[inline(never)]
+pub fn tanh_pair(x: f64, y: f64) -> (f64, f64) {
+    let (a, b) = (x.abs(), y.abs());
+    let tail = |v: f64| (TANH_TAIL..TANH_ONE).contains(&v);
+    if tail(a) && tail(b) {
+        let (ta, tb) = (tanh_tail(a), tanh_tail(b));
+        ((1.0 - ta).copysign(x), (1.0 - tb).copysign(y))
+    } else {
+        (tanh(x), tanh(y))
+    }
+}
+
+/// tanh(a) for a in [0, 10).
+#[inline(never)]
+fn tanh_below_tail(a: f64) -> f64 {
+    if a >= TANH_SMALL {
+        // 2a is within exp's range here: no clamp needed
         1.0 - 2.0 / (exp_reduced(2.0 * a) + 1.0)
     } else {
         libm::tanh(a)
-    };
-    t.copysign(x)
+    }
+}
+
+/// From here on 1 - tanh is below 4.2e-9, and a few digits of it suffice.
+const TANH_TAIL: f64 = 10.0;
+
+/// 2^(j/16), j = 0..15, correctly rounded.
+const POW2_SIXTEENTHS: [f64; 16] = [
+    f64::from_bits(0x3ff0000000000000),
+    f64::from_bits(0x3ff0b5586cf9890f),
+    f64::from_bits(0x3ff172b83c7d517b),
+    f64::from_bits(0x3ff2387a6e756238),
+    f64::from_bits(0x3ff306fe0a31b715),
+    f64::from_bits(0x3ff3dea64c123422),
+    f64::from_bits(0x3ff4bfdad5362a27),
+    f64::from_bits(0x3ff5ab07dd485429),
+    f64::from_bits(0x3ff6a09e667f3bcd),
+    f64::from_bits(0x3ff7a11473eb0187),
+    f64::from_bits(0x3ff8ace5422aa0db),
+    f64::from_bits(0x3ff9c49182a3f090),
+    f64::from_bits(0x3ffae89f995ad3ad),
+    f64::from_bits(0x3ffc199bdd85529c),
+    f64::from_bits(0x3ffd5818dcfba487),
+    f64::from_bits(0x3ffea4afa2a490da),
+];
+
+/// 1 - tanh(a) = 2E / (1 + E), E = e^(-2a), for a in [10, 19.1]: as 2E(1 - E)
+/// (the next term, 2E^3, is below 1e-25). The result is subtracted from 1,
+/// so its error counts relative to 1: E needs a relative accuracy of only
+/// 5.5e-17 / (2E), 1.3e-8 at a = 10. E = 2^(n/16) e^r with |r| <= ln2/32
+/// and a cubic for e^r (error below 9.2e-9).
+#[inline(always)]
+fn tanh_tail(a: f64) -> f64 {
+    const ROUND: f64 = 6_755_399_441_055_744.0;
+    let y = -2.0 * a;
+    let n = (a * (-32.0 * LOG2_E) + ROUND) - ROUND;
+    let r = y - n * (std::f64::consts::LN_2 / 16.0);
+    let n = n as i64;
+    let (m, j) = (n >> 4, (n & 15) as usize);
+    let p = (1.0 + r) + (r * r) * (0.5 + r * (1.0 / 6.0));
+    // 2^(j/16) 2^m by adding m to the exponent field (exact: normal numbers)
+    let scale = f64::from_bits(POW2_SIXTEENTHS[j].to_bits().wrapping_add((m as u64) << 52));
+    let e = scale * p;
+    (e + e) * (1.0 - e)
 }
 
 /// A number as a person reads it: plain between 1e-4 and 1e15, in
@@ -415,6 +486,41 @@ mod tests {
         assert_eq!(tanh(TANH_ONE), 1.0);
         assert_eq!(libm::tanh(TANH_ONE), 1.0, "tanh is 1 in f64 from here on");
         assert!(tanh(f64::NAN).is_nan());
+    }
+
+    #[test]
+    fn the_tanh_tail_needs_few_digits() {
+        // 1 - 2E(1 - E) with the short exponential is within 1 ulp of
+        // musl's tanh and of the exp formula it replaces over [10, 19.1)
+        let mut worst = (0, 0);
+        let n = 400_000;
+        for i in 0..n {
+            let x = TANH_TAIL + (TANH_ONE - TANH_TAIL) * i as f64 / n as f64;
+            let exp_formula = 1.0 - 2.0 / (exp(2.0 * x) + 1.0);
+            worst.0 = worst.0.max(ulps(tanh(x), libm::tanh(x)));
+            worst.1 = worst.1.max(ulps(tanh(x), exp_formula));
+        }
+        assert!(
+            worst.0 <= 1 && worst.1 <= 1,
+            "worst difference {worst:?} ulp"
+        );
+    }
+
+    #[test]
+    fn tanh_pair_is_two_tanh() {
+        let values = [
+            0.0, -0.3, 0.55, 3.0, -9.999, 10.0, 12.5, -14.0, 19.0999, 19.1, 40.0,
+        ];
+        for x in values {
+            for y in values {
+                let (a, b) = tanh_pair(x, y);
+                assert_eq!(
+                    (a.to_bits(), b.to_bits()),
+                    (tanh(x).to_bits(), tanh(y).to_bits()),
+                    "{x} {y}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -71,15 +71,31 @@ impl Valve {
     #[inline]
     pub fn chamber_flows(&self, xs: f64, pa: f64, pb: f64) -> (f64, f64) {
         let (ps, pt) = (self.supply, self.tank);
-        if xs >= 0.0 {
-            (self.edge_flow(xs, ps - pa), -self.edge_flow(xs, pb - pt))
+        // (opening, the drops across the two open edges, the signs of
+        // their flows into A and B)
+        let (opening, dp_a, dp_b, into_a, into_b) = if xs >= 0.0 {
+            (xs, ps - pa, pb - pt, 1.0, -1.0)
         } else {
-            let opening = -xs;
-            (
-                -self.edge_flow(opening, pa - pt),
-                self.edge_flow(opening, ps - pb),
-            )
-        }
+            (-xs, pa - pt, ps - pb, -1.0, 1.0)
+        };
+        let (qa, qb) = self.edge_flows(opening, dp_a, dp_b);
+        (into_a * qa, into_b * qb)
+    }
+
+    /// [`Self::edge_flow`] of two edges with the same opening, their tanh
+    /// side by side ([`hsa_math::tanh_pair`]).
+    #[inline]
+    fn edge_flows(&self, opening: f64, dp1: f64, dp2: f64) -> (f64, f64) {
+        let speed1 = (dp1.abs() * self.two_over_density).sqrt();
+        let speed2 = (dp2.abs() * self.two_over_density).sqrt();
+        let (cq1, cq2) = hsa_math::tanh_pair(
+            self.flow_number_factor * speed1,
+            self.flow_number_factor * speed2,
+        );
+        (
+            (self.full_area_coefficient * cq1 * opening * speed1).copysign(dp1),
+            (self.full_area_coefficient * cq2 * opening * speed2).copysign(dp2),
+        )
     }
 
     /// Spool acceleration: `xs'' = wv^2 (i/i_rated - xs) - 2 zeta wv xs'`.
