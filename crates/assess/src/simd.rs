@@ -128,17 +128,17 @@ impl<S: pulp::Simd> Batch<S> {
         BATCH / S::F64_LANES
     }
 
-    /// The lanes into vectors.
+    /// The lanes (exactly [`BATCH`] of them) into vectors.
     #[inline(always)]
-    pub(crate) fn load(self, lanes: &[f64; BATCH]) -> [S::f64s; BATCH] {
+    pub(crate) fn load(self, lanes: &[f64]) -> [S::f64s; BATCH] {
         let mut out = [self.0.splat_f64s(0.0); BATCH];
         out[..Self::len_of()].copy_from_slice(S::as_simd_f64s(lanes).0);
         out
     }
 
-    /// The vectors back into lanes.
+    /// The vectors back into lanes (exactly [`BATCH`] of them).
     #[inline(always)]
-    pub(crate) fn store(self, vectors: &[S::f64s; BATCH], lanes: &mut [f64; BATCH]) {
+    pub(crate) fn store(self, vectors: &[S::f64s; BATCH], lanes: &mut [f64]) {
         S::as_mut_simd_f64s(lanes)
             .0
             .copy_from_slice(&vectors[..Self::len_of()]);

@@ -27,7 +27,10 @@ const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76);
 /// 1.5 * 2^52 + 1023: adding it rounds to an integer k + 1023 held in the
 /// low mantissa bits (for |k| < 1023, in the lowest 12 bits), so that
 /// shifting the bits left by 52 gives 2^k.
-const SHIFTER: f64 = 6_755_399_441_055_744.0 + 1023.0;
+const SHIFTER: f64 = ROUND_TO_INTEGER + 1023.0;
+/// 1.5 * 2^52: adding it to a number below 2^51 in size rounds it to an
+/// integer (subtracting it again gives that integer as a float).
+const ROUND_TO_INTEGER: f64 = 6_755_399_441_055_744.0;
 /// Below this the result would be subnormal: [`exp`] gives 0 there.
 pub const EXP_MIN_ARGUMENT: f64 = -708.0;
 /// Above this the result overflows: [`exp`] gives +inf there.
@@ -378,9 +381,8 @@ const POW2_SIXTEENTHS: [f64; 16] = [
 /// and a cubic for e^r (error below 9.2e-9).
 #[inline(always)]
 fn tanh_tail(a: f64) -> f64 {
-    const ROUND: f64 = 6_755_399_441_055_744.0;
     let y = -2.0 * a;
-    let n = (a * (-32.0 * LOG2_E) + ROUND) - ROUND;
+    let n = (a * (-32.0 * LOG2_E) + ROUND_TO_INTEGER) - ROUND_TO_INTEGER;
     let r = y - n * (std::f64::consts::LN_2 / 16.0);
     let n = n as i64;
     let (m, j) = (n >> 4, (n & 15) as usize);

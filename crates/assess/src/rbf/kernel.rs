@@ -179,19 +179,17 @@ fn gaussians<S: Simd>(simd: S, buffer: &mut [Lanes], neg_b2: f64, form: Form) {
         #[inline(always)]
         fn with_simd<S: Simd>(self, simd: S) {
             let (batch, neg_b2) = (Batch(simd), self.neg_b2);
-            let count = Batch::<S>::len_of();
             let mut chunks = self.buffer.chunks_exact_mut(BATCH / LANES);
             for chunk in &mut chunks {
                 let flat = pulp::bytemuck::cast_slice_mut::<Lanes, f64>(chunk);
-                let mut x = batch.splat(0.0);
-                x[..count].copy_from_slice(S::as_simd_f64s(flat).0);
+                let x = batch.load(flat);
                 let exponent = batch.mul(batch.splat(neg_b2), x);
                 let y = match self.form {
                     Form::InRange => exp_in_range(batch, exponent),
                     Form::Clamped => exp_nonpositive_in(batch, exponent),
                     Form::General => crate::rbf::gaussian_in(batch, x, batch.splat(neg_b2)),
                 };
-                S::as_mut_simd_f64s(flat).0.copy_from_slice(&y[..count]);
+                batch.store(&y, flat);
             }
             for lanes in chunks.into_remainder() {
                 for v in lanes.iter_mut() {
