@@ -311,7 +311,8 @@ const TANH_SMALL: f64 = 0.55;
 /// 1 - 2E(1 - E) with E = e^-2|x| to the few digits it needs for |x| in
 /// [10, 19.1) ([`tanh_tail`]; the plant's valve law calls it there
 /// nearly always); 1 - 2 / (e^2|x| + 1) from [`exp`] in [0.55, 10); musl's
-/// `tanh` below. Out of line, as [`tanh_pair`] (the plant ran fastest so).
+/// `tanh` below. Out of line (the plant ran fastest so: [`tanh_pair`],
+/// inlined, takes its common case).
 #[inline(never)]
 pub fn tanh(x: f64) -> f64 {
     let a = x.abs();
@@ -328,7 +329,7 @@ pub fn tanh(x: f64) -> f64 {
 /// `(tanh(x), tanh(y))`, the same bits; when both are in [`tanh_tail`]'s
 /// range the two are computed side by side (two independent chains in one
 /// stream of instructions, as a valve's two metering edges need them).
-#[inline(never)]
+#[inline(always)]
 pub fn tanh_pair(x: f64, y: f64) -> (f64, f64) {
     let (a, b) = (x.abs(), y.abs());
     let tail = |v: f64| (TANH_TAIL..TANH_ONE).contains(&v);

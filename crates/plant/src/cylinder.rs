@@ -40,8 +40,8 @@ impl Cylinder {
         let va = self.area * (self.chamber_length + x) + self.dead_volume;
         let vb = self.area * (self.chamber_length - x) + self.dead_volume;
         (
-            self.bulk_modulus / va * (qa - self.area * v - ql),
-            self.bulk_modulus / vb * (qb + self.area * v + ql),
+            self.bulk_modulus / va * (qa - (self.area * v + ql)),
+            self.bulk_modulus / vb * (qb + (self.area * v + ql)),
         )
     }
 }

@@ -1,6 +1,7 @@
 //! Classic fourth-order Runge-Kutta at a fixed step.
 
 /// One RK4 step of `y' = f(t, y)` from `y` at `t` over `h`.
+#[inline(always)]
 pub fn rk4_step<const N: usize>(
     f: impl Fn(f64, &[f64; N]) -> [f64; N],
     t: f64,

@@ -166,6 +166,7 @@ impl Plant {
     }
 
     /// State derivative with the current and friction mode held.
+    #[inline(always)]
     fn derivative(&self, s: &[f64; 6], current: f64, mode: FrictionMode) -> [f64; 6] {
         let p = &self.params;
         let [x, v, pa, pb, xs, vs] = *s;
@@ -191,6 +192,7 @@ impl Plant {
         let fh = load::driving_force(&self.params, self.area, s.v, s.pa, s.pb);
         let mode = FrictionMode::decide(&self.params, s.v, fh);
         let next = rk4_step(
+            #[inline(always)]
             |_, y| self.derivative(y, current, mode),
             t,
             &s.to_array(),

@@ -62,24 +62,23 @@ impl Valve {
     pub fn edge_flow(&self, opening: f64, dp: f64) -> f64 {
         let speed = (dp.abs() * self.two_over_density).sqrt();
         let cq = hsa_math::tanh(self.flow_number_factor * speed);
-        (self.full_area_coefficient * cq * opening * speed).copysign(dp)
+        // cq last: the tanh is the long chain, the rest waits beside it
+        (cq * (self.full_area_coefficient * opening * speed)).copysign(dp)
     }
 
     /// Flows into chambers A and B (negative when leaving) for spool
     /// position `xs`: for xs >= 0 the edges P->A and B->T open, for xs < 0
-    /// P->B and A->T.
+    /// P->B and A->T. Without a branch on the edges: the flow into a chamber
+    /// is signed like (the pressure beyond its open edge) - (its pressure),
+    /// so only the two far-side pressures swap with the sign of xs.
     #[inline]
     pub fn chamber_flows(&self, xs: f64, pa: f64, pb: f64) -> (f64, f64) {
-        let (ps, pt) = (self.supply, self.tank);
-        // (opening, the drops across the two open edges, the signs of
-        // their flows into A and B)
-        let (opening, dp_a, dp_b, into_a, into_b) = if xs >= 0.0 {
-            (xs, ps - pa, pb - pt, 1.0, -1.0)
+        let (far_a, far_b) = if xs >= 0.0 {
+            (self.supply, self.tank)
         } else {
-            (-xs, pa - pt, ps - pb, -1.0, 1.0)
+            (self.tank, self.supply)
         };
-        let (qa, qb) = self.edge_flows(opening, dp_a, dp_b);
-        (into_a * qa, into_b * qb)
+        self.edge_flows(xs.abs(), far_a - pa, far_b - pb)
     }
 
     /// [`Self::edge_flow`] of two edges with the same opening, their tanh
@@ -92,9 +91,10 @@ impl Valve {
             self.flow_number_factor * speed1,
             self.flow_number_factor * speed2,
         );
+        let open = self.full_area_coefficient * opening;
         (
-            (self.full_area_coefficient * cq1 * opening * speed1).copysign(dp1),
-            (self.full_area_coefficient * cq2 * opening * speed2).copysign(dp2),
+            (cq1 * (open * speed1)).copysign(dp1),
+            (cq2 * (open * speed2)).copysign(dp2),
         )
     }
 
@@ -186,6 +186,34 @@ mod tests {
         assert!((qa + qb).abs() < 1e-18, "symmetric at mid pressure");
         let (qa, qb) = v.chamber_flows(-0.3, 50e5, 50e5);
         assert!(qa < 0.0 && qb > 0.0);
+    }
+
+    #[test]
+    fn chamber_flows_are_the_open_edges_flows() {
+        // Into A through P->A and out of B through B->T for xs >= 0; into B
+        // through P->B and out of A through A->T for xs < 0: the same bits
+        // as edge_flow of each open edge with its drop, signed into the
+        // chamber.
+        let (v, _) = sized();
+        let (ps, pt) = (v.supply, v.tank);
+        for xs in [-1.0, -0.37, -1e-9, 0.0, 2e-7, 0.5, 1.0] {
+            for pa in [0.0, 1.0, 3e5, 49e5, 50e5, 99.9e5, 100e5, 120e5] {
+                for pb in [0.0, 7.0, 25e5, 50e5, 80e5, 100e5, 130e5] {
+                    let want = if xs >= 0.0 {
+                        (v.edge_flow(xs, ps - pa), -v.edge_flow(xs, pb - pt))
+                    } else {
+                        (-v.edge_flow(-xs, pa - pt), v.edge_flow(-xs, ps - pb))
+                    };
+                    let got = v.chamber_flows(xs, pa, pb);
+                    // == also holds for the +-0 flows of an edge at no drop
+                    assert!(got.0 == want.0 && got.1 == want.1, "{xs} {pa} {pb}");
+                    assert_eq!(
+                        (got.0.abs().to_bits(), got.1.abs().to_bits()),
+                        (want.0.abs().to_bits(), want.1.abs().to_bits())
+                    );
+                }
+            }
+        }
     }
 
     #[test]
