@@ -33,6 +33,14 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     lane_sum(&acc)
 }
 
+/// The most roundings any term of [`dot`] of two `len`-vectors goes
+/// through: its product, at most ceil(len / 8) additions into its partial
+/// sum and the 3 of the tree. The error of the sum is within depth eps
+/// times sum |a_i b_i| <= |a||b|.
+pub fn dot_depth(len: usize) -> usize {
+    1 + len.div_ceil(LANES) + 3
+}
+
 /// Householder QR of a Q x n matrix whose columns arrive one at a time;
 /// also carries Q'b for a set of right-hand sides.
 #[derive(Debug, Clone)]

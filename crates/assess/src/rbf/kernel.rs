@@ -425,6 +425,16 @@ impl Kernel {
         self.cache.is_some()
     }
 
+    /// The most roundings any term of a product `K v` goes through: its
+    /// product, at most [`TILE`] additions within its tile pair (a row of I
+    /// sums J's columns in order; the rows of J take fewer: a lane per row
+    /// over I's lane groups, then [`lane_sum`]), and one addition per tile
+    /// when the pairs' sums are added. The same for the column sums of
+    /// squares (their mask factor is exact).
+    pub fn sum_depth(&self) -> usize {
+        1 + TILE + self.tiles()
+    }
+
     fn tiles(&self) -> usize {
         self.padded.div_ceil(TILE)
     }

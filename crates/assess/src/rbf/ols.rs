@@ -54,11 +54,16 @@ fn score_bounds(pt: &[f64], norm: f64, pp: f64, tt: &[f64], tolerance: f64) -> (
     (lo, hi)
 }
 
-/// Rounding of one Q-term dot product relative to its magnitude: the worst
-/// case, Q eps, with a margin. (The statistical sqrt(Q) eps is not enough:
-/// on the paper's threshold network it lets a wrong third neuron through.)
-fn dot_tolerance(q: usize) -> f64 {
-    2.0 * f64::EPSILON * (q + 16) as f64
+/// Rounding of one of the selection's Q-term sums (a kernel product or a
+/// [`dot`]) relative to its magnitude, from its summation depth (the most
+/// roundings any one term goes through: [`Kernel::sum_depth`],
+/// [`linalg::dot_depth`]): the worst case, depth eps, with a margin. (The
+/// statistical sqrt(Q) eps is not enough: on the paper's threshold network
+/// it lets a wrong third neuron through.) A sum of Q terms in eight partial
+/// sums has depth Q / 8 + 4; the bound was Q eps before (issue 10), eight
+/// times looser than it need be.
+fn dot_tolerance(depth: usize) -> f64 {
+    2.0 * f64::EPSILON * (depth + 16) as f64
 }
 
 /// The typical rounding of an exact score's p~'p~ and p~'t (relative to
@@ -98,7 +103,7 @@ struct Selection<'a> {
     used: Vec<bool>,
     /// Bound on the error of the running values relative to p'p (norm) or
     /// |p||t| (p~'t), after k picks: `(2 + 5k) g + k eta`, g the worst-case
-    /// rounding of a Q-term dot product ([`dot_tolerance`]), eta the
+    /// rounding of a Q-term sum ([`Self::rounding`]), eta the
     /// largest measured |w_a'w_b| / (|w_a||w_b|) of the basis (plus g).
     /// Each pick's c = w'p is off by at most g |w||p|, so its term c^2/w'w
     /// by 2 g p'p (and c w't/w'w by 2 g |p||t|); the exact recompute's
@@ -108,6 +113,9 @@ struct Selection<'a> {
     /// orthogonalized twice ("twice is enough"), so eta stays at rounding
     /// level however ill-conditioned the chosen columns are.
     tolerance: f64,
+    /// g: the worst-case rounding of the deepest of the selection's sums
+    /// ([`dot_tolerance`]).
+    rounding: f64,
     /// The largest orthogonality loss of the basis measured so far, plus g.
     eta: f64,
     /// Whether the running values still lack the last basis vector.
@@ -137,6 +145,10 @@ impl<'a> Selection<'a> {
                 *a = product[j];
             }
         }
+        let depth = kernel
+            .sum_depth()
+            .max(linalg::dot_depth(kernel.padded_rows()));
+        let rounding = dot_tolerance(depth);
         Ok(Self {
             kernel,
             targets,
@@ -145,7 +157,8 @@ impl<'a> Selection<'a> {
             pp,
             pt,
             used: vec![false; q],
-            tolerance: 2.0 * dot_tolerance(q),
+            tolerance: 2.0 * rounding,
+            rounding,
             eta: 0.0,
             stale: false,
             basis: Vec::new(),
@@ -270,8 +283,7 @@ impl<'a> Selection<'a> {
     /// Adds candidate j to the basis, orthogonalized twice; the running
     /// values follow in [`Self::refresh`].
     fn add(&mut self, j: usize) -> Result<()> {
-        let q = self.kernel.rows();
-        let g = dot_tolerance(q);
+        let g = self.rounding;
         let mut w = zeros(self.kernel.padded_rows(), "basis vector")?;
         self.candidate(j, &mut w);
         self.project_out(&mut w);
