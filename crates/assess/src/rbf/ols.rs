@@ -553,3 +553,117 @@ fn output_layer(
         .collect();
     Ok((weights, bias, sse))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::simd::Level;
+
+    fn go() -> ControlFlow<()> {
+        ControlFlow::Continue(())
+    }
+
+    /// Q points in [-1, 1]^4 (a fixed LCG), the first `near` of them
+    /// repeated at a distance of `offset`, and a smooth target.
+    fn problem(q: usize, near: usize, offset: f64) -> (Matrix, Vec<f64>) {
+        let mut state = 7u64;
+        let mut uniform = move || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let mut x: Vec<f64> = (0..(q - near) * 4).map(|_| uniform()).collect();
+        for i in 0..near * 4 {
+            x.push(x[i] + offset * uniform());
+        }
+        let t = (0..q)
+            .map(|i| (2.0 * x[4 * i]).sin() * x[4 * i + 1].cos() + x[4 * i + 2] * x[4 * i + 3])
+            .collect();
+        (Matrix::new(q, 4, x).unwrap(), t)
+    }
+
+    /// Q points evenly on [-1, 1] and an even target: each candidate's
+    /// mirror image has the same score, up to rounding.
+    fn mirrored(q: usize) -> (Matrix, Vec<f64>) {
+        let x: Vec<f64> = (0..q)
+            .map(|i| -1.0 + 2.0 * i as f64 / (q - 1) as f64)
+            .collect();
+        let t = x.iter().map(|v| (3.0 * v).cos() + v * v).collect();
+        (Matrix::column(x), t)
+    }
+
+    fn selection<'a>(kernel: &'a Kernel, t: &[f64], rank_tol: f64) -> Selection<'a> {
+        let mut target = vec![0.0; kernel.padded_rows()];
+        target[..t.len()].copy_from_slice(t);
+        Selection::new(kernel, vec![target], rank_tol, &mut go).unwrap()
+    }
+
+    /// The picks as the fit makes them: running values, the shortlist
+    /// their bounds leave, exact scores for it.
+    fn shortlisted(kernel: &Kernel, t: &[f64], rank_tol: f64, picks: usize) -> Vec<usize> {
+        let mut s = selection(kernel, t, rank_tol);
+        let mut chosen = vec![];
+        for _ in 0..picks {
+            s.refresh(&mut go).unwrap();
+            let Some(pick) = s.pick() else { break };
+            s.add(pick.index).unwrap();
+            chosen.push(pick.index);
+        }
+        chosen
+    }
+
+    /// The picks with every eligible candidate scored exactly at every step.
+    fn exhaustive(kernel: &Kernel, t: &[f64], rank_tol: f64, picks: usize) -> Vec<usize> {
+        let mut s = selection(kernel, t, rank_tol);
+        let mut column = vec![0.0; kernel.padded_rows()];
+        let mut chosen = vec![];
+        for _ in 0..picks {
+            let best = (0..kernel.rows())
+                .filter(|&j| !s.used[j])
+                .filter_map(|j| s.exact_score(j, &mut column).map(|(e, ..)| (j, e)))
+                .reduce(|a, b| {
+                    if b.1 > a.1 || (b.1 == a.1 && b.0 < a.0) {
+                        b
+                    } else {
+                        a
+                    }
+                });
+            let Some((j, _)) = best else { break };
+            s.add(j).unwrap();
+            chosen.push(j);
+        }
+        chosen
+    }
+
+    /// The running values' bounds ([`dot_tolerance`] of the sums' depth)
+    /// never leave out the best exact score: the shortlist gives the
+    /// picks of scoring every candidate exactly, on smooth kernels whose
+    /// late picks have p~'p~ far below p'p, on near-duplicate rows, and on
+    /// mirrored problems, whose candidates tie in pairs up to rounding (no
+    /// bound at all picks differently there).
+    #[test]
+    fn the_shortlist_keeps_the_best_candidate() {
+        let cases = [
+            ("smooth", problem(1200, 0, 0.0), 2.0, 1e-12, 45),
+            (
+                "smooth, newrb's rank rule",
+                problem(1200, 0, 0.0),
+                4.0,
+                0.0,
+                30,
+            ),
+            ("near rows at 1e-4", problem(900, 300, 1e-4), 1.0, 1e-12, 40),
+            ("near rows at 1e-7", problem(900, 300, 1e-7), 3.0, 0.0, 30),
+            ("mirrored", mirrored(401), 0.3, 1e-12, 40),
+            ("mirrored, newrb's rank rule", mirrored(400), 1.0, 0.0, 30),
+        ];
+        for (name, (x, t), spread, rank_tol, picks) in cases {
+            let width = std::f64::consts::LN_2.sqrt() / spread;
+            let kernel = Kernel::new(&x, width, Level::active(), 0, &mut go).unwrap();
+            let want = exhaustive(&kernel, &t, rank_tol, picks);
+            assert!(want.len() >= 20, "{name}: {} picks", want.len());
+            assert_eq!(shortlisted(&kernel, &t, rank_tol, picks), want, "{name}");
+        }
+    }
+}
