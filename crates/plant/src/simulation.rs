@@ -186,7 +186,9 @@ impl Plant {
 
     /// One integration step from `s` at time `t` over `dt` with command `r`:
     /// controller and friction mode evaluated once at the start and held,
-    /// classic RK4, then the spool and stroke end stops.
+    /// classic RK4, then the spool and stroke end stops. The four stages
+    /// are inlined into the step (as a call each they cost a fifth of the
+    /// run: issue 10).
     pub fn step(&self, s: &State, t: f64, dt: f64, r: f64) -> State {
         let current = self.current(r, s);
         let fh = load::driving_force(&self.params, self.area, s.v, s.pa, s.pb);
