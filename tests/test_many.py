@@ -93,6 +93,18 @@ def test_assess_many_is_each_assess(fitted):
         np.testing.assert_array_equal(result.status, want.status)
 
 
+def test_strided_signals_read_as_their_copies(fitted):
+    # every other sample of a run at twice the length: a strided view
+    run = hsa.simulate("leakage", duration=60.0, noise_std=2e-4, seed=5)
+    r, y = np.repeat(run.r, 2)[::2], np.repeat(run.y, 2)[::2]
+    assert not r.flags.c_contiguous
+    [many] = fitted.assess_many([(r, y)])
+    for result in (fitted.assess(r, y), many):
+        want = fitted.assess(run.r, run.y)
+        np.testing.assert_array_equal(result.cv, want.cv)
+        np.testing.assert_array_equal(result.residual, want.residual)
+
+
 def test_assess_many_errors_name_the_run(fitted):
     run = hsa.simulate("normal", duration=20.0, seed=3)
     with pytest.raises(hsa.DataError, match="run 1"):

@@ -365,6 +365,22 @@ def test_lists_and_pandas_are_accepted():
         np.testing.assert_array_equal(other.predict(Xa), base.predict(X))
 
 
+def test_fortran_ordered_and_strided_arrays_read_as_their_copies():
+    # contiguous arrays are copied as memory, the others element by element
+    X, t = problem_2d()
+    s = dict(spread=0.6, max_neurons=10)
+    base = hsa.RBFNetwork(**s).fit(X, t)
+    fortran = np.asfortranarray(X)
+    strided = np.repeat(t, 2)[::2]
+    assert not fortran.flags.c_contiguous and not strided.flags.c_contiguous
+    other = hsa.RBFNetwork(**s).fit(fortran, strided)
+    assert list(other.selected_) == list(base.selected_)
+    np.testing.assert_array_equal(other.mse_history_, base.mse_history_)
+    np.testing.assert_array_equal(other.predict(fortran), base.predict(X))
+    reversed_rows = X[::-1]
+    np.testing.assert_array_equal(base.predict(reversed_rows), base.predict(reversed_rows.copy()))
+
+
 def test_init_stores_settings_and_get_set_params():
     s = dict(goal=0.08, spread=2.0, max_neurons=40, goal_metric="sse", rank_tol=1e-10, kernel_cache_mb=64)
     net = hsa.RBFNetwork(**s)

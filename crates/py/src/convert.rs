@@ -72,7 +72,11 @@ fn float_array<'py>(
 pub fn signal(value: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
     let array = float_array(value, name, 1)?;
     let array: PyReadonlyArray1<'_, f64> = array.extract()?;
-    Ok(array.as_array().iter().copied().collect())
+    // one copy of the memory when it is contiguous (most arrays)
+    Ok(match array.as_slice() {
+        Ok(values) => values.to_vec(),
+        Err(_) => array.as_array().iter().copied().collect(),
+    })
 }
 
 /// Rows x columns; a 1-D array is one column.
@@ -84,7 +88,12 @@ pub fn matrix(value: &Bound<'_, PyAny>, name: &str) -> PyResult<Matrix> {
     }
     let array: PyReadonlyArray2<'_, f64> = array.extract()?;
     let (rows, cols) = (array.shape()[0], array.shape()[1]);
-    Matrix::new(rows, cols, array.as_array().iter().copied().collect()).map_err(assess_error)
+    // row-major: one copy of the memory when it is C-contiguous
+    let values = match array.as_slice() {
+        Ok(values) if array.is_c_contiguous() => values.to_vec(),
+        _ => array.as_array().iter().copied().collect(),
+    };
+    Matrix::new(rows, cols, values).map_err(assess_error)
 }
 
 /// Whether `value` is a Python or numpy boolean.
