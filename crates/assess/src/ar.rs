@@ -81,7 +81,7 @@ impl BurgWorkspace {
             });
         }
         let exponent = crate::math::binary_exponent(largest);
-        let scale = 2f64.powi(-exponent);
+        let scale = crate::math::power_of_two(-exponent);
         let (ef, eb) = (&mut self.forward[..n], &mut self.backward[..n]);
         for ((f, b), v) in ef.iter_mut().zip(eb.iter_mut()).zip(x) {
             *f = v * scale;
@@ -123,7 +123,7 @@ impl BurgWorkspace {
             self.reflection[m - 1] = k;
             self.energies[m] = (1.0 - k * k) * self.energies[m - 1];
         }
-        self.unscaled = 2f64.powi(exponent);
+        self.unscaled = crate::math::power_of_two(exponent);
         Ok(())
     }
 

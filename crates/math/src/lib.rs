@@ -206,7 +206,15 @@ fn linear<A: Lanewise>(a: A, c0: f64, c1: f64, r: A::F) -> A::F {
 /// The power-of-two scale 2^-e with e = [`binary_exponent`] of `x`:
 /// multiplying by it is exact and brings |x| into [1, 2).
 pub fn unit_scale(x: f64) -> f64 {
-    2f64.powi(-binary_exponent(x))
+    power_of_two(-binary_exponent(x))
+}
+
+/// 2^n for n in [-1022, 1023] (a normal number), from its bits: the value
+/// of `2f64.powi(n)` without its loop (predictions scale every row so).
+#[inline]
+pub fn power_of_two(n: i32) -> f64 {
+    debug_assert!((-1022..=1023).contains(&n), "{n}");
+    f64::from_bits(((n + 1023) as u64) << 52)
 }
 
 /// e with |x| in [2^e, 2^(e+1)), clamped to [-1000, 1000]; 0 for 0 and
@@ -477,6 +485,9 @@ mod tests {
         assert_eq!(binary_exponent(2e-310), -1000, "clamped");
         assert_eq!(unit_scale(0.0), 1.0);
         assert_eq!(unit_scale(f64::NAN), 1.0);
+        for n in -1022..=1023 {
+            assert_eq!(power_of_two(n), 2f64.powi(n), "{n}");
+        }
     }
 
     #[test]
