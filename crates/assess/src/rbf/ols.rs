@@ -60,8 +60,8 @@ fn score_bounds(pt: &[f64], norm: f64, pp: f64, tt: &[f64], tolerance: f64) -> (
 /// [`linalg::dot_depth`]): the worst case, depth eps, with a margin. (The
 /// statistical sqrt(Q) eps is not enough: on the paper's threshold network
 /// it lets a wrong third neuron through.) A sum of Q terms in eight partial
-/// sums has depth Q / 8 + 4; the bound was Q eps before (issue 10), eight
-/// times looser than it need be.
+/// sums has depth Q / 8 + 4; until issue 10 the bound used Q itself, up to
+/// eight times looser than it need be.
 fn dot_tolerance(depth: usize) -> f64 {
     2.0 * f64::EPSILON * (depth + 16) as f64
 }
