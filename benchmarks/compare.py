@@ -445,8 +445,8 @@ def row_many(size, repeat, quick):
         train = hsa.simulate("normal", duration=max(duration, 150.0), noise_std=2e-4, seed=1)
         assessor = hsa.Assessor().fit(train.r, train.y)
         pairs = [(np.asarray(r.r), np.asarray(r.y)) for r in loop_simulate()]
-        # an assessment takes milliseconds: best of 20 (the first call also
-        # starts the thread pool; of 5, the ratio still moved by 0.1)
+        # an assessment takes milliseconds: best of 20, a steadier minimum
+        # than 5 (the first call also starts the thread pool)
         tries = max(repeat, 20)
         loop_time, results = best_of(tries, lambda: [assessor.assess(r, y) for r, y in pairs])
         try:
