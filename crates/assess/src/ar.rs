@@ -260,13 +260,8 @@ mod tests {
 
     /// AR(2) x_t = 1.2 x_{t-1} - 0.5 x_{t-2} + a_t with a fixed pseudo-noise.
     fn ar2(n: usize) -> Vec<f64> {
-        let mut state = 12345u64;
-        let mut noise = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((state >> 11) as f64 / (1u64 << 53) as f64) - 0.5
-        };
+        let mut uniform = crate::test_data::uniform(12345);
+        let mut noise = || uniform() - 0.5;
         let mut x = vec![0.0; n];
         for t in 2..n {
             x[t] = 1.2 * x[t - 1] - 0.5 * x[t - 2] + noise();

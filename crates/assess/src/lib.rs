@@ -32,6 +32,8 @@ pub mod sampling;
 pub mod simd;
 pub mod spot;
 pub mod stream;
+#[cfg(test)]
+mod test_data;
 
 pub use error::{AssessError, Result};
 pub use matrix::Matrix;

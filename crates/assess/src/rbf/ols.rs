@@ -566,13 +566,8 @@ mod tests {
     /// Q points in [-1, 1]^4 (a fixed LCG), the first `near` of them
     /// repeated at a distance of `offset`, and a smooth target.
     fn problem(q: usize, near: usize, offset: f64) -> (Matrix, Vec<f64>) {
-        let mut state = 7u64;
-        let mut uniform = move || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((state >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
+        let mut unit = crate::test_data::uniform(7);
+        let mut uniform = || unit() * 2.0 - 1.0;
         let mut x: Vec<f64> = (0..(q - near) * 4).map(|_| uniform()).collect();
         for i in 0..near * 4 {
             x.push(x[i] + offset * uniform());
