@@ -214,7 +214,7 @@ pub fn unit_scale(x: f64) -> f64 {
 #[inline]
 pub fn power_of_two(n: i32) -> f64 {
     debug_assert!((-1022..=1023).contains(&n), "{n}");
-    f64::from_bits(((n + 1023) as u64) << 52)
+    power_of_two_bits((n + 1023) as u64)
 }
 
 /// e with |x| in [2^e, 2^(e+1)), clamped to [-1000, 1000]; 0 for 0 and

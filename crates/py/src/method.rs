@@ -13,12 +13,10 @@ use crate::convert::signal;
 use crate::errors::{DataError, assess_error, guard, interruptible_reporting};
 use crate::settings::with_overrides;
 
-/// The one place that lists an assessment's fields for Python: a dict of
-/// float64 arrays (status: an array of str), which the facade turns into
-/// its frozen `hsa.Assessment` dataclass.
 /// A spot status as numpy's `U10` (the longest name has 10 letters).
 type Status = numpy::PyFixedUnicode<10>;
 
+/// `name` as a [`Status`].
 fn fixed_unicode(name: &str) -> Status {
     let mut code_points = [0; 10];
     for (c, ch) in code_points.iter_mut().zip(name.chars()) {
@@ -27,6 +25,9 @@ fn fixed_unicode(name: &str) -> Status {
     Status::from(code_points)
 }
 
+/// The one place that lists an assessment's fields for Python: a dict of
+/// float64 arrays (status: an array of str), which the facade turns into
+/// its frozen `hsa.Assessment` dataclass.
 fn assessment_dict<'py>(py: Python<'py>, a: Assessment) -> PyResult<Bound<'py, PyDict>> {
     let dict = PyDict::new(py);
     dict.set_item("residual", a.residual.into_pyarray(py))?;
