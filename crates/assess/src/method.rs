@@ -638,14 +638,25 @@ impl Assessor {
 
     /// Assesses many runs (r, y pairs), in parallel with the `train`
     /// feature: each result is [`Self::assess`]'s (or
-    /// [`Self::assess_strict`]'s) on that run.
+    /// [`Self::assess_strict`]'s) on that run, in the order of `runs`.
+    ///
+    /// Each thread takes the next run in order when it is free
+    /// (`par_bridge`): an assessment takes a fraction of a millisecond, and
+    /// a thread that wakes late then simply takes fewer runs (issue 10: the
+    /// best of 200 calls for 8 runs of 600 s, 1.49 ms against 1.63 ms with
+    /// halves split by position, on 2 cores).
     pub fn assess_many(&self, runs: &[(&[f64], &[f64])], strict: bool) -> Vec<Result<Assessment>> {
         #[cfg(feature = "train")]
         {
             use rayon::prelude::*;
-            runs.par_iter()
-                .map(|(r, y)| self.assess_checked(r, y, strict))
-                .collect()
+            let mut results: Vec<(usize, Result<Assessment>)> = runs
+                .iter()
+                .enumerate()
+                .par_bridge()
+                .map(|(i, (r, y))| (i, self.assess_checked(r, y, strict)))
+                .collect();
+            results.sort_unstable_by_key(|(i, _)| *i);
+            results.into_iter().map(|(_, result)| result).collect()
         }
         #[cfg(not(feature = "train"))]
         runs.iter()
@@ -934,6 +945,19 @@ mod tests {
         let many = model.assess_many(&[(&r2, &y2), (&r, &y)], false);
         assert_eq!(many[0].as_ref().unwrap(), &model.assess(&r2, &y2).unwrap());
         assert_eq!(many[1].as_ref().unwrap(), &model.assess(&r, &y).unwrap());
+        // more runs than threads, the later ones shorter (they finish
+        // first): the results still come in the order of the list
+        let runs: Vec<(Vec<f64>, Vec<f64>)> = [1800, 1200, 1600, 400, 900, 300]
+            .iter()
+            .enumerate()
+            .map(|(i, &n)| run(n, 0.1 + 0.05 * i as f64))
+            .collect();
+        let pairs: Vec<(&[f64], &[f64])> = runs.iter().map(|(r, y)| (&r[..], &y[..])).collect();
+        let many = model.assess_many(&pairs, false);
+        assert_eq!(many.len(), pairs.len());
+        for (result, (r, y)) in many.iter().zip(&pairs) {
+            assert_eq!(result.as_ref().unwrap(), &model.assess(r, y).unwrap());
+        }
     }
 
     #[test]

@@ -455,21 +455,33 @@ pub struct Simulation {
 
 /// Runs many simulations in parallel (rayon), each exactly as
 /// [`Simulation::run`] would; setting `cancel` stops them all (each ends
-/// with [`PlantError::Cancelled`]).
+/// with [`PlantError::Cancelled`]). The results are in the order of
+/// `simulations`.
+///
+/// Each thread takes the next run in order when it is free
+/// (`par_bridge`), not a fixed half of the list: runs differ in length (a
+/// leakage run takes 1.6 times a sensor run), and halves split by
+/// position leave one thread with the longer half (issue 10: 8.0 s against
+/// 7.5 s for the 8 runs of `benchmarks/compare.py` on 2 cores).
 pub fn run_many(simulations: &[Simulation], cancel: &AtomicBool) -> Vec<Result<Run>> {
     use rayon::prelude::*;
-    simulations
-        .par_iter()
-        .map(|simulation| {
-            simulation.run_with(|_| {
+    let mut runs: Vec<(usize, Result<Run>)> = simulations
+        .iter()
+        .enumerate()
+        .par_bridge()
+        .map(|(i, simulation)| {
+            let run = simulation.run_with(|_| {
                 if cancel.load(Ordering::Relaxed) {
                     ControlFlow::Break(())
                 } else {
                     ControlFlow::Continue(())
                 }
-            })
+            });
+            (i, run)
         })
-        .collect()
+        .collect();
+    runs.sort_unstable_by_key(|(i, _)| *i);
+    runs.into_iter().map(|(_, run)| run).collect()
 }
 
 /// First integration step n with `n * dt >= time`, exactly in floating
@@ -817,6 +829,17 @@ mod tests {
         let many = run_many(&[a.clone(), b.clone()], &AtomicBool::new(false));
         assert_eq!(many[0].as_ref().unwrap(), &a.run().unwrap());
         assert_eq!(many[1].as_ref().unwrap(), &b.run().unwrap());
+        // more runs than threads, the later ones shorter (they finish
+        // first): the results still come in the order of the list
+        let list: Vec<Simulation> = [1.0, 0.6, 0.9, 0.2, 0.5, 0.1]
+            .iter()
+            .map(|&d| short(d))
+            .collect();
+        let many = run_many(&list, &AtomicBool::new(false));
+        assert_eq!(many.len(), list.len());
+        for (run, simulation) in many.iter().zip(&list) {
+            assert_eq!(run.as_ref().unwrap(), &simulation.run().unwrap());
+        }
         let cancelled = run_many(&[a], &AtomicBool::new(true));
         assert!(matches!(cancelled[0], Err(PlantError::Cancelled { .. })));
     }
