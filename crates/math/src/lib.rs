@@ -316,7 +316,7 @@ const TANH_ONE: f64 = 19.1;
 const TANH_SMALL: f64 = 0.55;
 
 /// Hyperbolic tangent within 3 ulp, odd: exactly 1 for |x| >= 19.1;
-/// 1 - 2E(1 - E) with E = e^-2|x| to the few digits it needs for |x| in
+/// 1 - 2E with E = e^-2|x| to the few digits it needs for |x| in
 /// [10, 19.1) ([`tanh_tail`]; the plant's valve law calls it there
 /// nearly always); 1 - 2 / (e^2|x| + 1) from [`exp`] in [0.55, 10); musl's
 /// `tanh` below. Out of line (the plant ran fastest so: [`tanh_pair`],
@@ -383,11 +383,13 @@ const POW2_SIXTEENTHS: [f64; 16] = [
     f64::from_bits(0x3ffea4afa2a490da),
 ];
 
-/// 1 - tanh(a) = 2E / (1 + E), E = e^(-2a), for a in [10, 19.1]: as 2E(1 - E)
-/// (the next term, 2E^3, is below 1e-25). The result is subtracted from 1,
-/// so its error counts relative to 1: E needs a relative accuracy of only
-/// 5.5e-17 / (2E), 1.3e-8 at a = 10. E = 2^(n/16) e^r with |r| <= ln2/32
-/// and a cubic for e^r (error below 9.2e-9).
+/// 1 - tanh(a) = 2E / (1 + E), E = e^(-2a), for a in [10, 19.1]: as 2E.
+/// The next term, 2E^2, is below 8.5e-18, 0.08 ulp of the 1 the result is
+/// subtracted from (issue 10: 2E(1 - E), as before, costs two operations
+/// more on the plant step's longest chain and gives the same samples in
+/// the four scenarios' runs). The error counts relative to 1, so E needs a
+/// relative accuracy of only 5.5e-17 / (2E), 1.3e-8 at a = 10. E = 2^(n/16)
+/// e^r with |r| <= ln2/32 and a cubic for e^r (error below 9.2e-9).
 #[inline(always)]
 fn tanh_tail(a: f64) -> f64 {
     let y = -2.0 * a;
@@ -396,10 +398,14 @@ fn tanh_tail(a: f64) -> f64 {
     let n = n as i64;
     let (m, j) = (n >> 4, (n & 15) as usize);
     let p = (1.0 + r) + (r * r) * (0.5 + r * (1.0 / 6.0));
-    // 2^(j/16) 2^m by adding m to the exponent field (exact: normal numbers)
-    let scale = f64::from_bits(POW2_SIXTEENTHS[j].to_bits().wrapping_add((m as u64) << 52));
-    let e = scale * p;
-    (e + e) * (1.0 - e)
+    // 2 2^(j/16) 2^m by adding m + 1 to the exponent field (exact: normal
+    // numbers)
+    let scale = f64::from_bits(
+        POW2_SIXTEENTHS[j]
+            .to_bits()
+            .wrapping_add(((m + 1) as u64) << 52),
+    );
+    scale * p
 }
 
 /// A number as a person reads it: plain between 1e-4 and 1e15, in
@@ -506,8 +512,8 @@ mod tests {
 
     #[test]
     fn the_tanh_tail_needs_few_digits() {
-        // 1 - 2E(1 - E) with the short exponential is within 1 ulp of
-        // musl's tanh and of the exp formula it replaces over [10, 19.1)
+        // 1 - 2E with the short exponential is within 1 ulp of musl's
+        // tanh and of the exp formula it replaces over [10, 19.1)
         let mut worst = (0, 0);
         let n = 400_000;
         for i in 0..n {
