@@ -11,8 +11,8 @@
 //!   result lane by lane whether the compiler vectorises it for SSE2, AVX2
 //!   or AVX-512 or not at all. It is the kernel of the RBF networks.
 //! - [`tanh`] and [`tanh_pair`], for the plant's valve law: from [`exp`],
-//!   and near 1 from a short exponential (a table of 2^(j/16) and a
-//!   cubic: there only a few digits of 1 - tanh count);
+//!   and near 1 from a short exponential (a table of 2^(j/128) and a
+//!   quadratic: there only a few digits of 1 - tanh count);
 //! - [`atan`], [`ln`], [`sin`]: the `libm` crate (a Rust port of musl's
 //!   libm), compiled in, never the system's.
 //!
@@ -363,45 +363,168 @@ fn tanh_below_tail(a: f64) -> f64 {
 /// From here on 1 - tanh is below 4.2e-9, and a few digits of it suffice.
 const TANH_TAIL: f64 = 10.0;
 
-/// 2^(j/16), j = 0..15, correctly rounded.
-const POW2_SIXTEENTHS: [f64; 16] = [
+/// 2^(j/128), j = 0..127, correctly rounded.
+const POW2_128THS: [f64; 128] = [
     f64::from_bits(0x3ff0000000000000),
+    f64::from_bits(0x3ff0163da9fb3335),
+    f64::from_bits(0x3ff02c9a3e778061),
+    f64::from_bits(0x3ff04315e86e7f85),
+    f64::from_bits(0x3ff059b0d3158574),
+    f64::from_bits(0x3ff0706b29ddf6de),
+    f64::from_bits(0x3ff0874518759bc8),
+    f64::from_bits(0x3ff09e3ecac6f383),
     f64::from_bits(0x3ff0b5586cf9890f),
+    f64::from_bits(0x3ff0cc922b7247f7),
+    f64::from_bits(0x3ff0e3ec32d3d1a2),
+    f64::from_bits(0x3ff0fb66affed31b),
+    f64::from_bits(0x3ff11301d0125b51),
+    f64::from_bits(0x3ff12abdc06c31cc),
+    f64::from_bits(0x3ff1429aaea92de0),
+    f64::from_bits(0x3ff15a98c8a58e51),
     f64::from_bits(0x3ff172b83c7d517b),
+    f64::from_bits(0x3ff18af9388c8dea),
+    f64::from_bits(0x3ff1a35beb6fcb75),
+    f64::from_bits(0x3ff1bbe084045cd4),
+    f64::from_bits(0x3ff1d4873168b9aa),
+    f64::from_bits(0x3ff1ed5022fcd91d),
+    f64::from_bits(0x3ff2063b88628cd6),
+    f64::from_bits(0x3ff21f49917ddc96),
     f64::from_bits(0x3ff2387a6e756238),
+    f64::from_bits(0x3ff251ce4fb2a63f),
+    f64::from_bits(0x3ff26b4565e27cdd),
+    f64::from_bits(0x3ff284dfe1f56381),
+    f64::from_bits(0x3ff29e9df51fdee1),
+    f64::from_bits(0x3ff2b87fd0dad990),
+    f64::from_bits(0x3ff2d285a6e4030b),
+    f64::from_bits(0x3ff2ecafa93e2f56),
     f64::from_bits(0x3ff306fe0a31b715),
+    f64::from_bits(0x3ff32170fc4cd831),
+    f64::from_bits(0x3ff33c08b26416ff),
+    f64::from_bits(0x3ff356c55f929ff1),
+    f64::from_bits(0x3ff371a7373aa9cb),
+    f64::from_bits(0x3ff38cae6d05d866),
+    f64::from_bits(0x3ff3a7db34e59ff7),
+    f64::from_bits(0x3ff3c32dc313a8e5),
     f64::from_bits(0x3ff3dea64c123422),
+    f64::from_bits(0x3ff3fa4504ac801c),
+    f64::from_bits(0x3ff4160a21f72e2a),
+    f64::from_bits(0x3ff431f5d950a897),
+    f64::from_bits(0x3ff44e086061892d),
+    f64::from_bits(0x3ff46a41ed1d0057),
+    f64::from_bits(0x3ff486a2b5c13cd0),
+    f64::from_bits(0x3ff4a32af0d7d3de),
     f64::from_bits(0x3ff4bfdad5362a27),
+    f64::from_bits(0x3ff4dcb299fddd0d),
+    f64::from_bits(0x3ff4f9b2769d2ca7),
+    f64::from_bits(0x3ff516daa2cf6642),
+    f64::from_bits(0x3ff5342b569d4f82),
+    f64::from_bits(0x3ff551a4ca5d920f),
+    f64::from_bits(0x3ff56f4736b527da),
+    f64::from_bits(0x3ff58d12d497c7fd),
     f64::from_bits(0x3ff5ab07dd485429),
+    f64::from_bits(0x3ff5c9268a5946b7),
+    f64::from_bits(0x3ff5e76f15ad2148),
+    f64::from_bits(0x3ff605e1b976dc09),
+    f64::from_bits(0x3ff6247eb03a5585),
+    f64::from_bits(0x3ff6434634ccc320),
+    f64::from_bits(0x3ff6623882552225),
+    f64::from_bits(0x3ff68155d44ca973),
     f64::from_bits(0x3ff6a09e667f3bcd),
+    f64::from_bits(0x3ff6c012750bdabf),
+    f64::from_bits(0x3ff6dfb23c651a2f),
+    f64::from_bits(0x3ff6ff7df9519484),
+    f64::from_bits(0x3ff71f75e8ec5f74),
+    f64::from_bits(0x3ff73f9a48a58174),
+    f64::from_bits(0x3ff75feb564267c9),
+    f64::from_bits(0x3ff780694fde5d3f),
     f64::from_bits(0x3ff7a11473eb0187),
+    f64::from_bits(0x3ff7c1ed0130c132),
+    f64::from_bits(0x3ff7e2f336cf4e62),
+    f64::from_bits(0x3ff80427543e1a12),
+    f64::from_bits(0x3ff82589994cce13),
+    f64::from_bits(0x3ff8471a4623c7ad),
+    f64::from_bits(0x3ff868d99b4492ed),
+    f64::from_bits(0x3ff88ac7d98a6699),
     f64::from_bits(0x3ff8ace5422aa0db),
+    f64::from_bits(0x3ff8cf3216b5448c),
+    f64::from_bits(0x3ff8f1ae99157736),
+    f64::from_bits(0x3ff9145b0b91ffc6),
+    f64::from_bits(0x3ff93737b0cdc5e5),
+    f64::from_bits(0x3ff95a44cbc8520f),
+    f64::from_bits(0x3ff97d829fde4e50),
+    f64::from_bits(0x3ff9a0f170ca07ba),
     f64::from_bits(0x3ff9c49182a3f090),
+    f64::from_bits(0x3ff9e86319e32323),
+    f64::from_bits(0x3ffa0c667b5de565),
+    f64::from_bits(0x3ffa309bec4a2d33),
+    f64::from_bits(0x3ffa5503b23e255d),
+    f64::from_bits(0x3ffa799e1330b358),
+    f64::from_bits(0x3ffa9e6b5579fdbf),
+    f64::from_bits(0x3ffac36bbfd3f37a),
     f64::from_bits(0x3ffae89f995ad3ad),
+    f64::from_bits(0x3ffb0e07298db666),
+    f64::from_bits(0x3ffb33a2b84f15fb),
+    f64::from_bits(0x3ffb59728de5593a),
+    f64::from_bits(0x3ffb7f76f2fb5e47),
+    f64::from_bits(0x3ffba5b030a1064a),
+    f64::from_bits(0x3ffbcc1e904bc1d2),
+    f64::from_bits(0x3ffbf2c25bd71e09),
     f64::from_bits(0x3ffc199bdd85529c),
+    f64::from_bits(0x3ffc40ab5fffd07a),
+    f64::from_bits(0x3ffc67f12e57d14b),
+    f64::from_bits(0x3ffc8f6d9406e7b5),
+    f64::from_bits(0x3ffcb720dcef9069),
+    f64::from_bits(0x3ffcdf0b555dc3fa),
+    f64::from_bits(0x3ffd072d4a07897c),
+    f64::from_bits(0x3ffd2f87080d89f2),
     f64::from_bits(0x3ffd5818dcfba487),
+    f64::from_bits(0x3ffd80e316c98398),
+    f64::from_bits(0x3ffda9e603db3285),
+    f64::from_bits(0x3ffdd321f301b460),
+    f64::from_bits(0x3ffdfc97337b9b5f),
+    f64::from_bits(0x3ffe264614f5a129),
+    f64::from_bits(0x3ffe502ee78b3ff6),
+    f64::from_bits(0x3ffe7a51fbc74c83),
     f64::from_bits(0x3ffea4afa2a490da),
+    f64::from_bits(0x3ffecf482d8e67f1),
+    f64::from_bits(0x3ffefa1bee615a27),
+    f64::from_bits(0x3fff252b376bba97),
+    f64::from_bits(0x3fff50765b6e4540),
+    f64::from_bits(0x3fff7bfdad9cbe14),
+    f64::from_bits(0x3fffa7c1819e90d8),
+    f64::from_bits(0x3fffd3c22b8f71f1),
 ];
+
+/// ln2 / 128 and the next Taylor coefficient of e^(f ln2 / 128).
+const TAIL_C1: f64 = std::f64::consts::LN_2 / 128.0;
+const TAIL_C2: f64 = TAIL_C1 * TAIL_C1 / 2.0;
 
 /// 1 - tanh(a) = 2E / (1 + E), E = e^(-2a), for a in [10, 19.1]: as 2E.
 /// The next term, 2E^2, is below 8.5e-18, 0.08 ulp of the 1 the result is
-/// subtracted from (issue 10: 2E(1 - E), as before, costs two operations
-/// more on the plant step's longest chain and gives the same samples in
-/// the four scenarios' runs). The error counts relative to 1, so E needs a
-/// relative accuracy of only 5.5e-17 / (2E), 1.3e-8 at a = 10. E = 2^(n/16)
-/// e^r with |r| <= ln2/32 and a cubic for e^r (error below 9.2e-9).
+/// subtracted from. The error counts relative to 1, so E needs a relative
+/// accuracy of only 5.5e-17 / (2E), 1.3e-8 at a = 10.
+///
+/// E = 2^(u/128) with u = -2a 128/ln2 = n + f, n the nearest integer and
+/// |f| <= 1/2 (exact: Sterbenz), so E = 2^(n/128) e^(f ln2/128): a table
+/// of 2^(j/128) scaled by 2^(n >> 7), and the quadratic 1 + c1 f + c2 f^2
+/// (truncation below 3.4e-9; u's own rounding, below 4.6e-13, moves E by
+/// 2.5e-15). This is the plant step's longest chain (issue 10): f comes
+/// from u in two roundings, not through y - n ln2/128, and the quadratic
+/// takes two operations in a row fewer than the cubic of a 16-entry
+/// table; n reaches the integer side through u + 1.5 2^52's bits.
 #[inline(always)]
 fn tanh_tail(a: f64) -> f64 {
-    let y = -2.0 * a;
-    let n = (a * (-32.0 * LOG2_E) + ROUND_TO_INTEGER) - ROUND_TO_INTEGER;
-    let r = y - n * (std::f64::consts::LN_2 / 16.0);
-    let n = n as i64;
-    let (m, j) = (n >> 4, (n & 15) as usize);
-    let p = (1.0 + r) + (r * r) * (0.5 + r * (1.0 / 6.0));
-    // 2 2^(j/16) 2^m by adding m + 1 to the exponent field (exact: normal
+    let u = a * (-256.0 * LOG2_E);
+    let shifted = u + ROUND_TO_INTEGER;
+    let f = u - (shifted - ROUND_TO_INTEGER);
+    // shifted's mantissa field holds 2^51 + n
+    let n = (shifted.to_bits() & ((1 << 52) - 1)) as i64 - (1 << 51);
+    let (m, j) = (n >> 7, (n & 127) as usize);
+    let p = (1.0 + TAIL_C1 * f) + (TAIL_C2 * f) * f;
+    // 2 2^(j/128) 2^m by adding m + 1 to the exponent field (exact: normal
     // numbers)
     let scale = f64::from_bits(
-        POW2_SIXTEENTHS[j]
+        POW2_128THS[j]
             .to_bits()
             .wrapping_add(((m + 1) as u64) << 52),
     );
@@ -526,6 +649,17 @@ mod tests {
             worst.0 <= 1 && worst.1 <= 1,
             "worst difference {worst:?} ulp"
         );
+    }
+
+    #[test]
+    fn the_tail_table_is_two_to_the_128ths() {
+        // within 1 ulp of musl's exp2 (which is not always correctly
+        // rounded; the table is, from 200-bit arithmetic)
+        for (j, v) in POW2_128THS.iter().enumerate() {
+            assert!(ulps(*v, libm::exp2(j as f64 / 128.0)) <= 1, "entry {j}");
+        }
+        assert_eq!(POW2_128THS[0], 1.0);
+        assert_eq!(POW2_128THS[64], std::f64::consts::SQRT_2);
     }
 
     #[test]
