@@ -68,9 +68,32 @@ pub struct Kernel {
     /// How the exponentials are evaluated.
     form: Form,
     level: Level,
-    /// Per tile pair (in [`Kernel::pairs`] order), its entries as the
-    /// products read them: lane group by lane group, row j by row j.
-    cache: Option<Vec<Vec<Lanes>>>,
+    /// The entries, when they are kept.
+    cache: Option<Cache>,
+}
+
+/// The cached entries: per tile pair (in [`Kernel::pairs`] order), its
+/// entries as the products read them, lane group by lane group, row j by
+/// row j, all in one mapping of anonymous memory that Linux is asked to
+/// back with huge pages, and filled in place. (Issue 10: in 4 KB pages
+/// every 512 entries cost a page fault, and each tile pair's block was
+/// copied out of a buffer; filling the cache took 85 ms of a 0.6 s fit at
+/// Q = 6000 on a 2-core Xeon, now 41 ms.)
+struct Cache {
+    memory: memmap2::MmapMut,
+    /// Where each pair's block starts, in lane groups, and the end.
+    starts: Vec<usize>,
+}
+
+impl Cache {
+    fn entries(&self) -> &[Lanes] {
+        pulp::bytemuck::cast_slice(&self.memory[..])
+    }
+
+    /// The entries of pair `p`.
+    fn block(&self, p: usize) -> &[Lanes] {
+        &self.entries()[self.starts[p]..self.starts[p + 1]]
+    }
 }
 
 /// The products of one tile pair: rows of I (from the vectors on J) and
@@ -494,55 +517,74 @@ impl Kernel {
         )
     }
 
-    /// The entries of every tile pair, computed in parallel.
-    fn fill_cache(
-        &self,
-        monitor: &mut dyn FnMut() -> ControlFlow<()>,
-    ) -> Result<Option<Vec<Vec<Lanes>>>> {
+    /// The entries of every tile pair, computed in parallel into the
+    /// cache's memory; `None` if the memory cannot be had.
+    fn fill_cache(&self, monitor: &mut dyn FnMut() -> ControlFlow<()>) -> Result<Option<Cache>> {
         let pairs = self.pairs();
-        let mut blocks = Vec::new();
-        if blocks.try_reserve_exact(pairs.len()).is_err() {
-            return Ok(None);
+        let mut starts = Vec::with_capacity(pairs.len() + 1);
+        starts.push(0);
+        for &(i, j) in &pairs {
+            let end = starts[starts.len() - 1] + self.tile_len(i) / LANES * self.tile_len(j);
+            starts.push(end);
         }
-        for batch in pairs.chunks(PAIRS_PER_BEAT) {
-            let done: Vec<Vec<Lanes>> = batch.par_iter().map(|&(i, j)| self.block(i, j)).collect();
-            blocks.extend(done);
+        let bytes = starts[pairs.len()] * std::mem::size_of::<Lanes>();
+        let Ok(mut memory) = memmap2::MmapMut::map_anon(bytes) else {
+            return Ok(None);
+        };
+        // a hint: refused, the cache is in 4 KB pages
+        #[cfg(target_os = "linux")]
+        let _ = memory.advise(memmap2::Advice::HugePage);
+        let mut blocks = Vec::with_capacity(pairs.len());
+        let mut rest: &mut [Lanes] = pulp::bytemuck::cast_slice_mut(&mut memory[..]);
+        for p in 0..pairs.len() {
+            let (block, after) = rest.split_at_mut(starts[p + 1] - starts[p]);
+            blocks.push(block);
+            rest = after;
+        }
+        for (batch, blocks) in pairs
+            .chunks(PAIRS_PER_BEAT)
+            .zip(blocks.chunks_mut(PAIRS_PER_BEAT))
+        {
+            batch
+                .par_iter()
+                .zip(blocks.par_iter_mut())
+                .for_each(|(&(i, j), block)| self.fill_block(i, j, block));
             if monitor().is_break() {
                 return Err(AssessError::Cancelled);
             }
         }
-        Ok(Some(blocks))
+        Ok(Some(Cache { memory, starts }))
     }
 
-    /// The entries of tile pair (ti, tj) in the order the products read them.
-    fn block(&self, ti: usize, tj: usize) -> Vec<Lanes> {
-        struct Block<'a> {
+    /// The entries of tile pair (ti, tj) into `block`, in the order the
+    /// products read them.
+    fn fill_block(&self, ti: usize, tj: usize, block: &mut [Lanes]) {
+        struct Fill<'a> {
             kernel: &'a Kernel,
             tiles: (usize, usize),
+            block: &'a mut [Lanes],
         }
-        impl pulp::WithSimd for Block<'_> {
-            type Output = Vec<Lanes>;
+        impl pulp::WithSimd for Fill<'_> {
+            type Output = ();
             #[inline(always)]
-            fn with_simd<S: pulp::Simd>(self, simd: S) -> Vec<Lanes> {
+            fn with_simd<S: pulp::Simd>(self, simd: S) {
                 let k = self.kernel;
                 let (ti, tj) = self.tiles;
-                let (i0, li) = (ti * TILE, k.tile_len(ti));
-                let (j0, lj) = (tj * TILE, k.tile_len(tj));
-                let mut out = Vec::with_capacity(li / LANES * lj);
-                let mut buffer = vec![[0.0; LANES]; lj];
+                let (i0, j0) = (ti * TILE, tj * TILE);
+                let columns = k.tile_len(tj);
                 with_computed!(k, i0, j0, source => {
-                    for g in (0..li).step_by(LANES) {
-                        out.extend_from_slice(source.row(simd, g, &mut buffer));
+                    for (r, row) in self.block.chunks_exact_mut(columns).enumerate() {
+                        source.row(simd, r * LANES, row);
                     }
                 });
-                out
             }
         }
         simd::dispatch(
             self.level,
-            Block {
+            Fill {
                 kernel: self,
                 tiles: (ti, tj),
+                block,
             },
         )
     }
@@ -581,7 +623,7 @@ impl Kernel {
                 .par_iter()
                 .enumerate()
                 .map(|(k, &(i, j))| {
-                    let cached = self.cache.as_ref().map(|c| &c[b * PAIRS_PER_BEAT + k][..]);
+                    let cached = self.cache.as_ref().map(|c| c.block(b * PAIRS_PER_BEAT + k));
                     self.pair(i, j, vectors, squares, &mask, cached)
                 })
                 .collect();
