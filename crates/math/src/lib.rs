@@ -10,7 +10,7 @@
 //!   manipulation, no FMA, no table, no branch), so that it gives the same
 //!   result lane by lane whether the compiler vectorises it for SSE2, AVX2
 //!   or AVX-512 or not at all. It is the kernel of the RBF networks.
-//! - [`tanh`] and [`tanh_pair`], for the plant's valve law: from [`exp`],
+//! - [`tanh`] and [`tanh_of_scaled_roots`], for the plant's valve law: from [`exp`],
 //!   and near 1 from a short exponential (a table of 2^(j/128) and a
 //!   quadratic: there only a few digits of 1 - tanh count);
 //! - [`atan`], [`ln`], [`sin`]: the `libm` crate (a Rust port of musl's
@@ -319,7 +319,7 @@ const TANH_SMALL: f64 = 0.55;
 /// 1 - 2E with E = e^-2|x| to the few digits it needs for |x| in
 /// [10, 19.1) ([`tanh_tail`]; the plant's valve law calls it there
 /// nearly always); 1 - 2 / (e^2|x| + 1) from [`exp`] in [0.55, 10); musl's
-/// `tanh` below. Out of line (the plant ran fastest so: [`tanh_pair`],
+/// `tanh` below. Out of line (the plant ran fastest so: [`tanh_of_scaled_roots`],
 /// inlined, takes its common case).
 #[inline(never)]
 pub fn tanh(x: f64) -> f64 {
@@ -334,16 +334,28 @@ pub fn tanh(x: f64) -> f64 {
     t.copysign(x)
 }
 
-/// `(tanh(x), tanh(y))`, the same bits; when both are in [`tanh_tail`]'s
-/// range the two are computed side by side (two independent chains in one
-/// stream of instructions, as a valve's two metering edges need them).
+/// `(tanh(k s1), tanh(k s2))` for square roots `s1 = sqrt(z1)`, `s2 =
+/// sqrt(z2)`, given with their squares: the flow coefficients of a valve's
+/// two metering edges (`s` a flow speed, k > 0). Outside [`tanh_tail`]'s
+/// range the bits of [`tanh`]. When both are in it (nearly always in the
+/// plant), the two are computed side by side, and the tail's exponent
+/// -2 k s 128/ln2 as -sqrt(z (2 k 128/ln2)^2), from z: its square root is
+/// then the only operation before the tail on the chain, not the root and
+/// two products (issue 10: 5% of a plant step). The exponent's rounding
+/// moves E by below 1e-14 relative, where 1.3e-8 is allowed: within 1 ulp
+/// of [`tanh`].
 #[inline(always)]
-pub fn tanh_pair(x: f64, y: f64) -> (f64, f64) {
-    let (a, b) = (x.abs(), y.abs());
+pub fn tanh_of_scaled_roots(k: f64, (z1, s1): (f64, f64), (z2, s2): (f64, f64)) -> (f64, f64) {
+    let (x, y) = (k * s1, k * s2);
     let tail = |v: f64| (TANH_TAIL..TANH_ONE).contains(&v);
-    if tail(a) && tail(b) {
-        let (ta, tb) = (tanh_tail(a), tanh_tail(b));
-        ((1.0 - ta).copysign(x), (1.0 - tb).copysign(y))
+    if k > 0.0 && tail(x) && tail(y) {
+        let scale = k * -TAIL_EXPONENT;
+        let scale = scale * scale;
+        let (ta, tb) = (
+            tail_of_exponent(-(z1 * scale).sqrt()),
+            tail_of_exponent(-(z2 * scale).sqrt()),
+        );
+        (1.0 - ta, 1.0 - tb)
     } else {
         (tanh(x), tanh(y))
     }
@@ -514,7 +526,15 @@ const TAIL_C2: f64 = TAIL_C1 * TAIL_C1 / 2.0;
 /// table; n reaches the integer side through u + 1.5 2^52's bits.
 #[inline(always)]
 fn tanh_tail(a: f64) -> f64 {
-    let u = a * (-256.0 * LOG2_E);
+    tail_of_exponent(a * TAIL_EXPONENT)
+}
+
+/// -2 128/ln2: [`tanh_tail`]'s u = a TAIL_EXPONENT.
+const TAIL_EXPONENT: f64 = -256.0 * LOG2_E;
+
+/// [`tanh_tail`] from its u = -2a 128/ln2.
+#[inline(always)]
+fn tail_of_exponent(u: f64) -> f64 {
     let shifted = u + ROUND_TO_INTEGER;
     let f = u - (shifted - ROUND_TO_INTEGER);
     // shifted's mantissa field holds 2^51 + n
@@ -663,20 +683,45 @@ mod tests {
     }
 
     #[test]
-    fn tanh_pair_is_two_tanh() {
-        let values = [
-            0.0, -0.3, 0.55, 3.0, -9.999, 10.0, 12.5, -14.0, 19.0999, 19.1, 40.0,
+    fn tanh_of_scaled_roots_is_tanh() {
+        // outside the tail the same bits, inside within 1 ulp; both edges
+        // in the tail or not, k of the valve and others
+        let roots = [
+            0.0, 0.3, 0.55, 3.0, 9.999, 10.0, 12.5, 14.0, 17.3, 19.0999, 19.1, 40.0,
         ];
-        for x in values {
-            for y in values {
-                let (a, b) = tanh_pair(x, y);
-                assert_eq!(
-                    (a.to_bits(), b.to_bits()),
-                    (tanh(x).to_bits(), tanh(y).to_bits()),
-                    "{x} {y}"
-                );
+        let mut tail_pairs = 0;
+        for k in [1.0, 0.37, 2.9e-3, 1e3] {
+            for a in roots {
+                for b in roots {
+                    let (s1, s2) = (a / k, b / k);
+                    let (t1, t2) = tanh_of_scaled_roots(k, (s1 * s1, s1), (s2 * s2, s2));
+                    let (x, y) = (k * s1, k * s2);
+                    let both_tail = [x, y].iter().all(|v| (TANH_TAIL..TANH_ONE).contains(v));
+                    if both_tail {
+                        tail_pairs += 1;
+                        assert!(
+                            ulps(t1, tanh(x)) <= 1 && ulps(t2, tanh(y)) <= 1,
+                            "{k} {a} {b}"
+                        );
+                    } else {
+                        assert_eq!(
+                            (t1.to_bits(), t2.to_bits()),
+                            (tanh(x).to_bits(), tanh(y).to_bits())
+                        );
+                    }
+                }
             }
         }
+        assert!(tail_pairs > 50, "{tail_pairs}");
+        // the valve's common case, densely: within 1 ulp of musl's tanh
+        let k = 0.37;
+        let mut worst = 0;
+        for i in 0..100_000 {
+            let s = (TANH_TAIL + (TANH_ONE - TANH_TAIL) * i as f64 / 100_000.0) / k;
+            let (t, _) = tanh_of_scaled_roots(k, (s * s, s), (s * s, s));
+            worst = worst.max(ulps(t, libm::tanh(k * s)));
+        }
+        assert!(worst <= 1, "worst difference {worst} ulp");
     }
 
     #[test]

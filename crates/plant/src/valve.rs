@@ -82,14 +82,17 @@ impl Valve {
     }
 
     /// [`Self::edge_flow`] of two edges with the same opening, their tanh
-    /// side by side ([`hsa_math::tanh_pair`]).
+    /// side by side and from the squared speeds
+    /// ([`hsa_math::tanh_of_scaled_roots`]).
     #[inline]
     fn edge_flows(&self, opening: f64, dp1: f64, dp2: f64) -> (f64, f64) {
-        let speed1 = (dp1.abs() * self.two_over_density).sqrt();
-        let speed2 = (dp2.abs() * self.two_over_density).sqrt();
-        let (cq1, cq2) = hsa_math::tanh_pair(
-            self.flow_number_factor * speed1,
-            self.flow_number_factor * speed2,
+        let squared1 = dp1.abs() * self.two_over_density;
+        let squared2 = dp2.abs() * self.two_over_density;
+        let (speed1, speed2) = (squared1.sqrt(), squared2.sqrt());
+        let (cq1, cq2) = hsa_math::tanh_of_scaled_roots(
+            self.flow_number_factor,
+            (squared1, speed1),
+            (squared2, speed2),
         );
         let open = self.full_area_coefficient * opening;
         (
