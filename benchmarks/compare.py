@@ -254,6 +254,18 @@ def best_of(repeat, fn):
     return best, result
 
 
+def best_of_interleaved(repeat, first, second):
+    """best_of for two functions called in turn, so that both meet the
+    same moments of a noisy machine: ((best, result) of first, of second)."""
+    best, results = [math.inf, math.inf], [None, None]
+    for _ in range(repeat):
+        for k, fn in enumerate((first, second)):
+            start = time.perf_counter()
+            results[k] = fn()
+            best[k] = min(best[k], time.perf_counter() - start)
+    return (best[0], results[0]), (best[1], results[1])
+
+
 def peak_rss_bytes():
     """This process's own peak resident set (VmHWM, not inherited across exec)."""
     with open("/proc/self/status") as f:
@@ -445,13 +457,20 @@ def row_many(size, repeat, quick):
         train = hsa.simulate("normal", duration=max(duration, 150.0), noise_std=2e-4, seed=1)
         assessor = hsa.Assessor().fit(train.r, train.y)
         pairs = [(np.asarray(r.r), np.asarray(r.y)) for r in loop_simulate()]
-        # an assessment takes milliseconds: best of 20, a steadier minimum
-        # than 5 (the first call also starts the thread pool)
-        tries = max(repeat, 20)
-        loop_time, results = best_of(tries, lambda: [assessor.assess(r, y) for r, y in pairs])
+        # an assessment takes milliseconds: the best of 50, the loop and the
+        # batch in turn (a steadier minimum than 5 in a row each, on a
+        # machine whose speed moves from one second to the next; the first
+        # call also starts the thread pool)
+        tries = max(repeat, 50)
+
+        def loop():
+            return [assessor.assess(r, y) for r, y in pairs]
+
         try:
-            many_time, batch = best_of(tries, lambda: assessor.assess_many(pairs))
+            (loop_time, results), (many_time, batch) = best_of_interleaved(
+                tries, loop, lambda: assessor.assess_many(pairs))
         except Exception as error:
+            loop_time, _ = best_of(tries, loop)
             print(f"many: Assessor.assess_many(list of (r, y)) failed: {error!r}")
             rows.append((work, f"call failed: {type(error).__name__}", fmt_s(loop_time), "—", target))
         else:
