@@ -77,8 +77,9 @@ pub struct Kernel {
 /// row j, all in one mapping of anonymous memory that Linux is asked to
 /// back with huge pages, and filled in place. (Issue 10: in 4 KB pages
 /// every 512 entries cost a page fault, and each tile pair's block was
-/// copied out of a buffer; filling the cache took 85 ms of a 0.6 s fit at
-/// Q = 6000 on a 2-core Xeon, now 41 ms.)
+/// copied out of a buffer; at Q = 6000 on a 2-core Xeon a fit of one
+/// neuron, the fill and one product, took 79-97 ms, now 39-43 ms, and
+/// the 50 products of a whole fit read faster too.)
 struct Cache {
     memory: memmap2::MmapMut,
     /// Where each pair's block starts, in lane groups, and the end.
