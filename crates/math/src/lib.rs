@@ -10,9 +10,9 @@
 //!   manipulation, no FMA, no table, no branch), so that it gives the same
 //!   result lane by lane whether the compiler vectorises it for SSE2, AVX2
 //!   or AVX-512 or not at all. It is the kernel of the RBF networks.
-//! - [`tanh`] and [`tanh_of_scaled_roots`], for the plant's valve law: from [`exp`],
-//!   and near 1 from a short exponential (a table of 2^(j/128) and a
-//!   quadratic: there only a few digits of 1 - tanh count);
+//! - [`tanh`] and [`tanh_of_scaled_roots`], for the plant's valve law:
+//!   from [`exp`], and near 1 from a short exponential (a table of
+//!   2^(j/128) and a quadratic: there only a few digits of 1 - tanh count);
 //! - [`atan`], [`ln`], [`sin`]: the `libm` crate (a Rust port of musl's
 //!   libm), compiled in, never the system's.
 //!
@@ -319,8 +319,8 @@ const TANH_SMALL: f64 = 0.55;
 /// 1 - 2E with E = e^-2|x| to the few digits it needs for |x| in
 /// [10, 19.1) ([`tanh_tail`]; the plant's valve law calls it there
 /// nearly always); 1 - 2 / (e^2|x| + 1) from [`exp`] in [0.55, 10); musl's
-/// `tanh` below. Out of line (the plant ran fastest so: [`tanh_of_scaled_roots`],
-/// inlined, takes its common case).
+/// `tanh` below. Out of line (the plant ran fastest so:
+/// [`tanh_of_scaled_roots`], inlined, takes its common case).
 #[inline(never)]
 pub fn tanh(x: f64) -> f64 {
     let a = x.abs();

@@ -87,13 +87,10 @@ struct Cache {
 }
 
 impl Cache {
-    fn entries(&self) -> &[Lanes] {
-        pulp::bytemuck::cast_slice(&self.memory[..])
-    }
-
     /// The entries of pair `p`.
     fn block(&self, p: usize) -> &[Lanes] {
-        &self.entries()[self.starts[p]..self.starts[p + 1]]
+        let entries: &[Lanes] = pulp::bytemuck::cast_slice(&self.memory[..]);
+        &entries[self.starts[p]..self.starts[p + 1]]
     }
 }
 
@@ -522,13 +519,13 @@ impl Kernel {
     /// cache's memory; `None` if the memory cannot be had.
     fn fill_cache(&self, monitor: &mut dyn FnMut() -> ControlFlow<()>) -> Result<Option<Cache>> {
         let pairs = self.pairs();
-        let mut starts = Vec::with_capacity(pairs.len() + 1);
-        starts.push(0);
+        let mut starts = vec![0];
+        let mut end = 0;
         for &(i, j) in &pairs {
-            let end = starts[starts.len() - 1] + self.tile_len(i) / LANES * self.tile_len(j);
+            end += self.tile_len(i) / LANES * self.tile_len(j);
             starts.push(end);
         }
-        let bytes = starts[pairs.len()] * std::mem::size_of::<Lanes>();
+        let bytes = end * std::mem::size_of::<Lanes>();
         let Ok(mut memory) = memmap2::MmapMut::map_anon(bytes) else {
             return Ok(None);
         };
@@ -537,8 +534,8 @@ impl Kernel {
         let _ = memory.advise(memmap2::Advice::HugePage);
         let mut blocks = Vec::with_capacity(pairs.len());
         let mut rest: &mut [Lanes] = pulp::bytemuck::cast_slice_mut(&mut memory[..]);
-        for p in 0..pairs.len() {
-            let (block, after) = rest.split_at_mut(starts[p + 1] - starts[p]);
+        for bounds in starts.windows(2) {
+            let (block, after) = rest.split_at_mut(bounds[1] - bounds[0]);
             blocks.push(block);
             rest = after;
         }
