@@ -34,12 +34,15 @@ rng = np.random.default_rng(0)
 X = rng.uniform(-1.0, 1.0, (1200, 4))
 t = np.sin(X @ np.array([1.0, -2.0, 0.5, 1.5]))
 net = hsa.RBFNetwork(spread=2.0, max_neurons=25).fit(X, t)
+# no kernel cache: the products after each pick from the fused exponential
+uncached = hsa.RBFNetwork(spread=2.0, max_neurons=25, kernel_cache_mb=0).fit(X, t)
 parts = {
     "simulation": [train.y, test.y, train.x],
     "model file": [assessor.model_.to_json()],
     "assessment": [result.residual, result.threshold, result.features, result.md, result.cv,
                    result.severity, result.health, result.alarm],
     "rbf": [net.model_.to_json(), net.predict(X)],
+    "rbf without the kernel cache": [uncached.model_.to_json()],
 }
 digests = {}
 for name, values in parts.items():
@@ -79,15 +82,17 @@ def run(code, **env):
 
 @pytest.fixture(scope="module")
 def configurations():
-    """Every available level at 1 and 2 threads, and the best level with the
-    C library's FMA variants hidden."""
+    """Every available level at 1 and 2 threads, and the best and the
+    baseline level with the C library's FMA variants hidden (the baseline's
+    fused multiply-adds are the C library's fma then)."""
     levels = hsa.simd_levels()
     runs = {}
     for level in levels:
         for threads in ("1", "2"):
             runs[(level, threads, "")] = json.loads(run(SCRIPT, HSA_SIMD=level, RAYON_NUM_THREADS=threads))
-    runs[(levels[-1], "2", NO_FMA)] = json.loads(
-        run(SCRIPT, HSA_SIMD=levels[-1], RAYON_NUM_THREADS="2", GLIBC_TUNABLES=NO_FMA))
+    for level in {levels[0], levels[-1]}:
+        runs[(level, "2", NO_FMA)] = json.loads(
+            run(SCRIPT, HSA_SIMD=level, RAYON_NUM_THREADS="2", GLIBC_TUNABLES=NO_FMA))
     return runs
 
 

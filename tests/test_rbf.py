@@ -381,6 +381,29 @@ def test_fortran_ordered_and_strided_arrays_read_as_their_copies():
     np.testing.assert_array_equal(base.predict(reversed_rows), base.predict(reversed_rows.copy()))
 
 
+def mirrored():
+    """Points evenly on [-1, 1] and an even target: each candidate's mirror
+    image has its score up to rounding, so near-ties abound."""
+    X = np.linspace(-1.0, 1.0, 401)
+    return X, np.cos(3.0 * X) + X ** 2
+
+
+@pytest.mark.parametrize("problem, spread, max_neurons",
+                         [(problem_4d, 1.0, 60), (mirrored, 0.3, 20)], ids=["R=4", "mirrored"])
+def test_the_kernel_cache_changes_no_bit(problem, spread, max_neurons):
+    # without the cache the products after each pick come from a cheaper
+    # exponential, its error counted in the selection's bounds: the same
+    # network, its near-ties included
+    X, t = problem()
+    s = settings(spread=spread, max_neurons=max_neurons)
+    cached = hsa.RBFNetwork(**s).fit(X, t)
+    computed = hsa.RBFNetwork(**s, kernel_cache_mb=0).fit(X, t)
+    assert len(cached.selected_) == max_neurons
+    if problem is mirrored:
+        assert sum(map(len, cached.pick_ties_)) >= 10  # guard: ties to keep
+    assert computed.model_.to_json() == cached.model_.to_json()
+
+
 def test_init_stores_settings_and_get_set_params():
     s = dict(goal=0.08, spread=2.0, max_neurons=40, goal_metric="sse", rank_tol=1e-10, kernel_cache_mb=64)
     net = hsa.RBFNetwork(**s)

@@ -4,8 +4,9 @@
 //! The kernels ([`crate::rbf`] training and prediction) work on fixed
 //! groups of lanes with pulp's vectors of the level (2, 4 or 8 lanes a
 //! vector), every lane with the operations the scalar code uses (IEEE +,
-//! -, x, never fused; the exponential through [`Batch`], which is
-//! [`hsa_math::Lanewise`]) and every sum in a fixed order: every level
+//! -, x, fused only where the scalar code fuses them too, in the RBF
+//! selection's ranking exponential; the exponential through [`Batch`],
+//! which is [`hsa_math::Lanewise`]) and every sum in a fixed order: every level
 //! gives bit-identical results, only the speed differs. [`dispatch`] runs
 //! such a kernel compiled for the level in force.
 //!
@@ -21,7 +22,8 @@ use std::sync::OnceLock;
 pub enum Level {
     /// The target's baseline (SSE2 on x86-64).
     Baseline,
-    /// x86-64-v3: AVX2 and FMA (FMA is never used: it would change the rounding).
+    /// x86-64-v3: AVX2 and FMA (FMA only where the baseline's `f64::mul_add`
+    /// computes the same rounded-once result).
     Avx2,
     /// x86-64-v4: AVX-512.
     Avx512,
@@ -175,6 +177,12 @@ impl<S: pulp::Simd> hsa_math::Lanewise for Batch<S> {
     #[inline(always)]
     fn mul(self, a: Self::F, b: Self::F) -> Self::F {
         each!(a[0], |i| self.0.mul_f64s(a[i], b[i]))
+    }
+    #[inline(always)]
+    fn mul_add(self, a: Self::F, b: Self::F, c: Self::F) -> Self::F {
+        // pulp: an FMA instruction, or f64::mul_add lane by lane (the
+        // baseline level), both rounded once
+        each!(a[0], |i| self.0.mul_add_f64s(a[i], b[i], c[i]))
     }
     #[inline(always)]
     fn max(self, a: Self::F, b: Self::F) -> Self::F {

@@ -10,6 +10,10 @@
 //!   manipulation, no FMA, no table, no branch), so that it gives the same
 //!   result lane by lane whether the compiler vectorises it for SSE2, AVX2
 //!   or AVX-512 or not at all. It is the kernel of the RBF networks.
+//! - [`exp_fused_in_range`]: a cheaper exponential within
+//!   [`EXP_FUSED_ERROR`] of e^x, in fused multiply-adds (one IEEE
+//!   operation each, so the same bits everywhere too), for sums that only
+//!   rank (the RBF selection's running scores).
 //! - [`tanh`] and [`tanh_of_scaled_roots`], for the plant's valve law:
 //!   from [`exp`], and near 1 from a short exponential (a table of
 //!   2^(j/128) and a quadratic: there only a few digits of 1 - tanh count);
@@ -93,6 +97,10 @@ pub trait Lanewise: Copy {
     fn sub(self, a: Self::F, b: Self::F) -> Self::F;
     /// The product, rounded (never fused with an addition).
     fn mul(self, a: Self::F, b: Self::F) -> Self::F;
+    /// `a * b + c` rounded once (IEEE fusedMultiplyAdd): the same bits
+    /// from an FMA instruction and from `f64::mul_add` without one. Only
+    /// [`exp_fused_in_range`] uses it.
+    fn mul_add(self, a: Self::F, b: Self::F, c: Self::F) -> Self::F;
     /// `a.max(b)` for a number `b` (b if `a` is NaN).
     fn max(self, a: Self::F, b: Self::F) -> Self::F;
     /// `if a < b { yes } else { no }`, lane by lane.
@@ -125,6 +133,10 @@ impl Lanewise for Scalar {
     #[inline(always)]
     fn mul(self, a: f64, b: f64) -> f64 {
         a * b
+    }
+    #[inline(always)]
+    fn mul_add(self, a: f64, b: f64, c: f64) -> f64 {
+        a.mul_add(b, c)
     }
     #[inline(always)]
     fn max(self, a: f64, b: f64) -> f64 {
@@ -195,6 +207,43 @@ pub fn exp_in_range<A: Lanewise>(a: A, x: A::F) -> A::F {
     let q = a.add(o0, a.mul(o1, r8));
     let e_r = a.add(a.splat(1.0), a.mul(r, q));
     a.mul(e_r, a.power_of_two(shifted))
+}
+
+/// The most [`exp_fused_in_range`] is off from e^x, relative to e^x: the
+/// Taylor remainder of degree 11 on |r| <= ln2 / 2, e^(ln2/2) (ln2/2)^12 /
+/// 12! = 8.9e-15, plus the rounding of its reduction and of its 11 fused
+/// steps (each rounds once; below 4e-16 together), rounded up.
+pub const EXP_FUSED_ERROR: f64 = 1.0e-14;
+
+/// [`exp_in_range`]'s reduction, then the Taylor polynomial of degree 11
+/// of e^r by Horner's rule in fused multiply-adds: 17 operations against
+/// 38, within [`EXP_FUSED_ERROR`] of e^x (not [`exp`]'s bits). The same
+/// bits on every level all the same: each step is one IEEE operation. For
+/// sums where only that bound matters (the RBF selection's running
+/// scores); every lane in [[`EXP_MIN_ARGUMENT`], 0].
+#[inline(always)]
+pub fn exp_fused_in_range<A: Lanewise>(a: A, x: A::F) -> A::F {
+    let shifted = a.mul_add(x, a.splat(LOG2_E), a.splat(SHIFTER));
+    let k = a.sub(shifted, a.splat(SHIFTER));
+    // r = x - k ln2 in two fused steps, the first exact (see LN2_HI)
+    let r = a.mul_add(k, a.splat(-LN2_HI), x);
+    let r = a.mul_add(k, a.splat(-LN2_LO), r);
+    // (e^r - 1) / r to degree 10 (TAYLOR[n] = 1/(n+1)!), then 1 + r (..)
+    let mut p = a.splat(TAYLOR[10]);
+    for c in TAYLOR[..10].iter().rev() {
+        p = a.mul_add(p, r, a.splat(*c));
+    }
+    let p = a.mul_add(p, r, a.splat(1.0));
+    a.mul(p, a.power_of_two(shifted))
+}
+
+/// [`exp_fused_in_range`] for x <= 0 (or -inf), 0 below
+/// [`EXP_MIN_ARGUMENT`] as [`exp_nonpositive_in`].
+#[inline(always)]
+pub fn exp_fused_nonpositive_in<A: Lanewise>(a: A, x: A::F) -> A::F {
+    let min = a.splat(EXP_MIN_ARGUMENT);
+    let y = exp_fused_in_range(a, a.max(x, min));
+    a.select_less(x, min, a.splat(0.0), y)
 }
 
 /// `c0 + c1 r`, lane by lane.
@@ -606,6 +655,35 @@ mod tests {
         }
         assert_eq!(exp_nonpositive(f64::NEG_INFINITY), 0.0);
         assert_eq!(exp_nonpositive(-0.0), 1.0);
+    }
+
+    #[test]
+    fn the_fused_exp_is_within_its_bound() {
+        let relative = |x: f64| (exp_fused_in_range(Scalar, x) / x.exp() - 1.0).abs();
+        let mut worst = 0.0f64;
+        let n = 400_000;
+        for i in 0..=n {
+            worst = worst.max(relative(EXP_MIN_ARGUMENT * i as f64 / n as f64));
+            worst = worst.max(relative(-30.0 * i as f64 / n as f64));
+        }
+        // the ends of the reduced range, |r| = ln2 / 2, where the
+        // remainder is largest
+        for k in 0..1021 {
+            let x = -(k as f64 + 0.5) * std::f64::consts::LN_2;
+            for x in [x, x * (1.0 + 1e-15), x * (1.0 - 1e-15)] {
+                worst = worst.max(relative(x.max(EXP_MIN_ARGUMENT)));
+            }
+        }
+        // the C library is within 1 ulp (2.2e-16) of e^x: inside the room
+        assert!(worst <= EXP_FUSED_ERROR, "worst {worst:e}");
+        // and the bound is the polynomial's, not loose (it widens the
+        // selection's bounds)
+        assert!(worst > EXP_FUSED_ERROR / 4.0, "worst {worst:e}");
+        let fused = |x| exp_fused_nonpositive_in(Scalar, x);
+        assert_eq!(fused(f64::NEG_INFINITY), 0.0);
+        assert_eq!(fused(-800.0), 0.0);
+        assert!(fused(EXP_MIN_ARGUMENT).is_normal());
+        assert!((fused(0.0) - 1.0).abs() <= EXP_FUSED_ERROR);
     }
 
     #[test]

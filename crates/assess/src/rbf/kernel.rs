@@ -4,6 +4,14 @@
 //! whole matrix fits the memory budget, once and kept: both ways give the
 //! same bits, the cache only saves the time of the exponentials.
 //!
+//! The selection's running scores only rank the candidates (the picks are
+//! scored exactly from [`Kernel::column`]), so the products after each
+//! pick may come from cheaper entries, [`Accuracy::Ranking`]: within
+//! [`RANKING_ERROR`] of the kernel's own, an error the selection's bounds
+//! count (issue 10: at Q = 40 000 on a 2-core Xeon a fit of 50 neurons took
+//! 30.7 and 31.4 s, now 21.3 and 21.5 s, run in turn; the same network to
+//! the bit).
+//!
 //! K is symmetric, so each entry of a tile pair (I, J), I < J, serves both
 //! the rows of I (`K_IJ v_J`) and those of J (`K_IJ' v_I`): a product costs
 //! Q^2 / 2 kernel entries.
@@ -11,8 +19,9 @@
 //! Every result is the same on every machine, level and thread count:
 //! - lanes are fixed groups of [`LANES`] rows, each lane computed with the
 //!   same operations as the scalar code ([`crate::rbf::gaussian`] through
-//!   [`crate::math::Lanewise`], no FMA), so the vector width (SSE2, AVX2,
-//!   AVX-512) changes nothing;
+//!   [`crate::math::Lanewise`]; a fused multiply-add only in the ranking
+//!   entries, rounded once by an FMA instruction and by `f64::mul_add`
+//!   alike), so the vector width (SSE2, AVX2, AVX-512) changes nothing;
 //! - a tile pair's partial sums are computed by one task in a fixed order,
 //!   and row i's result adds the partial sums of the tile pairs holding it
 //!   in tile order, whichever thread computed them;
@@ -30,7 +39,10 @@ use std::ops::ControlFlow;
 use rayon::prelude::*;
 
 use crate::error::{AssessError, Result};
-use crate::math::{Lanewise, exp_in_range, exp_nonpositive_in};
+use crate::math::{
+    EXP_FUSED_ERROR, Lanewise, exp_fused_in_range, exp_fused_nonpositive_in, exp_in_range,
+    exp_nonpositive_in,
+};
 use crate::matrix::{Matrix, zeros};
 use crate::simd::{self, BATCH, Batch, Level};
 use pulp::Simd;
@@ -153,6 +165,24 @@ fn add_product<S: Simd>(simd: S, sum: S::f64s, a: S::f64s, b: S::f64s) -> S::f64
     simd.add_f64s(sum, simd.mul_f64s(a, b))
 }
 
+/// Which entries a product is computed from.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Accuracy {
+    /// The kernel's own entries: the bits of [`Kernel::column`] and of the
+    /// cache.
+    Exact,
+    /// Entries within [`RANKING_ERROR`] of those, relative to each, from
+    /// [`crate::math::exp_fused_in_range`] (a third of the exponential's
+    /// operations), when they are computed; a cached kernel reads its exact
+    /// entries. The same bits on every level and thread count still.
+    Ranking,
+}
+
+/// The most an entry of an [`Accuracy::Ranking`] product is off from the
+/// kernel's own, relative to it: [`EXP_FUSED_ERROR`] from e^x, plus the
+/// 1 ulp [`crate::math::exp`] may be off (2.2e-16), with room.
+pub const RANKING_ERROR: f64 = 1.1 * EXP_FUSED_ERROR;
+
 /// How [`gaussians`] evaluates exp(-b^2 d^2); each form gives the bits of
 /// [`crate::rbf::gaussian`] on the kernel's inputs, with fewer operations.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
@@ -185,15 +215,16 @@ impl Form {
 }
 
 /// exp(-b^2 d^2) of every squared distance in `buffer`, in place,
-/// [`BATCH`] lanes at a time, in the kernel's [`Form`]. Its own vectorised
-/// function (one per level, called once per lane group of a tile), not
-/// inlined into every kernel product.
+/// [`BATCH`] lanes at a time, in the kernel's [`Form`], to `accuracy`. Its
+/// own vectorised function (one per level, called once per lane group of a
+/// tile), not inlined into every kernel product.
 #[inline(always)]
-fn gaussians<S: Simd>(simd: S, buffer: &mut [Lanes], neg_b2: f64, form: Form) {
+fn gaussians<S: Simd>(simd: S, buffer: &mut [Lanes], neg_b2: f64, form: Form, accuracy: Accuracy) {
     struct Gaussians<'a> {
         buffer: &'a mut [Lanes],
         neg_b2: f64,
         form: Form,
+        accuracy: Accuracy,
     }
     impl pulp::WithSimd for Gaussians<'_> {
         type Output = ();
@@ -205,10 +236,12 @@ fn gaussians<S: Simd>(simd: S, buffer: &mut [Lanes], neg_b2: f64, form: Form) {
                 let flat = pulp::bytemuck::cast_slice_mut::<Lanes, f64>(chunk);
                 let x = batch.load(flat);
                 let exponent = batch.mul(batch.splat(neg_b2), x);
-                let y = match self.form {
-                    Form::InRange => exp_in_range(batch, exponent),
-                    Form::Clamped => exp_nonpositive_in(batch, exponent),
-                    Form::General => crate::rbf::gaussian_in(batch, x, batch.splat(neg_b2)),
+                let y = match (self.form, self.accuracy) {
+                    (Form::InRange, Accuracy::Exact) => exp_in_range(batch, exponent),
+                    (Form::InRange, Accuracy::Ranking) => exp_fused_in_range(batch, exponent),
+                    (Form::Clamped, Accuracy::Exact) => exp_nonpositive_in(batch, exponent),
+                    (Form::Clamped, Accuracy::Ranking) => exp_fused_nonpositive_in(batch, exponent),
+                    (Form::General, _) => crate::rbf::gaussian_in(batch, x, batch.splat(neg_b2)),
                 };
                 batch.store(&y, flat);
             }
@@ -223,6 +256,7 @@ fn gaussians<S: Simd>(simd: S, buffer: &mut [Lanes], neg_b2: f64, form: Form) {
         buffer,
         neg_b2,
         form,
+        accuracy,
     })
 }
 
@@ -234,13 +268,15 @@ struct Computed<'a, const R: usize> {
     kernel: &'a Kernel,
     i0: usize,
     j0: usize,
+    accuracy: Accuracy,
 }
 
 impl<const R: usize> Entries for Computed<'_, R> {
     #[inline(always)]
     fn row<'a, S: Simd>(&'a self, simd: S, g: usize, buffer: &'a mut [Lanes]) -> &'a [Lanes] {
         self.distances(simd, g, buffer);
-        gaussians(simd, buffer, self.kernel.neg_b2, self.kernel.form);
+        let k = self.kernel;
+        gaussians(simd, buffer, k.neg_b2, k.form, self.accuracy);
         buffer
     }
 }
@@ -275,13 +311,15 @@ struct ComputedAny<'a> {
     kernel: &'a Kernel,
     i0: usize,
     j0: usize,
+    accuracy: Accuracy,
 }
 
 impl Entries for ComputedAny<'_> {
     #[inline(always)]
     fn row<'a, S: Simd>(&'a self, simd: S, g: usize, buffer: &'a mut [Lanes]) -> &'a [Lanes] {
         self.distances(simd, g, buffer);
-        gaussians(simd, buffer, self.kernel.neg_b2, self.kernel.form);
+        let k = self.kernel;
+        gaussians(simd, buffer, k.neg_b2, k.form, self.accuracy);
         buffer
     }
 }
@@ -321,45 +359,90 @@ impl Entries for Cached<'_> {
 }
 
 /// Runs `$body` with `$source` the computed [`Entries`] of the tile pair at
-/// rows `$i0`, `$j0` (specialised for 1 to 8 inputs).
+/// rows `$i0`, `$j0` to `$accuracy` (specialised for 1 to 8 inputs).
 macro_rules! with_computed {
-    ($kernel:expr, $i0:expr, $j0:expr, $source:ident => $body:expr) => {{
-        let (kernel, i0, j0) = ($kernel, $i0, $j0);
+    ($kernel:expr, $i0:expr, $j0:expr, $accuracy:expr, $source:ident => $body:expr) => {{
+        let (kernel, i0, j0, accuracy) = ($kernel, $i0, $j0, $accuracy);
         match kernel.inputs {
             1 => {
-                let $source = Computed::<1> { kernel, i0, j0 };
+                let $source = Computed::<1> {
+                    kernel,
+                    i0,
+                    j0,
+                    accuracy,
+                };
                 $body
             }
             2 => {
-                let $source = Computed::<2> { kernel, i0, j0 };
+                let $source = Computed::<2> {
+                    kernel,
+                    i0,
+                    j0,
+                    accuracy,
+                };
                 $body
             }
             3 => {
-                let $source = Computed::<3> { kernel, i0, j0 };
+                let $source = Computed::<3> {
+                    kernel,
+                    i0,
+                    j0,
+                    accuracy,
+                };
                 $body
             }
             4 => {
-                let $source = Computed::<4> { kernel, i0, j0 };
+                let $source = Computed::<4> {
+                    kernel,
+                    i0,
+                    j0,
+                    accuracy,
+                };
                 $body
             }
             5 => {
-                let $source = Computed::<5> { kernel, i0, j0 };
+                let $source = Computed::<5> {
+                    kernel,
+                    i0,
+                    j0,
+                    accuracy,
+                };
                 $body
             }
             6 => {
-                let $source = Computed::<6> { kernel, i0, j0 };
+                let $source = Computed::<6> {
+                    kernel,
+                    i0,
+                    j0,
+                    accuracy,
+                };
                 $body
             }
             7 => {
-                let $source = Computed::<7> { kernel, i0, j0 };
+                let $source = Computed::<7> {
+                    kernel,
+                    i0,
+                    j0,
+                    accuracy,
+                };
                 $body
             }
             8 => {
-                let $source = Computed::<8> { kernel, i0, j0 };
+                let $source = Computed::<8> {
+                    kernel,
+                    i0,
+                    j0,
+                    accuracy,
+                };
                 $body
             }
             _ => {
-                let $source = ComputedAny { kernel, i0, j0 };
+                let $source = ComputedAny {
+                    kernel,
+                    i0,
+                    j0,
+                    accuracy,
+                };
                 $body
             }
         }
@@ -446,6 +529,16 @@ impl Kernel {
         self.cache.is_some()
     }
 
+    /// The most an entry of an [`Accuracy::Ranking`] product is off,
+    /// relative to it: 0 for a cached kernel, else [`RANKING_ERROR`].
+    pub fn ranking_error(&self) -> f64 {
+        if self.cache.is_some() {
+            0.0
+        } else {
+            RANKING_ERROR
+        }
+    }
+
     /// The most roundings any term of a product `K v` goes through: its
     /// product, at most [`TILE`] additions within its tile pair (a row of I
     /// sums J's columns in order; the rows of J take fewer: a lane per row
@@ -497,12 +590,12 @@ impl Kernel {
                 let whole = self.out.len() / LANES * LANES;
                 let lanes = pulp::bytemuck::cast_slice_mut::<f64, Lanes>(&mut self.out[..whole]);
                 // every squared distance first, then the Gaussians in batches
-                with_computed!(k, 0, self.j, source => {
+                with_computed!(k, 0, self.j, Accuracy::Exact, source => {
                     for (g, entry) in lanes.iter_mut().enumerate() {
                         source.distances(simd, g * LANES, std::slice::from_mut(entry));
                     }
                 });
-                gaussians(simd, lanes, k.neg_b2, k.form);
+                gaussians(simd, lanes, k.neg_b2, k.form, Accuracy::Exact);
             }
         }
         simd::dispatch(
@@ -570,7 +663,7 @@ impl Kernel {
                 let (ti, tj) = self.tiles;
                 let (i0, j0) = (ti * TILE, tj * TILE);
                 let columns = k.tile_len(tj);
-                with_computed!(k, i0, j0, source => {
+                with_computed!(k, i0, j0, Accuracy::Exact, source => {
                     for (r, row) in self.block.chunks_exact_mut(columns).enumerate() {
                         source.row(simd, r * LANES, row);
                     }
@@ -589,12 +682,14 @@ impl Kernel {
 
     /// `K v` for each of `vectors` (padded length, zero on padded rows),
     /// and, if `squares`, the column sums of squared entries `sum_r K_rj^2`
-    /// over the real rows. The monitor is called between batches of tiles;
-    /// a `Break` gives [`AssessError::Cancelled`].
+    /// over the real rows, from entries to `accuracy`. The monitor is
+    /// called between batches of tiles; a `Break` gives
+    /// [`AssessError::Cancelled`].
     pub fn products(
         &self,
         vectors: &[&[f64]],
         squares: bool,
+        accuracy: Accuracy,
         monitor: &mut dyn FnMut() -> ControlFlow<()>,
     ) -> Result<(Vec<Vec<f64>>, Vec<f64>)> {
         if vectors.len() > MAX_VECTORS {
@@ -602,7 +697,7 @@ impl Kernel {
             let mut products = Vec::with_capacity(vectors.len());
             let mut column_squares = Vec::new();
             for (c, chunk) in vectors.chunks(MAX_VECTORS).enumerate() {
-                let (p, sq) = self.products(chunk, squares && c == 0, monitor)?;
+                let (p, sq) = self.products(chunk, squares && c == 0, accuracy, monitor)?;
                 products.extend(p);
                 if c == 0 {
                     column_squares = sq;
@@ -622,7 +717,7 @@ impl Kernel {
                 .enumerate()
                 .map(|(k, &(i, j))| {
                     let cached = self.cache.as_ref().map(|c| c.block(b * PAIRS_PER_BEAT + k));
-                    self.pair(i, j, vectors, squares, &mask, cached)
+                    self.pair((i, j), vectors, squares, accuracy, &mask, cached)
                 })
                 .collect();
             sums.extend(done);
@@ -682,14 +777,14 @@ impl Kernel {
         Ok(mask)
     }
 
-    /// The sums of tile pair (ti, tj) at the kernel's level, from its
-    /// cached entries if there are.
+    /// The sums of tile pair `tiles` at the kernel's level, from its
+    /// cached entries if there are, else from entries to `accuracy`.
     fn pair(
         &self,
-        ti: usize,
-        tj: usize,
+        tiles: (usize, usize),
         vectors: &[&[f64]],
         squares: bool,
+        accuracy: Accuracy,
         mask: &[f64],
         cached: Option<&[Lanes]>,
     ) -> PairSums {
@@ -698,6 +793,7 @@ impl Kernel {
             tiles: (usize, usize),
             vectors: &'a [&'a [f64]],
             squares: bool,
+            accuracy: Accuracy,
             mask: &'a [f64],
             cached: Option<&'a [Lanes]>,
         }
@@ -740,7 +836,7 @@ impl Kernel {
                         let source = Cached { block, columns };
                         sums!(&source)
                     }
-                    None => with_computed!(k, i0, j0, source => sums!(&source)),
+                    None => with_computed!(k, i0, j0, self.accuracy, source => sums!(&source)),
                 }
             }
         }
@@ -748,9 +844,10 @@ impl Kernel {
             self.level,
             Pair {
                 kernel: self,
-                tiles: (ti, tj),
+                tiles,
                 vectors,
                 squares,
+                accuracy,
                 mask,
                 cached,
             },
@@ -897,7 +994,9 @@ mod tests {
             for (i, vi) in v.iter_mut().take(q).enumerate() {
                 *vi = (i as f64 * 0.37).sin();
             }
-            let (products, squares) = kernel.products(&[&v], true, &mut go).unwrap();
+            let (products, squares) = kernel
+                .products(&[&v], true, Accuracy::Exact, &mut go)
+                .unwrap();
             for i in [0, 1, 255, 256, 400, 602] {
                 let want: f64 = (0..q).map(|j| direct(&x, width, i, j) * v[j]).sum();
                 assert!((products[0][i] - want).abs() < 1e-12 * q as f64, "row {i}");
@@ -940,7 +1039,9 @@ mod tests {
                 let v: Vec<f64> = (0..kernel.padded_rows())
                     .map(|i| if i < 300 { 1.0 } else { 0.0 })
                     .collect();
-                let (products, _) = kernel.products(&[&v], false, &mut go).unwrap();
+                let (products, _) = kernel
+                    .products(&[&v], false, Accuracy::Exact, &mut go)
+                    .unwrap();
                 let want: f64 = (0..300).map(|j| direct(&x, width, 5, j)).sum();
                 assert!(
                     (products[0][5] - want).abs() <= 1e-12 * want.abs().max(1.0),
@@ -961,7 +1062,9 @@ mod tests {
                     let v: Vec<f64> = (0..kernel.padded_rows())
                         .map(|i| if i < 700 { (i as f64).cos() } else { 0.0 })
                         .collect();
-                    let (p, s) = kernel.products(&[&v, &v], true, &mut go).unwrap();
+                    let (p, s) = kernel
+                        .products(&[&v, &v], true, Accuracy::Exact, &mut go)
+                        .unwrap();
                     let mut column = vec![0.0; kernel.padded_rows()];
                     kernel.column(17, &mut column);
                     results.push((p, s, column));
@@ -976,6 +1079,70 @@ mod tests {
         }
     }
 
+    /// The entries of ranking products (a product with a unit vector is
+    /// a column) are within [`RANKING_ERROR`] of the exact ones, and not
+    /// equal to them (the fused exponential's); the products are the same
+    /// bits on every level; a cached kernel gives its exact entries.
+    #[test]
+    fn ranking_entries_are_within_their_bound_on_every_level() {
+        // 0.4: every exponent in range; 60: some under exp's range
+        let cases = [
+            (2, 0.4, Form::InRange),
+            (4, 0.4, Form::InRange),
+            (9, 0.4, Form::InRange),
+            (3, 60.0, Form::Clamped),
+        ];
+        for (r, width, form) in cases {
+            let x = inputs(700, r);
+            let mut bits = Vec::new();
+            for level in Level::available() {
+                let kernel = Kernel::new(&x, width, level, 0, &mut go).unwrap();
+                assert_eq!((kernel.form, kernel.ranking_error()), (form, RANKING_ERROR));
+                let padded = kernel.padded_rows();
+                let (mut exact, mut worst) = (vec![0.0; padded], 0.0f64);
+                for j in [0, 17, 350, 699] {
+                    let mut unit = vec![0.0; padded];
+                    unit[j] = 1.0;
+                    let (ranking, _) = kernel
+                        .products(&[&unit], false, Accuracy::Ranking, &mut go)
+                        .unwrap();
+                    kernel.column(j, &mut exact);
+                    for (a, b) in ranking[0].iter().zip(&exact).take(700) {
+                        let error = if *b == 0.0 {
+                            a.abs()
+                        } else {
+                            (a / b - 1.0).abs()
+                        };
+                        worst = worst.max(error);
+                    }
+                }
+                assert!(
+                    worst <= RANKING_ERROR,
+                    "{r} inputs, width {width}: {worst:e}"
+                );
+                assert!(worst > 0.0, "{r} inputs: the exact entries");
+                let v: Vec<f64> = (0..padded)
+                    .map(|i| if i < 700 { (i as f64).cos() } else { 0.0 })
+                    .collect();
+                let (ranking, _) = kernel
+                    .products(&[&v], false, Accuracy::Ranking, &mut go)
+                    .unwrap();
+                let cached = Kernel::new(&x, width, level, usize::MAX, &mut go).unwrap();
+                let (exact, _) = kernel
+                    .products(&[&v], false, Accuracy::Exact, &mut go)
+                    .unwrap();
+                let (from_cache, _) = cached
+                    .products(&[&v], false, Accuracy::Ranking, &mut go)
+                    .unwrap();
+                assert_eq!((cached.ranking_error(), &from_cache), (0.0, &exact));
+                bits.push(ranking);
+            }
+            for other in &bits[1..] {
+                assert!(other == &bits[0], "{r} inputs: a level changed the bits");
+            }
+        }
+    }
+
     #[test]
     fn the_monitor_can_cancel() {
         let x = inputs(5000, 2);
@@ -983,7 +1150,7 @@ mod tests {
         let v = vec![0.0; kernel.padded_rows()];
         let mut beats = 0;
         let err = kernel
-            .products(&[&v], false, &mut || {
+            .products(&[&v], false, Accuracy::Ranking, &mut || {
                 beats += 1;
                 ControlFlow::Break(())
             })

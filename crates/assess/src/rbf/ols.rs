@@ -12,7 +12,7 @@ use std::ops::ControlFlow;
 
 use rayon::prelude::*;
 
-use super::kernel::Kernel;
+use super::kernel::{Accuracy, Kernel};
 use super::{GoalMetric, MAX_TIES, RbfConfig, RbfNetwork, StopReason};
 use crate::error::{AssessError, Result};
 use crate::linalg::{self, Qr, dot};
@@ -102,11 +102,15 @@ struct Selection<'a> {
     pt: Vec<f64>,
     used: Vec<bool>,
     /// Bound on the error of the running values relative to p'p (norm) or
-    /// |p||t| (p~'t), after k picks: `(2 + 5k) g + k eta`, g the worst-case
-    /// rounding of a Q-term sum ([`Self::rounding`]), eta the
-    /// largest measured |w_a'w_b| / (|w_a||w_b|) of the basis (plus g).
-    /// Each pick's c = w'p is off by at most g |w||p|, so its term c^2/w'w
-    /// by 2 g p'p (and c w't/w'w by 2 g |p||t|); the exact recompute's
+    /// |p||t| (p~'t), after k picks: `(2 + 5k) g + 5k r + k eta`, g the
+    /// worst-case rounding of a Q-term sum ([`Self::rounding`]), r the
+    /// relative error of the entries each pick's product is computed from
+    /// ([`Self::ranking`]), eta the largest measured |w_a'w_b| /
+    /// (|w_a||w_b|) of the basis (plus g). Each pick's c = w'p is off by at
+    /// most (g + r) |w||p| (the entries' part: sum_i |dK_ij w_i| <=
+    /// r sum_i K_ij |w_i| <= r |p||w| by Cauchy-Schwarz, K_ij >= 0), so its
+    /// term c^2/w'w by 2 (g + r) p'p (and c w't/w'w by 2 (g + r) |p||t|),
+    /// counted as 5 (g + r) with the rest; the exact recompute's
     /// Gram-Schmidt rounds by k g more; and Pythagoras, which the running
     /// values assume, holds up to the cross terms sum c_a c_b w_a'w_b /
     /// (w_a'w_a w_b'w_b) <= k eta p'p (Cauchy-Schwarz). The basis is
@@ -116,6 +120,11 @@ struct Selection<'a> {
     /// g: the worst-case rounding of the deepest of the selection's sums
     /// ([`dot_tolerance`]).
     rounding: f64,
+    /// r: the relative error of the entries of the products after each
+    /// pick ([`Accuracy::Ranking`], [`Kernel::ranking_error`]). The first
+    /// product, of the targets, and p'p are exact: the rank rule and the
+    /// exact scores' bounds use p'p.
+    ranking: f64,
     /// The largest orthogonality loss of the basis measured so far, plus g.
     eta: f64,
     /// Whether the running values still lack the last basis vector.
@@ -136,7 +145,7 @@ impl<'a> Selection<'a> {
         let q = kernel.rows();
         let tt: Vec<f64> = targets.iter().map(|c| dot(c, c)).collect();
         let vectors: Vec<&[f64]> = targets.iter().map(Vec::as_slice).collect();
-        let (products, mut pp) = kernel.products(&vectors, true, beat)?;
+        let (products, mut pp) = kernel.products(&vectors, true, Accuracy::Exact, beat)?;
         pp.truncate(q);
         let s = targets.len();
         let mut pt = zeros(q * s, "running p~'t")?;
@@ -159,6 +168,7 @@ impl<'a> Selection<'a> {
             used: vec![false; q],
             tolerance: 2.0 * rounding,
             rounding,
+            ranking: kernel.ranking_error(),
             eta: 0.0,
             stale: false,
             basis: Vec::new(),
@@ -298,7 +308,7 @@ impl<'a> Selection<'a> {
         self.basis_norm.push(ww);
         self.stale = true;
         let k = self.basis.len() as f64;
-        self.tolerance = (2.0 + 5.0 * k) * g + k * self.eta;
+        self.tolerance = (2.0 + 5.0 * k) * g + 5.0 * k * self.ranking + k * self.eta;
         Ok(())
     }
 
@@ -313,7 +323,7 @@ impl<'a> Selection<'a> {
             return Ok(());
         };
         let wt: Vec<f64> = self.targets.iter().map(|t| dot(w, t)).collect();
-        let (products, _) = self.kernel.products(&[w], false, beat)?;
+        let (products, _) = self.kernel.products(&[w], false, Accuracy::Ranking, beat)?;
         let c = &products[0];
         let s = self.outputs();
         let used = &self.used;
@@ -629,6 +639,46 @@ mod tests {
             chosen.push(j);
         }
         chosen
+    }
+
+    /// The bound the shortlist rests on: after every pick, each running
+    /// p~'p~ and p~'t is within the tolerance (relative to p'p and |p||t|)
+    /// of the one Gram-Schmidt gives, from exact products (a cached
+    /// kernel) and from ranking ones (computed).
+    #[test]
+    fn running_values_stay_within_their_tolerance() {
+        for (name, (x, t), spread) in [
+            ("smooth", problem(1200, 0, 0.0), 2.0),
+            ("near rows at 1e-4", problem(900, 300, 1e-4), 1.0),
+        ] {
+            let width = std::f64::consts::LN_2.sqrt() / spread;
+            for cache in [0, usize::MAX] {
+                let kernel = Kernel::new(&x, width, Level::active(), cache, &mut go).unwrap();
+                let mut s = selection(&kernel, &t, 1e-12);
+                let mut column = vec![0.0; kernel.padded_rows()];
+                let mut worst = 0.0f64;
+                for _ in 0..30 {
+                    s.refresh(&mut go).unwrap();
+                    for j in (0..kernel.rows()).step_by(7).filter(|&j| !s.used[j]) {
+                        s.candidate(j, &mut column);
+                        s.project_out(&mut column);
+                        s.project_out(&mut column);
+                        let (pt, norm) = s.projections(&column);
+                        let pp = s.pp[j];
+                        let scale = (pp * s.tt[0]).sqrt();
+                        let off =
+                            ((s.norm[j] - norm).abs() / pp).max((s.pt[j] - pt[0]).abs() / scale);
+                        worst = worst.max(off / s.tolerance);
+                    }
+                    let pick = s.pick().unwrap();
+                    s.add(pick.index).unwrap();
+                }
+                assert!(
+                    worst <= 1.0,
+                    "{name}, cache {cache}: {worst} of the tolerance"
+                );
+            }
+        }
     }
 
     /// The running values' bounds ([`dot_tolerance`] of the sums' depth)
