@@ -8,9 +8,11 @@
 //! scored exactly from [`Kernel::column`]), so the products after each
 //! pick may come from cheaper entries, [`Accuracy::Ranking`]: within
 //! [`RANKING_ERROR`] of the kernel's own, an error the selection's bounds
-//! count (issue 10: at Q = 40 000 on a 2-core Xeon a fit of 50 neurons took
-//! 30.7 and 31.4 s, now 21.3 and 21.5 s, run in turn; the same network to
-//! the bit).
+//! count. Issue 10, a fit of 50 neurons at Q = 40 000 on a 2-core Xeon,
+//! the same network to the bit, two runs each in turn: 30.7 and 31.4 s
+//! before, 21.3 and 21.5 s with the fused exponential, 20.9 and 20.7 s with
+//! the [`Gram`] distances too; at the AVX2 level 39.8 and 40.9 s, 29.2 and
+//! 28.8 s, 27.2 and 27.3 s.
 //!
 //! K is symmetric, so each entry of a tile pair (I, J), I < J, serves both
 //! the rows of I (`K_IJ v_J`) and those of J (`K_IJ' v_I`): a product costs
@@ -82,6 +84,75 @@ pub struct Kernel {
     level: Level,
     /// The entries, when they are kept.
     cache: Option<Cache>,
+    /// The Gram form of the distances, for ranking entries, when its error
+    /// is small enough.
+    gram: Option<Gram>,
+}
+
+/// The distances of ranking entries in the Gram form, d^2 = |u_i|^2 +
+/// |u_j|^2 - 2 u_i'u_j with u the inputs less their columns' midranges:
+/// R + 1 fused operations an entry instead of 3R. To first order in the
+/// unit roundoff u = eps / 2, with d^2 <= 2 (|u_i|^2 + |u_j|^2): its norms,
+/// sum and R fused steps round by (3R + 1) u (|u_i|^2 + |u_j|^2), the
+/// centring moves d^2 by 4 u (..) and the exact path's distance is off by
+/// (R + 2) u d^2, so the two distances differ by at most (5R + 9) u
+/// (|u_i|^2 + |u_j|^2), the exponents by [`Self::error`], and an entry by
+/// a factor within e^error. Kept only when that is at most
+/// [`EXP_FUSED_ERROR`] (inputs spread over few kernel widths), and for at
+/// most 8 inputs.
+struct Gram {
+    /// Row-major, `padded x inputs`: u.
+    points: Vec<f64>,
+    /// Lane group g, input c: -2 u of rows 8g .. 8g + 7.
+    groups: Vec<Lanes>,
+    /// |u_j|^2 per row, padded.
+    norms: Vec<f64>,
+    /// (5R + 10) eps b^2 max_i |u_i|^2 over the real rows (the bound
+    /// above, a unit to spare for the higher orders): the most an exponent
+    /// is off.
+    error: f64,
+}
+
+impl Gram {
+    /// The Gram form of the kernel's `points` (`padded x inputs`, `rows`
+    /// real), centred on `middles`; `None` where its error would pass
+    /// [`EXP_FUSED_ERROR`].
+    fn new(
+        points: &[f64],
+        rows: usize,
+        inputs: usize,
+        middles: &[f64],
+        neg_b2: f64,
+    ) -> Option<Self> {
+        if inputs > 8 || !neg_b2.is_finite() {
+            return None;
+        }
+        let centred: Vec<f64> = points
+            .chunks_exact(inputs)
+            .flat_map(|row| row.iter().zip(middles).map(|(p, m)| p - m))
+            .collect();
+        let norms: Vec<f64> = centred
+            .chunks_exact(inputs)
+            .map(|u| u.iter().fold(0.0, |sum, v| sum + v * v))
+            .collect();
+        let largest = norms[..rows].iter().fold(0.0f64, |m, n| m.max(*n));
+        let error = (5 * inputs + 10) as f64 * f64::EPSILON * -neg_b2 * largest;
+        if error.is_nan() || error > EXP_FUSED_ERROR {
+            return None;
+        }
+        let groups = centred
+            .chunks_exact(LANES * inputs)
+            .flat_map(|rows| {
+                (0..inputs).map(move |c| std::array::from_fn(|l| -2.0 * rows[l * inputs + c]))
+            })
+            .collect();
+        Some(Self {
+            points: centred,
+            groups,
+            norms,
+            error,
+        })
+    }
 }
 
 /// The cached entries: per tile pair (in [`Kernel::pairs`] order), its
@@ -171,10 +242,12 @@ pub enum Accuracy {
     /// The kernel's own entries: the bits of [`Kernel::column`] and of the
     /// cache.
     Exact,
-    /// Entries within [`RANKING_ERROR`] of those, relative to each, from
-    /// [`crate::math::exp_fused_in_range`] (a third of the exponential's
-    /// operations), when they are computed; a cached kernel reads its exact
-    /// entries. The same bits on every level and thread count still.
+    /// Entries within [`Kernel::ranking_error`] of those, relative to
+    /// each, when they are computed: from
+    /// [`crate::math::exp_fused_in_range`] (under half the exponential's
+    /// operations) and, with few inputs spread over few widths, distances
+    /// in the [`Gram`] form. A cached kernel reads its exact entries. The
+    /// same bits on every level and thread count still.
     Ranking,
 }
 
@@ -282,10 +355,14 @@ impl<const R: usize> Entries for Computed<'_, R> {
 }
 
 impl<const R: usize> Computed<'_, R> {
-    /// The squared distances of the row's entries, in `buffer`.
+    /// The squared distances of the row's entries, in `buffer`: of ranking
+    /// entries in the Gram form if the kernel has it.
     #[inline(always)]
     fn distances<S: Simd>(&self, simd: S, g: usize, buffer: &mut [Lanes]) {
         let k = self.kernel;
+        if let (Accuracy::Ranking, Some(gram)) = (self.accuracy, &k.gram) {
+            return self.gram_distances(simd, gram, g, buffer);
+        }
         let mut group = [[simd.splat_f64s(0.0); LANES]; R];
         for (v, lanes) in group.iter_mut().zip(k.group(self.i0 + g)) {
             *v = load(simd, lanes);
@@ -305,8 +382,48 @@ impl<const R: usize> Computed<'_, R> {
     }
 }
 
+impl<const R: usize> Computed<'_, R> {
+    /// [`Gram`]'s distances of the row's entries, in `buffer`: |u_i|^2 +
+    /// |u_j|^2, then -2 u_i times u_j added input by input, fused.
+    #[inline(always)]
+    fn gram_distances<S: Simd>(&self, simd: S, gram: &Gram, g: usize, buffer: &mut [Lanes]) {
+        let group = (self.i0 + g) / LANES;
+        let mut minus_twice = [[simd.splat_f64s(0.0); LANES]; R];
+        for (v, lanes) in minus_twice
+            .iter_mut()
+            .zip(&gram.groups[group * R..(group + 1) * R])
+        {
+            *v = load(simd, lanes);
+        }
+        let mut norms = [0.0; LANES];
+        norms.copy_from_slice(&gram.norms[group * LANES..(group + 1) * LANES]);
+        let norms_i = load(simd, &norms);
+        let rows = self.j0..self.j0 + buffer.len();
+        let points = &gram.points[rows.start * R..rows.end * R];
+        for ((s, uj), nj) in buffer
+            .iter_mut()
+            .zip(points.chunks_exact(R))
+            .zip(&gram.norms[rows])
+        {
+            let nj = simd.splat_f64s(*nj);
+            let mut sum = [simd.splat_f64s(0.0); LANES];
+            for h in 0..parts::<S>() {
+                sum[h] = simd.add_f64s(norms_i[h], nj);
+            }
+            for (v, u) in minus_twice.iter().zip(uj) {
+                let u = simd.splat_f64s(*u);
+                for h in 0..parts::<S>() {
+                    sum[h] = simd.mul_add_f64s(v[h], u, sum[h]);
+                }
+            }
+            store::<S>(&sum, s);
+        }
+    }
+}
+
 /// Entries computed from the inputs, any number of them (the same sums
-/// in the same order as [`Computed`]).
+/// in the same order as [`Computed`]; exact distances, as [`Gram`] is
+/// kept for at most 8 inputs).
 struct ComputedAny<'a> {
     kernel: &'a Kernel,
     i0: usize,
@@ -485,15 +602,17 @@ impl Kernel {
                 groups.push(lanes);
             }
         }
-        let ranges: Vec<f64> = (0..inputs)
+        let bounds: Vec<(f64, f64)> = (0..inputs)
             .map(|c| {
                 let column = points[..rows * inputs].iter().skip(c).step_by(inputs);
-                let (lo, hi) = column.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                column.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
                     (lo.min(*v), hi.max(*v))
-                });
-                hi - lo
+                })
             })
             .collect();
+        let ranges: Vec<f64> = bounds.iter().map(|(lo, hi)| hi - lo).collect();
+        let middles: Vec<f64> = bounds.iter().map(|(lo, hi)| 0.5 * (lo + hi)).collect();
+        let gram = Gram::new(&points, rows, inputs, &middles, neg_b2);
         let mut kernel = Self {
             points,
             groups,
@@ -504,6 +623,7 @@ impl Kernel {
             form: Form::of(&ranges, neg_b2),
             level,
             cache: None,
+            gram,
         };
         let tiles = padded.div_ceil(TILE);
         let entries = (tiles * (tiles + 1) / 2) as u128 * (TILE * TILE) as u128;
@@ -530,12 +650,13 @@ impl Kernel {
     }
 
     /// The most an entry of an [`Accuracy::Ranking`] product is off,
-    /// relative to it: 0 for a cached kernel, else [`RANKING_ERROR`].
+    /// relative to it: 0 for a cached kernel, else [`RANKING_ERROR`] and
+    /// the Gram form's e^error - 1 (at most 1e-14, so below 1.01 error).
     pub fn ranking_error(&self) -> f64 {
-        if self.cache.is_some() {
-            0.0
-        } else {
-            RANKING_ERROR
+        match (&self.cache, &self.gram) {
+            (Some(_), _) => 0.0,
+            (None, Some(gram)) => RANKING_ERROR + 1.01 * gram.error,
+            (None, None) => RANKING_ERROR,
         }
     }
 
@@ -1080,24 +1201,32 @@ mod tests {
     }
 
     /// The entries of ranking products (a product with a unit vector is
-    /// a column) are within [`RANKING_ERROR`] of the exact ones, and not
-    /// equal to them (the fused exponential's); the products are the same
-    /// bits on every level; a cached kernel gives its exact entries.
+    /// a column) are within [`Kernel::ranking_error`] of the exact ones,
+    /// and not equal to them (the fused exponential's); the products are
+    /// the same bits on every level; a cached kernel gives its exact
+    /// entries.
     #[test]
     fn ranking_entries_are_within_their_bound_on_every_level() {
-        // 0.4: every exponent in range; 60: some under exp's range
+        // width 0.4: every exponent in range, the Gram form's distances up
+        // to 8 inputs (also far from the origin: they are centred); 60:
+        // some exponents under exp's range, and the Gram form too coarse
         let cases = [
-            (2, 0.4, Form::InRange),
-            (4, 0.4, Form::InRange),
-            (9, 0.4, Form::InRange),
-            (3, 60.0, Form::Clamped),
+            (2, 0.4, 0.0, Form::InRange, true),
+            (4, 0.4, 0.0, Form::InRange, true),
+            (4, 0.4, 1000.0, Form::InRange, true),
+            (9, 0.4, 0.0, Form::InRange, false),
+            (3, 60.0, 0.0, Form::Clamped, false),
         ];
-        for (r, width, form) in cases {
+        for (r, width, offset, form, gram) in cases {
             let x = inputs(700, r);
+            let shifted: Vec<f64> = x.as_slice().iter().map(|v| v + offset).collect();
+            let x = Matrix::new(700, r, shifted).unwrap();
             let mut bits = Vec::new();
             for level in Level::available() {
                 let kernel = Kernel::new(&x, width, level, 0, &mut go).unwrap();
-                assert_eq!((kernel.form, kernel.ranking_error()), (form, RANKING_ERROR));
+                assert_eq!((kernel.form, kernel.gram.is_some()), (form, gram));
+                let bound = kernel.ranking_error();
+                assert!((RANKING_ERROR..=2.1 * RANKING_ERROR).contains(&bound));
                 let padded = kernel.padded_rows();
                 let (mut exact, mut worst) = (vec![0.0; padded], 0.0f64);
                 for j in [0, 17, 350, 699] {
@@ -1116,10 +1245,7 @@ mod tests {
                         worst = worst.max(error);
                     }
                 }
-                assert!(
-                    worst <= RANKING_ERROR,
-                    "{r} inputs, width {width}: {worst:e}"
-                );
+                assert!(worst <= bound, "{r} inputs, width {width}: {worst:e}");
                 assert!(worst > 0.0, "{r} inputs: the exact entries");
                 let v: Vec<f64> = (0..padded)
                     .map(|i| if i < 700 { (i as f64).cos() } else { 0.0 })
