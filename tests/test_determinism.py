@@ -34,7 +34,8 @@ rng = np.random.default_rng(0)
 X = rng.uniform(-1.0, 1.0, (1200, 4))
 t = np.sin(X @ np.array([1.0, -2.0, 0.5, 1.5]))
 net = hsa.RBFNetwork(spread=2.0, max_neurons=25).fit(X, t)
-# no kernel cache: the products after each pick from the fused exponential
+# no kernel cache: the products after each pick from ranking entries where
+# the level has fused multiply-adds, from exact ones at the baseline
 uncached = hsa.RBFNetwork(spread=2.0, max_neurons=25, kernel_cache_mb=0).fit(X, t)
 parts = {
     "simulation": [train.y, test.y, train.x],
@@ -82,17 +83,15 @@ def run(code, **env):
 
 @pytest.fixture(scope="module")
 def configurations():
-    """Every available level at 1 and 2 threads, and the best and the
-    baseline level with the C library's FMA variants hidden (the baseline's
-    fused multiply-adds are the C library's fma then)."""
+    """Every available level at 1 and 2 threads, and the best level with the
+    C library's FMA variants hidden."""
     levels = hsa.simd_levels()
     runs = {}
     for level in levels:
         for threads in ("1", "2"):
             runs[(level, threads, "")] = json.loads(run(SCRIPT, HSA_SIMD=level, RAYON_NUM_THREADS=threads))
-    for level in {levels[0], levels[-1]}:
-        runs[(level, "2", NO_FMA)] = json.loads(
-            run(SCRIPT, HSA_SIMD=level, RAYON_NUM_THREADS="2", GLIBC_TUNABLES=NO_FMA))
+    runs[(levels[-1], "2", NO_FMA)] = json.loads(
+        run(SCRIPT, HSA_SIMD=levels[-1], RAYON_NUM_THREADS="2", GLIBC_TUNABLES=NO_FMA))
     return runs
 
 

@@ -4,11 +4,13 @@
 //! The kernels ([`crate::rbf`] training and prediction) work on fixed
 //! groups of lanes with pulp's vectors of the level (2, 4 or 8 lanes a
 //! vector), every lane with the operations the scalar code uses (IEEE +,
-//! -, x, fused only where the scalar code fuses them too, in the RBF
-//! selection's ranking exponential; the exponential through [`Batch`],
-//! which is [`hsa_math::Lanewise`]) and every sum in a fixed order: every level
-//! gives bit-identical results, only the speed differs. [`dispatch`] runs
-//! such a kernel compiled for the level in force.
+//! -, x; the exponential through [`Batch`], which is
+//! [`hsa_math::Lanewise`]) and every sum in a fixed order: every level
+//! gives bit-identical results, only the speed differs. (Fused
+//! multiply-adds, rounded once, only in the RBF selection's ranking
+//! entries, which the baseline computes exactly instead, [`Level::fuses`]:
+//! they only rank, the networks are the same bits.) [`dispatch`] runs such
+//! a kernel compiled for the level in force.
 //!
 //! The level is the best the CPU offers, or the one named by the
 //! environment variable `HSA_SIMD` (`baseline`, `avx2` or `avx512`; read
@@ -22,8 +24,8 @@ use std::sync::OnceLock;
 pub enum Level {
     /// The target's baseline (SSE2 on x86-64).
     Baseline,
-    /// x86-64-v3: AVX2 and FMA (FMA only where the baseline's `f64::mul_add`
-    /// computes the same rounded-once result).
+    /// x86-64-v3: AVX2 and FMA (FMA only in the RBF selection's ranking
+    /// entries, rounded once as `f64::mul_add`).
     Avx2,
     /// x86-64-v4: AVX-512.
     Avx512,
@@ -62,6 +64,18 @@ impl Level {
             Level::Avx512 => pulp::x86::V4::try_new().is_some(),
             #[cfg(not(target_arch = "x86_64"))]
             _ => false,
+        }
+    }
+
+    /// Whether a fused multiply-add is one instruction at this level: at
+    /// AVX2 and AVX-512, and at the baseline of targets that have it (as
+    /// aarch64); else `f64::mul_add` is a call to the C library's `fma`,
+    /// dozens of times slower, and the RBF selection's ranking entries
+    /// are not worth it there.
+    pub fn fuses(self) -> bool {
+        match self {
+            Level::Baseline => cfg!(any(target_arch = "aarch64", target_feature = "fma")),
+            Level::Avx2 | Level::Avx512 => true,
         }
     }
 

@@ -7,8 +7,8 @@
 //! The selection's running scores only rank the candidates (the picks are
 //! scored exactly from [`Kernel::column`]), so the products after each
 //! pick may come from cheaper entries, [`Accuracy::Ranking`]: within
-//! [`RANKING_ERROR`] of the kernel's own, an error the selection's bounds
-//! count. Issue 10, a fit of 50 neurons at Q = 40 000 on a 2-core Xeon,
+//! [`Kernel::ranking_error`] of the kernel's own, an error the selection's
+//! bounds count. Issue 10, a fit of 50 neurons at Q = 40 000 on a 2-core Xeon,
 //! the same network to the bit, two runs each in turn: 30.7 and 31.4 s
 //! before, 21.3 and 21.5 s with the fused exponential, 20.9 and 20.7 s with
 //! the [`Gram`] distances too; at the AVX2 level 39.8 and 40.9 s, 29.2 and
@@ -21,9 +21,9 @@
 //! Every result is the same on every machine, level and thread count:
 //! - lanes are fixed groups of [`LANES`] rows, each lane computed with the
 //!   same operations as the scalar code ([`crate::rbf::gaussian`] through
-//!   [`crate::math::Lanewise`]; a fused multiply-add only in the ranking
-//!   entries, rounded once by an FMA instruction and by `f64::mul_add`
-//!   alike), so the vector width (SSE2, AVX2, AVX-512) changes nothing;
+//!   [`crate::math::Lanewise`]; fused multiply-adds only in the ranking
+//!   entries, at the levels that have them, each rounded once), so the
+//!   vector width (SSE2, AVX2, AVX-512) changes nothing;
 //! - a tile pair's partial sums are computed by one task in a fixed order,
 //!   and row i's result adds the partial sums of the tile pairs holding it
 //!   in tile order, whichever thread computed them;
@@ -243,7 +243,8 @@ pub enum Accuracy {
     /// cache.
     Exact,
     /// Entries within [`Kernel::ranking_error`] of those, relative to
-    /// each, when they are computed: from
+    /// each, when they are computed at a level with fused multiply-adds
+    /// ([`Level::fuses`]; else exact ones): from
     /// [`crate::math::exp_fused_in_range`] (under half the exponential's
     /// operations) and, with few inputs spread over few widths, distances
     /// in the [`Gram`] form. A cached kernel reads its exact entries. The
@@ -480,79 +481,26 @@ impl Entries for Cached<'_> {
 macro_rules! with_computed {
     ($kernel:expr, $i0:expr, $j0:expr, $accuracy:expr, $source:ident => $body:expr) => {{
         let (kernel, i0, j0, accuracy) = ($kernel, $i0, $j0, $accuracy);
+        macro_rules! computed {
+            ($r:literal) => {{
+                let $source = Computed::<$r> {
+                    kernel,
+                    i0,
+                    j0,
+                    accuracy,
+                };
+                $body
+            }};
+        }
         match kernel.inputs {
-            1 => {
-                let $source = Computed::<1> {
-                    kernel,
-                    i0,
-                    j0,
-                    accuracy,
-                };
-                $body
-            }
-            2 => {
-                let $source = Computed::<2> {
-                    kernel,
-                    i0,
-                    j0,
-                    accuracy,
-                };
-                $body
-            }
-            3 => {
-                let $source = Computed::<3> {
-                    kernel,
-                    i0,
-                    j0,
-                    accuracy,
-                };
-                $body
-            }
-            4 => {
-                let $source = Computed::<4> {
-                    kernel,
-                    i0,
-                    j0,
-                    accuracy,
-                };
-                $body
-            }
-            5 => {
-                let $source = Computed::<5> {
-                    kernel,
-                    i0,
-                    j0,
-                    accuracy,
-                };
-                $body
-            }
-            6 => {
-                let $source = Computed::<6> {
-                    kernel,
-                    i0,
-                    j0,
-                    accuracy,
-                };
-                $body
-            }
-            7 => {
-                let $source = Computed::<7> {
-                    kernel,
-                    i0,
-                    j0,
-                    accuracy,
-                };
-                $body
-            }
-            8 => {
-                let $source = Computed::<8> {
-                    kernel,
-                    i0,
-                    j0,
-                    accuracy,
-                };
-                $body
-            }
+            1 => computed!(1),
+            2 => computed!(2),
+            3 => computed!(3),
+            4 => computed!(4),
+            5 => computed!(5),
+            6 => computed!(6),
+            7 => computed!(7),
+            8 => computed!(8),
             _ => {
                 let $source = ComputedAny {
                     kernel,
@@ -649,14 +597,22 @@ impl Kernel {
         self.cache.is_some()
     }
 
+    /// Whether [`Accuracy::Ranking`] products compute ranking entries: not
+    /// from a cache, nor at a level where fused multiply-adds are slow
+    /// ([`Level::fuses`]); there they are exact.
+    fn ranks(&self) -> bool {
+        self.cache.is_none() && self.level.fuses()
+    }
+
     /// The most an entry of an [`Accuracy::Ranking`] product is off,
-    /// relative to it: 0 for a cached kernel, else [`RANKING_ERROR`] and
-    /// the Gram form's e^error - 1 (at most 1e-14, so below 1.01 error).
+    /// relative to it: 0 where they are exact ([`Self::ranks`]), else
+    /// [`RANKING_ERROR`] and the Gram form's e^error - 1 (at most 1e-14, so
+    /// below 1.01 error).
     pub fn ranking_error(&self) -> f64 {
-        match (&self.cache, &self.gram) {
-            (Some(_), _) => 0.0,
-            (None, Some(gram)) => RANKING_ERROR + 1.01 * gram.error,
-            (None, None) => RANKING_ERROR,
+        match (self.ranks(), &self.gram) {
+            (false, _) => 0.0,
+            (true, Some(gram)) => RANKING_ERROR + 1.01 * gram.error,
+            (true, None) => RANKING_ERROR,
         }
     }
 
@@ -826,6 +782,11 @@ impl Kernel {
             }
             return Ok((products, column_squares));
         }
+        let accuracy = if self.ranks() {
+            accuracy
+        } else {
+            Accuracy::Exact
+        };
         let tiles = self.tiles();
         let pairs = self.pairs();
         let mask = self.mask()?;
@@ -1203,8 +1164,8 @@ mod tests {
     /// The entries of ranking products (a product with a unit vector is
     /// a column) are within [`Kernel::ranking_error`] of the exact ones,
     /// and not equal to them (the fused exponential's); the products are
-    /// the same bits on every level; a cached kernel gives its exact
-    /// entries.
+    /// the same bits on every level with fused multiply-adds, exact ones
+    /// at the others; a cached kernel gives its exact entries.
     #[test]
     fn ranking_entries_are_within_their_bound_on_every_level() {
         // width 0.4: every exponent in range, the Gram form's distances up
@@ -1226,8 +1187,22 @@ mod tests {
                 let kernel = Kernel::new(&x, width, level, 0, &mut go).unwrap();
                 assert_eq!((kernel.form, kernel.gram.is_some()), (form, gram));
                 let bound = kernel.ranking_error();
-                assert!((RANKING_ERROR..=2.1 * RANKING_ERROR).contains(&bound));
                 let padded = kernel.padded_rows();
+                let v: Vec<f64> = (0..padded)
+                    .map(|i| if i < 700 { (i as f64).cos() } else { 0.0 })
+                    .collect();
+                let product = |kernel: &Kernel, accuracy| {
+                    kernel.products(&[&v], false, accuracy, &mut go).unwrap().0
+                };
+                if !level.fuses() {
+                    // exact entries there
+                    assert_eq!(bound, 0.0);
+                    assert!(
+                        product(&kernel, Accuracy::Ranking) == product(&kernel, Accuracy::Exact)
+                    );
+                    continue;
+                }
+                assert!((RANKING_ERROR..=2.1 * RANKING_ERROR).contains(&bound));
                 let (mut exact, mut worst) = (vec![0.0; padded], 0.0f64);
                 for j in [0, 17, 350, 699] {
                     let mut unit = vec![0.0; padded];
@@ -1246,24 +1221,17 @@ mod tests {
                     }
                 }
                 assert!(worst <= bound, "{r} inputs, width {width}: {worst:e}");
-                assert!(worst > 0.0, "{r} inputs: the exact entries");
-                let v: Vec<f64> = (0..padded)
-                    .map(|i| if i < 700 { (i as f64).cos() } else { 0.0 })
-                    .collect();
-                let (ranking, _) = kernel
-                    .products(&[&v], false, Accuracy::Ranking, &mut go)
-                    .unwrap();
+                assert!(
+                    worst > 0.0,
+                    "{r} inputs: the exact entries, not the ranking ones"
+                );
                 let cached = Kernel::new(&x, width, level, usize::MAX, &mut go).unwrap();
-                let (exact, _) = kernel
-                    .products(&[&v], false, Accuracy::Exact, &mut go)
-                    .unwrap();
-                let (from_cache, _) = cached
-                    .products(&[&v], false, Accuracy::Ranking, &mut go)
-                    .unwrap();
+                let exact = product(&kernel, Accuracy::Exact);
+                let from_cache = product(&cached, Accuracy::Ranking);
                 assert_eq!((cached.ranking_error(), &from_cache), (0.0, &exact));
-                bits.push(ranking);
+                bits.push(product(&kernel, Accuracy::Ranking));
             }
-            for other in &bits[1..] {
+            for other in bits.iter().skip(1) {
                 assert!(other == &bits[0], "{r} inputs: a level changed the bits");
             }
         }
