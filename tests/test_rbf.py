@@ -391,9 +391,9 @@ def mirrored():
 @pytest.mark.parametrize("problem, spread, max_neurons",
                          [(problem_4d, 1.0, 60), (mirrored, 0.3, 20)], ids=["R=4", "mirrored"])
 def test_the_kernel_cache_changes_no_bit(problem, spread, max_neurons):
-    # without the cache the products after each pick come from a cheaper
-    # exponential, its error counted in the selection's bounds: the same
-    # network, its near-ties included
+    # without the cache the products after each pick come from cheaper
+    # entries (fused exponential and distances), their error counted in the
+    # selection's bounds: the same network, its near-ties included
     X, t = problem()
     s = settings(spread=spread, max_neurons=max_neurons)
     cached = hsa.RBFNetwork(**s).fit(X, t)
