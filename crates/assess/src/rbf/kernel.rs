@@ -123,35 +123,34 @@ impl Gram {
         inputs: usize,
         middles: &[f64],
         neg_b2: f64,
-    ) -> Option<Self> {
-        if inputs > 8 || !neg_b2.is_finite() {
-            return None;
+    ) -> Result<Option<Self>> {
+        if inputs == 0 || inputs > 8 || !neg_b2.is_finite() {
+            return Ok(None);
         }
-        let centred: Vec<f64> = points
-            .chunks_exact(inputs)
-            .flat_map(|row| row.iter().zip(middles).map(|(p, m)| p - m))
-            .collect();
-        let norms: Vec<f64> = centred
-            .chunks_exact(inputs)
-            .map(|u| u.iter().fold(0.0, |sum, v| sum + v * v))
-            .collect();
+        let mut centred = zeros(points.len(), "kernel inputs")?;
+        for (u, p) in centred.iter_mut().zip(points) {
+            *u = *p;
+        }
+        for row in centred.chunks_exact_mut(inputs) {
+            for (u, m) in row.iter_mut().zip(middles) {
+                *u -= m;
+            }
+        }
+        let mut norms = zeros(points.len() / inputs, "kernel inputs")?;
+        for (n, u) in norms.iter_mut().zip(centred.chunks_exact(inputs)) {
+            *n = u.iter().fold(0.0, |sum, v| sum + v * v);
+        }
         let largest = norms[..rows].iter().fold(0.0f64, |m, n| m.max(*n));
         let error = (5 * inputs + 10) as f64 * f64::EPSILON * -neg_b2 * largest;
         if error.is_nan() || error > EXP_FUSED_ERROR {
-            return None;
+            return Ok(None);
         }
-        let groups = centred
-            .chunks_exact(LANES * inputs)
-            .flat_map(|rows| {
-                (0..inputs).map(move |c| std::array::from_fn(|l| -2.0 * rows[l * inputs + c]))
-            })
-            .collect();
-        Some(Self {
+        Ok(Some(Self {
+            groups: lane_groups(&centred, inputs, -2.0)?,
             points: centred,
-            groups,
             norms,
             error,
-        })
+        }))
     }
 }
 
@@ -381,9 +380,7 @@ impl<const R: usize> Computed<'_, R> {
             store::<S>(&sum, s);
         }
     }
-}
 
-impl<const R: usize> Computed<'_, R> {
     /// [`Gram`]'s distances of the row's entries, in `buffer`: |u_i|^2 +
     /// |u_j|^2, then -2 u_i times u_j added input by input, fused.
     #[inline(always)]
@@ -537,19 +534,7 @@ impl Kernel {
         for (p, v) in points.iter_mut().zip(x.as_slice()) {
             *p = v * scale;
         }
-        let mut groups = Vec::new();
-        groups
-            .try_reserve_exact(padded / LANES * inputs)
-            .map_err(|_| too_large("kernel inputs", rows))?;
-        for g in 0..padded / LANES {
-            for c in 0..inputs {
-                let mut lanes = [0.0; LANES];
-                for (l, v) in lanes.iter_mut().enumerate() {
-                    *v = points[(g * LANES + l) * inputs + c];
-                }
-                groups.push(lanes);
-            }
-        }
+        let groups = lane_groups(&points, inputs, 1.0)?;
         let bounds: Vec<(f64, f64)> = (0..inputs)
             .map(|c| {
                 let column = points[..rows * inputs].iter().skip(c).step_by(inputs);
@@ -560,7 +545,7 @@ impl Kernel {
             .collect();
         let ranges: Vec<f64> = bounds.iter().map(|(lo, hi)| hi - lo).collect();
         let middles: Vec<f64> = bounds.iter().map(|(lo, hi)| 0.5 * (lo + hi)).collect();
-        let gram = Gram::new(&points, rows, inputs, &middles, neg_b2);
+        let gram = Gram::new(&points, rows, inputs, &middles, neg_b2)?;
         let mut kernel = Self {
             points,
             groups,
@@ -1033,6 +1018,26 @@ fn fixed<'a, const M: usize>(vectors: &[&'a [f64]]) -> [&'a [f64]; M] {
         *o = v;
     }
     out
+}
+
+/// `factor` times `points` (row-major, a multiple of [`LANES`] rows of
+/// `inputs`) by lane group: group g, input c holds rows 8g .. 8g + 7 of
+/// column c.
+fn lane_groups(points: &[f64], inputs: usize, factor: f64) -> Result<Vec<Lanes>> {
+    if inputs == 0 {
+        return Ok(Vec::new());
+    }
+    let rows = points.len() / inputs;
+    let mut groups = Vec::new();
+    groups
+        .try_reserve_exact(rows / LANES * inputs)
+        .map_err(|_| too_large("kernel inputs", rows))?;
+    for block in points.chunks_exact(LANES * inputs) {
+        for c in 0..inputs {
+            groups.push(std::array::from_fn(|l| factor * block[l * inputs + c]));
+        }
+    }
+    Ok(groups)
 }
 
 fn too_large(what: &'static str, rows: usize) -> AssessError {
