@@ -640,25 +640,36 @@ impl Assessor {
     /// feature: each result is [`Self::assess`]'s (or
     /// [`Self::assess_strict`]'s) on that run, in the order of `runs`.
     ///
-    /// Each thread takes the next run in order when it is free
-    /// (`par_bridge`): an assessment takes a fraction of a millisecond, and
-    /// a thread that wakes late then simply takes fewer runs (issue 10: the
-    /// best of 200 calls for 8 runs of 600 s, 1.49 ms against 1.63 ms with
-    /// halves split by position, on 2 cores).
+    /// Every thread of the pool is woken at once (`rayon::broadcast`) and
+    /// takes the next run in order when it is free: an assessment takes a
+    /// fraction of a millisecond, so the wake-ups count (`par_bridge` wakes
+    /// the second thread only once the first runs), and a thread that wakes
+    /// late simply takes fewer runs (issue 10, 8 runs of 600 s on 2 cores,
+    /// 18 blocks of 50 calls each way in turn: the typical call 2.04 ms
+    /// against 2.74 ms, the medians of the blocks' medians; the fastest the
+    /// same, 1.65 ms). One run, or a pool of one thread, is assessed on the
+    /// calling thread.
     pub fn assess_many(&self, runs: &[(&[f64], &[f64])], strict: bool) -> Vec<Result<Assessment>> {
         #[cfg(feature = "train")]
-        {
-            use rayon::prelude::*;
-            let mut results: Vec<(usize, Result<Assessment>)> = runs
-                .iter()
-                .enumerate()
-                .par_bridge()
-                .map(|(i, (r, y))| (i, self.assess_checked(r, y, strict)))
-                .collect();
+        if runs.len() > 1 && rayon::current_num_threads() > 1 {
+            use std::sync::atomic::{AtomicUsize, Ordering};
+            let next = AtomicUsize::new(0);
+            let mut results: Vec<(usize, Result<Assessment>)> = rayon::broadcast(|_| {
+                let mut done = Vec::new();
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some((r, y)) = runs.get(i) else {
+                        break done;
+                    };
+                    done.push((i, self.assess_checked(r, y, strict)));
+                }
+            })
+            .into_iter()
+            .flatten()
+            .collect();
             results.sort_unstable_by_key(|(i, _)| *i);
-            results.into_iter().map(|(_, result)| result).collect()
+            return results.into_iter().map(|(_, result)| result).collect();
         }
-        #[cfg(not(feature = "train"))]
         runs.iter()
             .map(|(r, y)| self.assess_checked(r, y, strict))
             .collect()
@@ -957,6 +968,18 @@ mod tests {
         assert_eq!(many.len(), pairs.len());
         for (result, (r, y)) in many.iter().zip(&pairs) {
             assert_eq!(result.as_ref().unwrap(), &model.assess(r, y).unwrap());
+        }
+        // called from inside the pool, on every thread at once (each call
+        // waits for all threads, which are running the other calls)
+        use rayon::prelude::*;
+        let nested: Vec<_> = (0..4 * rayon::current_num_threads())
+            .into_par_iter()
+            .map(|_| model.assess_many(&pairs, false))
+            .collect();
+        for many in nested {
+            for (result, (r, y)) in many.iter().zip(&pairs) {
+                assert_eq!(result.as_ref().unwrap(), &model.assess(r, y).unwrap());
+            }
         }
     }
 
