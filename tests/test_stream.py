@@ -146,3 +146,36 @@ def test_stream_example_ignores_a_closed_stderr(model, stream_exe, tmp_path):
     assert proc.returncode == 0
     assert proc.stdout.splitlines()[0] == "spot,time_s,md,cv,severity_db,health,alarm"
     assert len(proc.stdout.splitlines()) == 3  # header and two spots
+
+
+def test_stream_example_checks_the_time_stamps(model, stream_exe, tmp_path):
+    path = tmp_path / "model.json"
+    model.save(path)
+    run = hsa.simulate("normal", duration=30.0, noise_std=2e-4, seed=10)
+    rows = [f"{float(t)!r},{float(r)!r},{float(y)!r}\n" for t, r, y in zip(run.t, run.r, run.y)]
+
+    def stream(lines):
+        return subprocess.run([stream_exe, str(path)], input="t,r,y\n" + "".join(lines),
+                              capture_output=True, text=True, timeout=60)
+
+    # a gap of 2 samples in spot 3: that spot invalid, the others as the
+    # batch assessment of the same log (read_log fills the gap with NaN)
+    gap = stream(rows[:170] + rows[172:])
+    assert gap.returncode == 0, gap.stderr
+    assert "line 172: a gap, 2 samples missing before t = 17.2 s" in gap.stderr
+    out = np.array([line.split(",") for line in gap.stdout.strip().splitlines()[1:]], dtype=object)
+    kept = np.r_[0:170, 172:300]
+    expected = model.assess(hsa.read_log({"t": run.t[kept], "r": run.r[kept], "y": run.y[kept]}))
+    assert list(expected.status) == ["assessed"] * 3 + ["invalid"] + ["assessed"] * 2
+    assert out.shape == (6, 7) and list(out[3, 2:]) == [""] * 5
+    np.testing.assert_array_equal(out[:, 1].astype(float), expected.spot_time)
+    ok = expected.status == "assessed"
+    np.testing.assert_array_equal(out[ok, 3].astype(float), expected.cv[ok])
+    # stamps at another rate, or running backwards, stop the stream
+    halved = [f"{float(t) / 2!r},{float(r)!r},{float(y)!r}\n" for t, r, y in zip(run.t, run.r, run.y)]
+    fast = stream(halved)
+    assert fast.returncode == 1 and "line 3: time step = 0.05" in fast.stderr, fast.stderr
+    assert "not a whole number" in fast.stderr and "(0.1 s) apart" in fast.stderr
+    backwards = stream(rows[:80] + rows[60:70])
+    assert backwards.returncode == 1 and "line 82: time stamp" in backwards.stderr and "backwards" in backwards.stderr
+    assert backwards.stdout.strip().splitlines()[1].startswith("0,")  # the spot before is written

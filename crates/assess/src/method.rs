@@ -152,7 +152,7 @@ pub struct Fitted {
     pub training: Assessment,
 }
 
-fn positive(name: &'static str, value: f64) -> Result<()> {
+pub(crate) fn positive(name: &'static str, value: f64) -> Result<()> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {

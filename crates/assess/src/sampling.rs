@@ -43,13 +43,7 @@ impl Sampling {
     /// within `jitter` of none (a stamp between two samples), is an error
     /// naming where.
     pub fn of(t: &[f64], jitter: f64) -> Result<Self> {
-        if !(jitter.is_finite() && (0.0..0.5).contains(&jitter)) {
-            return Err(AssessError::setting(
-                "jitter",
-                jitter,
-                "must be in [0, 0.5) sample times",
-            ));
-        }
+        check_jitter(jitter)?;
         if t.len() < 2 {
             return Err(AssessError::TooShort {
                 what: "time stamps",
@@ -83,24 +77,9 @@ impl Sampling {
         let mut gaps = Vec::new();
         let mut filled_len = 1usize;
         for (i, w) in t.windows(2).enumerate() {
-            let ratio = (w[1] - w[0]) / median;
-            let k = ratio.round();
-            if k < 1.0 || (ratio - k).abs() > jitter {
-                return Err(AssessError::OutOfRange {
-                    what: "time step",
-                    position: format!("sample {} (t = {} s)", i + 1, w[1]),
-                    value: w[1] - w[0],
-                    reason: format!(
-                        "{ratio:.3} sample times of {median} s, not a whole number \
-                         within the jitter of {jitter}: the log is not uniformly sampled"
-                    ),
-                });
-            }
-            let steps_here = if k >= MAX_FILLED as f64 {
-                MAX_FILLED
-            } else {
-                k as usize
-            };
+            let steps_here = sample_times_in(w[1] - w[0], median, jitter, || {
+                format!("sample {} (t = {} s)", i + 1, w[1])
+            })?;
             filled_len = filled_len.saturating_add(steps_here);
             if filled_len > MAX_FILLED {
                 return Err(AssessError::TooLarge {
@@ -160,6 +139,127 @@ impl Sampling {
         }
         out.extend_from_slice(&x[from..]);
         Ok(out)
+    }
+}
+
+/// The jitter of time stamps the `stream` example allows, in sample times
+/// (as `hsa.read_log`'s default).
+pub const DEFAULT_JITTER: f64 = 0.01;
+
+fn check_jitter(jitter: f64) -> Result<()> {
+    if jitter.is_finite() && (0.0..0.5).contains(&jitter) {
+        Ok(())
+    } else {
+        Err(AssessError::setting(
+            "jitter",
+            jitter,
+            "must be in [0, 0.5) sample times",
+        ))
+    }
+}
+
+/// Sample times in a step of `step` s (1: the next sample; k: k - 1
+/// missing; at most [`MAX_FILLED`]) when it is within `jitter` of a whole
+/// number of them, else the error naming the stamp at `position`.
+fn sample_times_in(
+    step: f64,
+    sample_time: f64,
+    jitter: f64,
+    position: impl FnOnce() -> String,
+) -> Result<usize> {
+    let ratio = step / sample_time;
+    let k = ratio.round();
+    if !(k >= 1.0 && (ratio - k).abs() <= jitter) {
+        return Err(AssessError::OutOfRange {
+            what: "time step",
+            position: position(),
+            value: step,
+            reason: format!(
+                "{ratio:.3} sample times of {sample_time} s, not a whole number \
+                 within the jitter of {jitter}: the log is not uniformly sampled"
+            ),
+        });
+    }
+    Ok(if k >= MAX_FILLED as f64 {
+        MAX_FILLED
+    } else {
+        k as usize
+    })
+}
+
+/// Time stamps checked one at a time against a known sample time (a
+/// model's), for a stream of samples: [`Clock::tick`] gives the samples
+/// missing before each stamp, so that the caller can push a NaN for each
+/// (a gap makes its spots invalid, as [`Sampling::fill`] does for a log).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Clock {
+    sample_time: f64,
+    jitter: f64,
+    last: Option<f64>,
+}
+
+impl Clock {
+    /// A clock for stamps `sample_time` s apart, within `jitter` sample
+    /// times (in [0, 0.5)).
+    pub fn new(sample_time: f64, jitter: f64) -> Result<Self> {
+        crate::method::positive("sample_time", sample_time)?;
+        check_jitter(jitter)?;
+        Ok(Self {
+            sample_time,
+            jitter,
+            last: None,
+        })
+    }
+
+    /// Samples missing between the previous stamp and `t` (0 for the next
+    /// sample, and for the first stamp). A stamp that is not finite, not
+    /// after the previous one, not a whole number of sample times after it
+    /// (within the jitter) or more than [`MAX_FILLED`] of them is an error,
+    /// and the clock stays at the previous stamp.
+    pub fn tick(&mut self, t: f64) -> Result<usize> {
+        if !t.is_finite() {
+            return Err(AssessError::NonFinite {
+                what: "time stamp",
+                position: self.position(),
+                value: t,
+            });
+        }
+        let Some(last) = self.last else {
+            self.last = Some(t);
+            return Ok(0);
+        };
+        if t <= last {
+            return Err(AssessError::OutOfRange {
+                what: "time stamp",
+                position: self.position(),
+                value: t,
+                reason: if t == last {
+                    "a duplicate time stamp".to_string()
+                } else {
+                    "time runs backwards".to_string()
+                },
+            });
+        }
+        let steps = sample_times_in(t - last, self.sample_time, self.jitter, || self.position())?;
+        if steps >= MAX_FILLED {
+            return Err(AssessError::TooLarge {
+                what: "gap",
+                detail: format!(
+                    "{MAX_FILLED} or more samples of {} s missing before {}",
+                    self.sample_time,
+                    self.position()
+                ),
+            });
+        }
+        self.last = Some(t);
+        Ok(steps - 1)
+    }
+
+    fn position(&self) -> String {
+        match self.last {
+            Some(last) => format!("the stamp after t = {last} s"),
+            None => "the first stamp".to_string(),
+        }
     }
 }
 
@@ -259,6 +359,32 @@ mod tests {
         for (k, v) in times.iter().enumerate() {
             assert!((v - k as f64 * 0.1).abs() < 1e-12, "{k}: {v}");
         }
+    }
+
+    #[test]
+    fn a_clock_counts_the_missing_samples_and_refuses_stamps_off_its_grid() {
+        let mut clock = Clock::new(0.1, DEFAULT_JITTER).unwrap();
+        assert_eq!(clock.tick(7.0).unwrap(), 0);
+        assert_eq!(clock.tick(7.1).unwrap(), 0);
+        assert_eq!(clock.tick(7.1 + 0.1005).unwrap(), 0); // jitter 0.005 sample times
+        assert_eq!(clock.tick(7.5).unwrap(), 2); // 7.3, 7.4 missing
+        // off the grid: an error, and the clock stays at 7.5
+        for (t, says) in [
+            (7.55, "not a whole number"),
+            (7.5, "duplicate"),
+            (7.4, "backwards"),
+            (f64::NAN, "non-finite"),
+            (7.5 + 0.1 * (1u64 << 31) as f64, "too large"),
+        ] {
+            let err = clock.tick(t).unwrap_err().to_string();
+            assert!(
+                err.contains(says) && err.contains("after t = 7.5 s"),
+                "{t}: {err}"
+            );
+        }
+        assert_eq!(clock.tick(7.6).unwrap(), 0);
+        assert!(Clock::new(0.0, 0.01).is_err());
+        assert!(Clock::new(0.1, 0.5).is_err());
     }
 
     #[test]
