@@ -159,19 +159,34 @@ def test_python_dash_m_hsa_is_the_command():
         (["assess", "missing.json", "{train}"], "missing.json"),
         (["assess", "{train}", "{train}"], "model file"),
         (["info", "{train}"], "model file"),
+        (["fit", "{train}", "-o", "{train}"], "is the log: it would be overwritten"),
+        (["assess", "{model}", "{train}", "-o", "{model}"], "is the model file: it would be overwritten"),
+        (["assess", "{model}", "{train}", "-o", "{folder}/s.csv", "--plot", "{folder}/s.csv"],
+         "is the file of -o"),
+        (["assess", "{model}", "{train}", "-o", "{folder}/s.csv", "--plot", "{folder}/s.txt"],
+         ".txt is not a figure format"),
     ],
-    ids=["no-log", "no-column", "named-column", "bad-output", "no-model", "log-as-model", "info-not-model"],
+    ids=["no-log", "no-column", "named-column", "bad-output", "no-model", "log-as-model", "info-not-model",
+         "fit-over-its-log", "assess-over-the-model", "plot-over-the-csv", "plot-not-a-figure"],
 )
 def test_user_mistakes_are_one_line_and_exit_2(logs, tmp_path, args, message):
     train, _, folder = logs
     bad = tmp_path / "bad.csv"
     bad.write_text("t,r,x\n0,0,0\n0.01,0,0\n")
-    args = [a.format(train=train, bad=bad, folder=tmp_path) for a in args]
+    model = tmp_path / "model.json"  # never read: these mistakes are found before the model is loaded
+    model.write_text("{}")
+    train_copy = tmp_path / "train.csv"
+    shutil.copy(train, train_copy)
+    before = {p: p.read_bytes() for p in (model, train_copy)}
+    args = [a.format(train=train_copy, bad=bad, folder=tmp_path, model=model) for a in args]
     done = subprocess.run([sys.executable, "-m", "hsa", *args], capture_output=True, text=True,
                           timeout=120, cwd=tmp_path)
     assert done.returncode == 2, (done.stdout, done.stderr)
     assert done.stderr.startswith("hsa: error:") and message in done.stderr, done.stderr
     assert "Traceback" not in done.stderr
+    # found before any work: no input overwritten, no output written
+    assert {p: p.read_bytes() for p in (model, train_copy)} == before
+    assert not (tmp_path / "s.csv").exists()
 
 
 def test_a_log_at_another_rate_is_a_clear_error(assessed, tmp_path):

@@ -75,3 +75,17 @@ def test_the_figures_of_reproduce_are_skipped_with_one_line(without, tmp_path, m
     assert [str(w.message) for w in caught] == result.notes
     assert result.written == ["cv.csv", "report.md"]
     assert sorted(p.name for p in tmp_path.iterdir()) == ["cv.csv", "report.md"]
+
+
+@pytest.mark.parametrize("option", ["--plot", "--report"])
+def test_assess_without_matplotlib_stops_before_any_work(without, tmp_path, capsys, option):
+    # the figure's extra is checked first: no spot CSV written, then an error
+    from hsa import cli
+
+    without("matplotlib")
+    log, model = tmp_path / "log.csv", tmp_path / "m.json"
+    log.write_text("t,r,y\n0,0,0\n")
+    model.write_text("{}")  # never read
+    code = cli.main(["assess", str(model), str(log), "-o", str(tmp_path / "s.csv"), option, str(tmp_path / "f")])
+    assert code == 2 and "pip install 'hsa[plot]'" in capsys.readouterr().err
+    assert not (tmp_path / "s.csv").exists()

@@ -127,6 +127,15 @@ def test_bad_frames_are_clear_errors(fleet, runs):
         fleet.assess(duplicated)
     with pytest.raises(hsa.ParameterError, match="pandas DataFrame"):
         fleet.assess({"axis": [1]})
+    # rows without an axis id are an error, not left out
+    unlabelled = frame.astype({"axis": float})
+    unlabelled.loc[unlabelled.index[:7], "axis"] = np.nan
+    with pytest.raises(hsa.DataError, match="7 rows have no axis id"):
+        fleet.assess(unlabelled)
+    with pytest.raises(hsa.DataError, match="7 rows have no axis id"):
+        hsa.Fleet().fit(unlabelled)
+    with pytest.raises(hsa.DataError, match="no rows"):
+        hsa.Fleet().fit(frame.iloc[:0])
     with pytest.raises(hsa.NotFittedError):
         hsa.Fleet().assess(frame)
 

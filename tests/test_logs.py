@@ -237,6 +237,10 @@ def test_plot_draws_cv_health_and_severity(fitted, tmp_path):
     assert {line.get_label() for line in top.get_lines()} == {"CV (paper, Eq. 17)", "health"}
     assert bottom.get_ylabel() == "severity, dB"
     assert (tmp_path / "a.png").read_bytes()[:4] == b"\x89PNG"
+    # a file type matplotlib cannot write is an hsa error, before any figure
+    with pytest.raises(hsa.ParameterError, match=r"\.txt is not a figure format \(one of .*png"):
+        assessor.assess(log).plot(path=tmp_path / "a.txt")
+    assert not (tmp_path / "a.txt").exists()
 
 
 def test_repr_summarises_the_spots(fitted, run):

@@ -9,6 +9,7 @@ figure was not written).
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 import time
 from types import ModuleType
@@ -43,6 +44,22 @@ def pyplot() -> Any:
     matplotlib = require("matplotlib", "plotting")
     matplotlib.use("Agg")
     return importlib.import_module("matplotlib.pyplot")
+
+
+def check_figure_path(path: Any) -> None:
+    """Before any work: a MissingExtraError without matplotlib, a
+    ParameterError when ``path``'s extension is not a format matplotlib
+    writes (no extension: png)."""
+    pyplot()
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    extension = os.path.splitext(os.fspath(path))[1][1:].lower()
+    formats = FigureCanvasBase.get_supported_filetypes()
+    if extension and extension not in formats:
+        raise _core.ParameterError(
+            f"cannot write a figure to {os.fspath(path)!r}: .{extension} is not a figure format "
+            f"(one of {', '.join(sorted(formats))})"
+        )
 
 
 def progress(total: int, desc: str, unit: str, enabled: bool = True) -> Any:

@@ -124,6 +124,8 @@ class Assessment:
         index (top), the severity with the spots in alarm marked (bottom);
         invalid spots are shaded. Returns the matplotlib Figure (written to
         ``path`` too if given). Needs matplotlib (``hsa[plot]``)."""
+        if path is not None:
+            _extras.check_figure_path(path)
         plt = _extras.pyplot()
         time = self.spot_time
         fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)

@@ -11,6 +11,7 @@ import warnings
 import numpy as np
 
 import hsa
+from hsa._extras import check_figure_path, pyplot
 from hsa._paths import writable_folder
 from hsa.assessment import SPOT_COLUMNS
 from hsa.logs import TIME_UNITS, UNITS
@@ -81,8 +82,30 @@ def _read(args: argparse.Namespace) -> "hsa.Log":
     return log
 
 
+def _check_outputs(args: argparse.Namespace, inputs: dict[str, str]) -> None:
+    """Before any work: each output's folder writable, and no output the
+    same file as an input (``inputs``: what each is, its path) or as
+    another output."""
+    taken = dict(inputs)
+    for option, flag in (("output", "-o"), ("plot", "--plot"), ("report", "--report")):
+        path = getattr(args, option, None)
+        if not path:
+            continue
+        writable_folder(os.path.dirname(os.path.abspath(path)), f"folder of {flag}")
+        for what, other in taken.items():
+            if _same_file(path, other):
+                raise hsa.FileError(f"{flag} {path!r} is {what}: it would be overwritten")
+        taken[f"the file of {flag}"] = path
+
+
+def _same_file(a: str, b: str) -> bool:
+    if os.path.exists(a) and os.path.exists(b):
+        return os.path.samefile(a, b)
+    return os.path.realpath(a) == os.path.realpath(b)
+
+
 def _fit(args: argparse.Namespace) -> int:
-    writable_folder(os.path.dirname(os.path.abspath(args.output)), "folder of -o")
+    _check_outputs(args, {"the log": args.log})
     log = _read(args)
     assessor = hsa.Assessor(spot_seconds=args.spot_seconds)
     assessor.fit(log, progress=not args.quiet)
@@ -117,10 +140,11 @@ def _summary(assessor: "hsa.Assessor") -> str:
 
 
 def _assess(args: argparse.Namespace) -> int:
-    for option in ("output", "plot", "report"):
-        path = getattr(args, option)
-        if path:
-            writable_folder(os.path.dirname(os.path.abspath(path)), f"folder of --{option}")
+    _check_outputs(args, {"the log": args.log, "the model file": args.model})
+    if args.plot:
+        check_figure_path(args.plot)
+    if args.report:
+        pyplot()  # the report's figure: a missing extra is found before any work
     assessor = hsa.Assessor.load(args.model)
     log = _read(args)
     result = assessor.assess(log)
@@ -186,15 +210,15 @@ def main(argv: list[str] | None = None) -> int:
     sim.add_argument("scenario", nargs="*", choices=[*hsa.SCENARIOS, []], metavar="SCENARIO",
                      help=f"one or more of {', '.join(hsa.SCENARIOS)} (default: all four)")
     sim.add_argument("--duration", type=float, default=600.0, help="seconds (default 600)")
-    sim.add_argument("--dt", type=float, default=5e-5, help="integration step, s")
+    sim.add_argument("--dt", type=float, default=5e-5, help="integration step, s (default 5e-5)")
     sim.add_argument("--noise", type=float, default=0.0, help="measurement noise std on y, m")
-    sim.add_argument("--seed", type=int, default=None)
+    sim.add_argument("--seed", type=int, default=None, help="noise seed (default: a new one each run)")
     sim.add_argument("--csv", metavar="PREFIX", help="write PREFIX<scenario>.csv per run")
     sim.add_argument("--progress", action="store_true", help="show a progress bar")
     sim.set_defaults(func=_simulate)
 
     rep = sub.add_parser("reproduce", help="reproduce the paper's experiment (Fig. 6) into a folder")
-    rep.add_argument("--out", required=True, help="output folder for cv.csv, fig6.png, report.md")
+    rep.add_argument("--out", required=True, help="output folder for cv.csv, fig6.png, health.png, report.md")
     rep.add_argument("--seeds", type=int, default=1, help="number of seed pairs (default 1)")
     rep.add_argument("--noise", type=float, default=2e-4, help="measurement noise std, m (default 2e-4)")
     rep.add_argument("--quiet", action="store_true", help="no progress bar")

@@ -54,6 +54,8 @@ def fit(ddf: Any, fleet: Fleet | None = None, *, client: Any = None) -> Fleet:
     )
     models = shuffled.map_partitions(_fit_partition, fleet._unfitted(n_jobs=1), meta=meta)
     table = models.compute() if client is None else client.compute(models).result()
+    if len(table) == 0:
+        raise _core.DataError("the frame has no rows: no axis to fit")
     fitted = fleet._unfitted()
     fitted.models_ = {
         _plain(axis): Assessor._from_model(_core.Assessor(text))

@@ -9,7 +9,8 @@ frame without a model is an error by default (``unknown="error"``), or is
 left out and listed in the result's ``attrs["unknown_axes"]``
 (``unknown="skip"``); any other problem of an axis (a missing column, a
 time step different from its model's, duplicate time stamps) is an error
-naming the axis. On a cluster, ``hsa.dask`` runs the same per partition.
+naming the axis. Rows without an axis id (NaN, None) are an error, not
+left out. On a cluster, ``hsa.dask`` runs the same per partition.
 """
 
 from __future__ import annotations
@@ -77,6 +78,8 @@ class Fleet:
         """Fits one Assessor per axis of ``frame`` (a pandas DataFrame, long
         format: the axis column, t, r, y); returns self."""
         groups = self._groups(frame)
+        if not groups:
+            raise _core.DataError("the frame has no rows: no axis to fit")
         settings = {"spot_seconds": 5.0, **(self.settings or {})}
         Assessor(**settings)  # unknown settings fail here, before any work
 
@@ -201,6 +204,12 @@ class Fleet:
             raise _core.DataError(
                 f"the frame has no column {', '.join(map(repr, missing))} (columns: "
                 f"{', '.join(map(str, frame.columns))}); name them with by=, t=, r=, y="
+            )
+        unlabelled = int(frame[self.by].isna().sum())
+        if unlabelled:
+            raise _core.DataError(
+                f"{unlabelled} rows have no axis id (NaN or None in column {self.by!r}); "
+                "label or drop them"
             )
         return [
             (_plain(axis), rows.sort_values(self.t, kind="stable"))
