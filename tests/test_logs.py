@@ -201,6 +201,12 @@ def test_a_gap_makes_its_spots_invalid_and_keeps_later_times(fitted, run):
     np.testing.assert_allclose(result.spot_time, np.arange(60) * 1.0, atol=1e-9)
 
 
+def test_a_training_log_with_a_gap_is_an_error_naming_it(run):
+    t, r, y = with_gap(run, 2050, 120)
+    with pytest.raises(hsa.DataError, match=r"training log has 1 gap\(s\), the first 1.2 s missing after t = 20.49 s"):
+        hsa.Assessor(spot_seconds=1.0).fit(hsa.read_log({"t": t, "r": r, "y": y}))
+
+
 def test_too_short_a_training_run_warns_with_the_number(run):
     log = hsa.read_log({"t": run.t[:2000], "r": run.r[:2000], "y": run.y[:2000]})
     with pytest.warns(hsa.ShortTrainingWarning, match="has 20 spots"):

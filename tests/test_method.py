@@ -468,6 +468,7 @@ def test_assess_before_fit_is_not_fitted_error(data):
 @pytest.mark.parametrize("settings, needle", [
     (dict(window=3), "window"),               # window < order + 1 (order 3)
     (dict(window=5, order=5), "window"),
+    (dict(order=100), "must exceed `order`, the AR order"),  # the setting given is named too
     (dict(order=0), "order"),
     (dict(beta=-0.1), "beta"),
     (dict(output_scale=0.0), "output_scale"),

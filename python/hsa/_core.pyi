@@ -21,6 +21,15 @@ class ParameterError(HsaError):
 class IntegrationError(HsaError):
     """The simulation went non-finite; the message gives the time and suggests a smaller step."""
 
+class FileError(HsaError, OSError):
+    """A file could not be read or written; the message names it."""
+
+def simd_levels() -> list[Literal["baseline", "avx2", "avx512"]]:
+    """The vector levels this CPU runs, lowest first; every level gives bit-identical models."""
+
+def simd_level() -> Literal["baseline", "avx2", "avx512"]:
+    """The vector level in force (the best available, or ``HSA_SIMD``)."""
+
 class PlantParams:
     """Plant parameters in SI units (currents in mA), defaults from the paper.
 
@@ -136,6 +145,10 @@ def simulate(
     exactly. The GIL is released; Ctrl-C stops the run.
     """
 
+def simulate_many(specs: Sequence[Mapping[str, Any]]) -> list[Run]:
+    """``simulate`` on many specs (dicts of its keyword arguments, with
+    ``scenario``) in parallel, the GIL released once; Ctrl-C stops them all."""
+
 class DataError(HsaError):
     """Input data that cannot be used (non-finite, too short, zero energy, singular)."""
 
@@ -160,6 +173,15 @@ class RbfNetwork:
     def stop_reason(self) -> Literal["goal", "neuron_limit", "no_independent_candidate"]: ...
     @property
     def n_inputs(self) -> int: ...
+    @property
+    def pick_scores(self) -> FloatArray:
+        """The error-reduction score of each pick."""
+    @property
+    def pick_tolerances(self) -> FloatArray:
+        """Bound on the error of each pick's score."""
+    @property
+    def pick_ties(self) -> list[list[int]]:
+        """Per pick, the candidates tied with it within the bounds."""
     def to_json(self) -> str: ...
 
 def train_rbf(
@@ -214,6 +236,11 @@ class Assessor:
     """A fitted assessor (immutable); ``Assessor(json)`` reads a model file's text."""
 
     def __init__(self, json: str) -> None: ...
+    @staticmethod
+    def load(path: str | os.PathLike[str]) -> Assessor:
+        """Reads a model file (validated)."""
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Writes the model file atomically (the old file or the whole new one)."""
     def assess(self, r: ArrayLike, y: ArrayLike, strict: bool = False) -> dict[str, Any]:
         """The fields of an ``hsa.Assessment``, by name; GIL released."""
     def assess_many(self, runs: Sequence[Any], strict: bool = False) -> list[dict[str, Any]]: ...

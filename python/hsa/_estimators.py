@@ -50,6 +50,12 @@ def _signals(r: Any, y: Any, sample_time: float | None, what: str) -> tuple[Any,
             + ("fit with sample_time=None to use the log's" if what == "fit" else
                "fit a model on logs of this rate (hsa.resample changes the noise the model sees)")
         )
+    if what == "fit" and log.gaps:
+        first = log.gaps[0]
+        raise _core.DataError(
+            f"the training log has {len(log.gaps)} gap(s), the first {first.duration:g} s missing after "
+            f"t = {first.after:.12g} s: fit on a stretch of the healthy axis without gaps"
+        )
     return log.r, log.y, log.sample_time
 
 
@@ -372,7 +378,8 @@ class Assessor(_Estimator):
         ------
         hsa.DataError
             Too short a run, non-finite or out-of-range samples, a Log whose
-            sample time differs from a ``sample_time`` setting.
+            sample time differs from a ``sample_time`` setting or that has
+            gaps.
         hsa.ParameterError
             A bad setting; ``spot_seconds`` that is not a whole number of
             sample times.

@@ -231,7 +231,7 @@ impl AssessorConfig {
             return Err(AssessError::setting(
                 "window",
                 self.window,
-                "must exceed the AR order",
+                "must exceed `order`, the AR order (lower `order`, or make the spots longer)",
             ));
         }
         not_negative("beta", self.beta)?;
