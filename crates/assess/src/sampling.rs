@@ -142,8 +142,8 @@ impl Sampling {
     }
 }
 
-/// The jitter of time stamps the `stream` example allows, in sample times
-/// (as `hsa.read_log`'s default).
+/// How far a stamp may be off its grid, in sample times, by default (the
+/// `stream` example's, as `hsa.read_log`'s).
 pub const DEFAULT_JITTER: f64 = 0.01;
 
 fn check_jitter(jitter: f64) -> Result<()> {
