@@ -102,6 +102,9 @@ def test_a_fleet_pickles_and_saves(fleet, today, tmp_path):
     path.write_text("{}")
     with pytest.raises(hsa.FileError, match="not a fleet file"):
         hsa.Fleet.load(path)
+    fleet[1].save(path)  # one axis's model file
+    with pytest.raises(hsa.FileError, match=r"its format is 'hsa-assessor'.*hsa.Assessor.load"):
+        hsa.Fleet.load(path)
 
 
 def test_unknown_axes_are_an_error_or_listed(fleet, runs):

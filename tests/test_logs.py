@@ -47,6 +47,19 @@ def test_a_csv_log_gives_its_sample_time_and_gaps(run, tmp_path):
     assert "1 gap" in repr(log)
 
 
+def test_a_column_named_twice_is_an_error(run, tmp_path):
+    path = write_csv(tmp_path / "twice.csv", run.t, run.r, run.y, header="t,r,y")
+    text = path.read_text().splitlines()
+    path.write_text("\n".join(["t,r,y,y"] + [line + ",0.0" for line in text[1:]]) + "\n")
+    with pytest.raises(hsa.DataError, match="column 'y' appears more than once"):
+        hsa.read_log(path)
+    import pandas as pd
+
+    frame = pd.DataFrame(np.column_stack([run.t, run.r, run.y, run.y]), columns=["t", "r", "y", "y"])
+    with pytest.raises(hsa.DataError, match="column 'y' appears more than once"):
+        hsa.read_log(frame)
+
+
 def test_units_and_time_units_are_converted(run, tmp_path):
     path = tmp_path / "mm.csv"
     with open(path, "w") as f:

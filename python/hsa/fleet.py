@@ -167,7 +167,11 @@ class Fleet:
         except (UnicodeDecodeError, json.JSONDecodeError) as err:
             raise _core.FileError(f"{os.fspath(path)!r} is not a fleet file: {err}") from None
         if not isinstance(document, dict) or document.get("format") != FORMAT:
-            raise _core.FileError(f"{os.fspath(path)!r} is not a fleet file (format {FORMAT!r})")
+            found = document.get("format") if isinstance(document, dict) else None
+            raise _core.FileError(
+                f"{os.fspath(path)!r} is not a fleet file: its format is {found!r}, a fleet file's {FORMAT!r}"
+                + (" (a single axis's model file: read it with hsa.Assessor.load)" if found == "hsa-assessor" else "")
+            )
         if document.get("version") != VERSION:
             raise _core.FileError(
                 f"fleet file version {document.get('version')!r} is not supported (this hsa reads {VERSION})"

@@ -289,6 +289,12 @@ def _indices(header: list[str], wanted: list[str], description: str) -> dict[str
             f"{description}: no column {', '.join(map(repr, missing))} (columns: {', '.join(header)}); "
             "name them with t=, r=, y= (hsa fit/assess: --t, --r, --y)"
         )
+    repeated = [name for name in dict.fromkeys(wanted) if header.count(name) > 1]
+    if repeated:
+        raise _core.DataError(
+            f"{description}: column {', '.join(map(repr, repeated))} appears more than once in the header "
+            "(which one is meant is not clear: rename the others)"
+        )
     return {name: header.index(name) for name in wanted}
 
 
