@@ -59,14 +59,34 @@ def test_severity_is_the_power_ratio_of_each_window(results):
 def test_health_and_alarm_equal_the_reference(assessor, reference, results):
     training = assessor.training_
     np.testing.assert_allclose(assessor.alarm_limit_, reference["alarm_limit"], rtol=1e-9)
+    np.testing.assert_allclose(assessor.severity_low_limit_, reference["severity_low_limit"], rtol=1e-9)
+    # the distance limit: the reference refits the space n times, hsa uses
+    # the closed form of the leave-one-out distance
+    np.testing.assert_allclose(assessor.health_limit_, ref.health_limit(reference), rtol=1e-7)
     np.testing.assert_allclose(
         training.health, ref.health(reference, ref.health_inputs(training.residual, training.threshold)), atol=1e-6)
     for name, result in results.items():
         inputs = ref.health_inputs(result.residual, result.threshold)
         np.testing.assert_allclose(result.health, ref.health(reference, inputs), atol=1e-6, err_msg=name)
-        # the alarm is the severity against the limit (no spot sits on it)
-        assert np.min(np.abs(result.severity - reference["alarm_limit"])) > 1e-6
-        np.testing.assert_array_equal(result.alarm, ref.alarm(reference, result.severity), err_msg=name)
+        # no spot sits on a limit, so rounding cannot flip an alarm
+        for limit in ("alarm_limit", "severity_low_limit"):
+            assert np.min(np.abs(result.severity - reference[limit])) > 1e-6
+        assert np.min(np.abs(result.health - ref.health_limit(reference))) > 1e-5
+        np.testing.assert_array_equal(result.alarm, ref.alarm(reference, inputs), err_msg=name)
+
+
+def test_the_alarm_fires_on_each_of_its_three_rules(assessor, results):
+    # each rule alone puts a spot in alarm: above, below, and far
+    lo, hi, hl = assessor.severity_low_limit_, assessor.alarm_limit_, assessor.health_limit_
+    assert lo < assessor.training_.severity.min() and hi > assessor.training_.severity.max()
+    for name, result in results.items():
+        high = result.severity > hi
+        low = result.severity < lo
+        far = result.health < hl
+        np.testing.assert_array_equal(result.alarm, high | low | far, err_msg=name)
+    # the leakage is above; the distance sees every fault too
+    assert (results["leakage"].severity > hi).sum() > 50
+    assert all((results[name].health < hl).any() for name in ("amplifier", "sensor", "leakage"))
 
 
 def test_the_median_training_spot_has_the_health_level(assessor):

@@ -240,8 +240,9 @@ def test_to_frame_has_one_row_per_spot(fitted, run):
     result = assessor.assess(log)
     table = result.to_frame()
     assert isinstance(table, pd.DataFrame) and len(table) == len(result) == 60
-    assert list(table.columns[:9]) == ["spot", "time_s", "status", "md", "cv", "severity_db", "health",
-                                       "alarm", "bad_samples"]
+    assert list(table.columns[:10]) == ["spot", "cycle", "time_s", "status", "md", "cv", "severity_db",
+                                        "health", "alarm", "bad_samples"]
+    assert (table["cycle"] == 0).all()
     np.testing.assert_array_equal(table["cv"], result.cv)
     np.testing.assert_array_equal(table["health"], result.health)
     # the MD's per-feature terms, one column each, summing to the MD

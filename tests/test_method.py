@@ -287,9 +287,13 @@ def test_exactly_enough_samples_fit(data):
     assert a.training_.health is None and a.training_.alarm is None
     assert a.alarm_limit_ is None
     assert np.isfinite(a.training_.severity).all()
-    # one spot more calibrates health too
-    b = hsa.Assessor().fit(*short(data, 250))
-    assert b.training_.health.shape == (5,) and b.alarm_limit_ is not None
+    # so does one spot more: the health space's leave-one-out distances
+    # (the alarm's calibration) need health features + 2 spots
+    c = hsa.Assessor().fit(*short(data, 250))
+    assert c.training_.health is None and c.alarm_limit_ is None
+    # two spots more calibrate health too
+    b = hsa.Assessor().fit(*short(data, 300))
+    assert b.training_.health.shape == (6,) and b.alarm_limit_ is not None
 
 
 # ---------------------------------------------------------------------------
@@ -302,9 +306,13 @@ def test_init_stores_the_settings(data):
     # are docs/health.md's
     health_defaults = dict(settle_samples=3, health_level=0.9, false_alarm_rate=1e-3,
                            alarm_confidence=0.9)
+    # cyclic logs and extra channels (docs/health.md): each cycle a spot
+    # when the log has cycles, channels trained to the neuron limit
+    real_axis_defaults = dict(spot="auto", channel_goal=0.0)
     params = hsa.Assessor().get_params()
     assert params.pop("kernel_cache_mb") == 1024
     assert {k: params.pop(k) for k in health_defaults} == health_defaults
+    assert {k: params.pop(k) for k in real_axis_defaults} == real_axis_defaults
     # durations: sample_time None is the data's (a Log's) or the spec's 0.1 s
     # for plain arrays; spot_seconds None keeps window in samples
     assert params.pop("spot_seconds") is None and params["sample_time"] is None
@@ -313,7 +321,8 @@ def test_init_stores_the_settings(data):
     assert fitted.sample_time_ == pipeline.DEFAULTS["sample_time"] and fitted.window_ == 50
     a = hsa.Assessor(window=25, order=2, beta=0.3, shape=2.0)
     params = a.get_params()
-    assert set(params) == set(pipeline.DEFAULTS) | set(health_defaults) | {"kernel_cache_mb", "spot_seconds"}
+    assert set(params) == (set(pipeline.DEFAULTS) | set(health_defaults) | set(real_axis_defaults)
+                           | {"kernel_cache_mb", "spot_seconds"})
     assert (params["window"], params["order"], params["beta"], params["shape"]) == (25, 2, 0.3, 2.0)
     assert a.set_params(window=40, reference_level=0.8) is a
     assert a.get_params()["window"] == 40 and a.get_params()["reference_level"] == 0.8
@@ -326,7 +335,8 @@ def fitted_settings(a):
     window), as a model file keeps them."""
     params = a.get_params()
     del params["spot_seconds"]
-    params.update(sample_time=a.sample_time_, window=a.window_)
+    # spot "auto" as the fit resolved it: whole cycles or windows
+    params.update(sample_time=a.sample_time_, window=a.window_, spot=a.spot_)
     return params
 
 
@@ -374,13 +384,17 @@ def test_model_file_records_the_format_version_and_every_setting(data, half_fits
     doc = json.loads(path.read_text())
     assert isinstance(doc, dict)
     assert doc["format"] == "hsa-assessor"
-    assert doc["version"] == 2
+    assert doc["version"] == 3
     params = fitted_settings(a)
+    # a model file keeps whole_cycles, the resolved form of "spot"
+    params["whole_cycles"] = params.pop("spot") == "cycle"
     holders = [d for d in dicts_in(doc) if set(params) <= set(d)]
     assert holders, f"no object in the file has every setting {sorted(params)}"
     assert any(all(d[k] == v for k, v in params.items()) for d in holders), (holders, params)
     b = hsa.Assessor.load(path)
-    assert fitted_settings(b) == params and b.shape_ == 1.5
+    b_params = fitted_settings(b)
+    b_params["whole_cycles"] = b_params.pop("spot") == "cycle"
+    assert b_params == params and b.shape_ == 1.5
 
 
 @pytest.mark.parametrize("damage", ["version 999", "wrong format", "truncated", "garbage", "empty"])

@@ -103,7 +103,7 @@ def stream_exe():
 
 
 def test_stream_example_reads_the_packages_own_csv(model, stream_exe, tmp_path):
-    # hsa simulate --csv writes t,r,y,x,force,current: read as it is
+    # hsa simulate --csv writes t,r,y,x,force,current,pa,pb: read as it is
     path = tmp_path / "model.json"
     model.save(path)
     done = subprocess.run([sys.executable, "-m", "hsa", "simulate", "leakage", "--duration", "20",
@@ -111,7 +111,7 @@ def test_stream_example_reads_the_packages_own_csv(model, stream_exe, tmp_path):
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     csv_text = (tmp_path / "sim-leakage.csv").read_text()
-    assert csv_text.startswith("t,r,y,x,force,current\n")
+    assert csv_text.startswith("t,r,y,x,force,current,pa,pb\n")
     proc = subprocess.run([stream_exe, str(path)], input=csv_text, capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0 and proc.stderr == "", proc.stderr
     rows = np.array([line.split(",") for line in proc.stdout.strip().splitlines()[1:]], dtype=float)

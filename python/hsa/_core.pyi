@@ -116,6 +116,8 @@ class Run:
     x: FloatArray
     force: FloatArray
     current: FloatArray
+    pa: FloatArray
+    pb: FloatArray
     final_state: FloatArray
     def __len__(self) -> int: ...
 
@@ -241,8 +243,17 @@ class Assessor:
         """Reads a model file (validated)."""
     def save(self, path: str | os.PathLike[str]) -> None:
         """Writes the model file atomically (the old file or the whole new one)."""
-    def assess(self, r: ArrayLike, y: ArrayLike, strict: bool = False) -> dict[str, Any]:
-        """The fields of an ``hsa.Assessment``, by name; GIL released."""
+    def assess(
+        self,
+        r: ArrayLike,
+        y: ArrayLike,
+        strict: bool = False,
+        channels: Sequence[ArrayLike] | None = None,
+        cycles: Sequence[int] | None = None,
+    ) -> dict[str, Any]:
+        """The fields of an ``hsa.Assessment``, by name (``cycle``: the
+        spot's cycle index); GIL released. ``channels``: the model's extra
+        channels in its order; ``cycles``: the cycles' lengths."""
     def assess_many(self, runs: Sequence[Any], strict: bool = False) -> list[dict[str, Any]]: ...
     def to_json(self) -> str: ...
     def settings_json(self) -> str: ...
@@ -256,13 +267,31 @@ class Assessor:
     def shape(self) -> float: ...
     @property
     def alarm_limit(self) -> float | None: ...
+    @property
+    def severity_low_limit(self) -> float | None: ...
+    @property
+    def health_limit(self) -> float | None: ...
+    @property
+    def file_version(self) -> int: ...
+    @property
+    def feature_names(self) -> list[str]: ...
+    @property
+    def channel_names(self) -> list[str]: ...
     def stream(self) -> Stream: ...
 
 def fit_assessor(
-    r: ArrayLike, y: ArrayLike, progress: Callable[[int], object] | None = None, **settings: Any
+    r: ArrayLike,
+    y: ArrayLike,
+    progress: Callable[[int], object] | None = None,
+    channel_names: Sequence[str] | None = None,
+    channels: Sequence[ArrayLike] | None = None,
+    cycles: Sequence[int] | None = None,
+    **settings: Any,
 ) -> tuple[Assessor, dict[str, Any]]:
     """Fits the whole method on a normal run (docs/method.md section 7); GIL
-    released; ``progress(neurons)`` after every neuron of either network."""
+    released; ``progress(neurons)`` after every neuron of any network.
+    ``channel_names``/``channels``: extra channels; ``cycles``: the cycles'
+    lengths (each starts at rest)."""
 
 def write_atomically(path: str | os.PathLike[str], text: str) -> None:
     """Writes ``text`` to ``path`` atomically (temporary file, fsync, rename)."""

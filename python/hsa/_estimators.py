@@ -8,7 +8,6 @@ every computation is in ``hsa._core``.
 
 from __future__ import annotations
 
-import dataclasses
 import inspect
 import json
 import math
@@ -40,6 +39,8 @@ def _signals(r: Any, y: Any, sample_time: float | None, what: str) -> tuple[Any,
     if not isinstance(r, Log):
         if y is None:
             raise _core.ParameterError(f"{what} takes r and y, or a hsa.Log")
+        if isinstance(y, Log):
+            raise _core.ParameterError(f"{what} takes a hsa.Log alone (as its first argument), not as y")
         return r, y, sample_time
     if y is not None:
         raise _core.ParameterError(f"{what} takes a hsa.Log alone, without y")
@@ -59,10 +60,54 @@ def _signals(r: Any, y: Any, sample_time: float | None, what: str) -> tuple[Any,
     return log.r, log.y, log.sample_time
 
 
-def _start_time(data: Any) -> float:
-    """The first time stamp of a Log (its spots' times count from it), 0
-    for plain arrays."""
-    return float(data.t[0]) if isinstance(data, Log) else 0.0
+def _channels(data: Any, aux: Any, names: list[str] | None, what: str) -> tuple[list[str], list[Any]]:
+    """The extra channels of a call: a Log's (``aux`` then must be None) or
+    ``aux`` (a dict name -> samples), in the order of ``names`` (the
+    model's; None at fit: the given order)."""
+    if isinstance(data, Log):
+        if aux is not None:
+            raise _core.ParameterError(f"{what}: a hsa.Log brings its channels (read_log(..., aux=)); aux= is for arrays")
+        given = data.aux
+    else:
+        if aux is not None and not isinstance(aux, dict):
+            raise _core.ParameterError(f"{what}: aux is a dict of channel name -> samples, got {type(aux).__name__}")
+        given = aux or {}
+    if names is None:
+        return list(given), [given[name] for name in given]
+    missing = [name for name in names if name not in given]
+    if missing:
+        raise _core.DataError(
+            f"{what}: the model has the extra channel{'s' if len(missing) > 1 else ''} "
+            f"{', '.join(map(repr, missing))}, the data does not"
+            + (" (read_log(..., aux=[...]))" if isinstance(data, Log) else " (aux={...})")
+        )
+    extra = [name for name in given if name not in names]
+    if extra:
+        raise _core.DataError(f"{what}: the model has no channel {', '.join(map(repr, extra))} "
+                              f"(its channels: {', '.join(names) or 'none'})")
+    return list(names), [given[name] for name in names]
+
+
+def _result(values: dict, data: Any, model: "_core.Assessor") -> Assessment:
+    """The Assessment of a core result: spot times from a Log's stamps (each
+    cycle's first), cycle ids from its cycles, the model's feature names."""
+    cycle_index = np.asarray(values["cycle"], dtype=np.int64)
+    times = values["spot_time"]
+    ids: Any = cycle_index
+    if isinstance(data, Log):
+        if data.cycles:
+            starts = np.array([c.start_time for c in data.cycles])
+            times = times + starts[cycle_index]
+            labels = np.empty(len(data.cycles), dtype=object)
+            labels[:] = [c.id for c in data.cycles]
+            ids = labels[cycle_index]
+            if all(isinstance(v, int) for v in labels):
+                ids = ids.astype(np.int64)
+        elif len(data.t) and float(data.t[0]) != 0.0:
+            times = times + float(data.t[0])
+    residuals = dict(zip(model.channel_names, values["channel_residuals"]))
+    return Assessment._from_core({**values, "spot_time": times, "cycle": ids, "channel_residuals": residuals,
+                                  "feature_names": tuple(model.feature_names)})
 
 
 def _window(spot_seconds: Any, sample_time: float) -> int:
@@ -331,6 +376,8 @@ class Assessor(_Estimator):
         false_alarm_rate: float = 1e-3,
         alarm_confidence: float = 0.9,
         spot_seconds: float | None = None,
+        spot: str = "auto",
+        channel_goal: float = 0.0,
     ) -> None:
         self.input_lags = input_lags
         self.output_lags = output_lags
@@ -354,8 +401,10 @@ class Assessor(_Estimator):
         self.false_alarm_rate = false_alarm_rate
         self.alarm_confidence = alarm_confidence
         self.spot_seconds = spot_seconds
+        self.spot = spot
+        self.channel_goal = channel_goal
 
-    def fit(self, r: Any, y: Any = None, progress: bool = False) -> "Assessor":
+    def fit(self, r: Any, y: Any = None, progress: bool = False, aux: Any = None) -> "Assessor":
         """Fits the method on a run of the healthy axis.
 
         Parameters
@@ -363,7 +412,14 @@ class Assessor(_Estimator):
         r, y
             The command and the measured position, 1-D, in metres, one
             sample per ``sample_time``; or a ``hsa.Log`` (``read_log``) as
-            ``r`` alone, whose sample time is then the model's.
+            ``r`` alone, whose sample time is then the model's. A cyclic
+            Log's cycles each start at rest; with ``spot="auto"`` each
+            cycle is one spot ("window": spots of ``window`` samples within
+            each cycle; "cycle": one spot per cycle).
+        aux
+            Extra channels of plain arrays, a dict name -> samples (a Log
+            brings its own): each gets an observer and features beside the
+            paper's (docs/health.md).
 
         progress
             Show a progress bar on stderr, one step per neuron of either
@@ -388,8 +444,16 @@ class Assessor(_Estimator):
         the Mahalanobis space and the CV's calibration are then unreliable
         (the paper's training run has 120).
         """
+        data = r
+        names, channels = _channels(data, aux, None, "fit")
         r, y, sample_time = _signals(r, y, self.sample_time, "fit")
         params = self._resolved(sample_time)
+        cyclic = isinstance(data, Log) and data.cycle_column is not None
+        if self.spot not in ("auto", "window", "cycle"):
+            raise _core.ParameterError(f"spot must be 'auto', 'window' or 'cycle', got {self.spot!r}")
+        params["whole_cycles"] = self.spot == "cycle" or (self.spot == "auto" and cyclic)
+        cycles = data.cycle_lengths() if isinstance(data, Log) else None
+        params.update(channel_names=names, channels=channels, cycles=cycles)
         if progress:
             from hsa._extras import progress as bar
 
@@ -401,11 +465,12 @@ class Assessor(_Estimator):
                 neurons.close()
         else:
             model, training = _core.fit_assessor(r, y, **params)
-        self.model_, self._training = model, Assessment._from_core(training)
+        self.model_, self._training = model, _result(training, data, model)
         spots = len(self._training)
         if spots < MIN_TRAINING_SPOTS:
+            size = "one per cycle" if params["whole_cycles"] else f"of {params['window']} samples"
             warnings.warn(
-                f"the training run has {spots} spots of {params['window']} samples; the Mahalanobis "
+                f"the training run has {spots} spots {size}; the Mahalanobis "
                 f"space needs about {MIN_TRAINING_SPOTS} to be meaningful (the paper trains on 120)",
                 ShortTrainingWarning,
                 stacklevel=2,
@@ -417,6 +482,7 @@ class Assessor(_Estimator):
         the spec's 0.1 s) and the window (from ``spot_seconds`` if given)."""
         params = self.get_params()
         spot_seconds = params.pop("spot_seconds")
+        params.pop("spot")
         params["sample_time"] = SPEC_SAMPLE_TIME if sample_time is None else sample_time
         if spot_seconds is not None:
             params["window"] = _window(spot_seconds, params["sample_time"])
@@ -426,6 +492,12 @@ class Assessor(_Estimator):
     def sample_time_(self) -> float:
         """The model's sample time, s: data to assess must have it."""
         return float(self._settings()["sample_time"])
+
+    @property
+    def spot_(self) -> str:
+        """How the model cuts spots: "cycle" (each cycle of a cyclic log is
+        one spot) or "window" (``window_`` samples), as ``spot`` resolved."""
+        return "cycle" if self._settings()["whole_cycles"] else "window"
 
     @property
     def window_(self) -> int:
@@ -440,7 +512,7 @@ class Assessor(_Estimator):
         """The assessment of the training run (what ``assess`` gives on it)."""
         return self._fitted("_training")
 
-    def assess(self, r: Any, y: Any = None, strict: bool = False) -> Assessment:
+    def assess(self, r: Any, y: Any = None, strict: bool = False, aux: Any = None) -> Assessment:
         """Assesses a run with the fitted model.
 
         Parameters
@@ -452,6 +524,9 @@ class Assessor(_Estimator):
         strict
             Raise ``DataError`` on a non-finite sample instead of reporting
             its spot ``"invalid"``.
+        aux
+            The model's extra channels for plain arrays (a dict name ->
+            samples); a Log brings its own.
 
         Returns
         -------
@@ -471,18 +546,24 @@ class Assessor(_Estimator):
         >>> result.cv.min(), result.alarm.any()               # doctest: +SKIP
         """
         model = self._fitted("model_")
-        start = _start_time(r)
+        data = r
+        _, channels = _channels(data, aux, model.channel_names, "assess")
         # the model's sample time (its settings' JSON) only to check a Log
         r, y, _ = _signals(r, y, self.sample_time_ if isinstance(r, Log) else None, "assess")
-        result = Assessment._from_core(model.assess(r, y, strict))
-        return result if start == 0.0 else dataclasses.replace(result, spot_time=result.spot_time + start)
+        cycles = data.cycle_lengths() if isinstance(data, Log) else None
+        return _result(model.assess(r, y, strict, channels, cycles), data, model)
 
     def assess_many(self, runs: Any, strict: bool = False) -> list[Assessment]:
         """``assess`` on many runs at once, in parallel (the GIL released
         once): ``runs`` is a list of (r, y) pairs or of objects with ``r``
         and ``y`` (``hsa.Run``). One Assessment per run, in order."""
-        results = self._fitted("model_").assess_many(runs, strict)
-        return [Assessment._from_core(result) for result in results]
+        model = self._fitted("model_")
+        if model.channel_names:
+            raise _core.ParameterError(
+                "assess_many takes (r, y) runs; this model has extra channels: assess each with assess()"
+            )
+        results = model.assess_many(runs, strict)
+        return [_result(result, None, model) for result in results]
 
     def stream(self) -> "_core.Stream":
         """A streaming assessor: ``push(r, y)`` one sample at a time, a Spot
@@ -502,7 +583,9 @@ class Assessor(_Estimator):
 
     @classmethod
     def _from_model(cls, model: "_core.Assessor") -> "Assessor":
-        assessor = cls(**json.loads(model.settings_json()))
+        settings = json.loads(model.settings_json())
+        settings["spot"] = "cycle" if settings.pop("whole_cycles", False) else "window"
+        assessor = cls(**settings)
         assessor.model_ = model
         return assessor
 
@@ -542,3 +625,27 @@ class Assessor(_Estimator):
         tolerance factor for ``false_alarm_rate`` at ``alarm_confidence``
         (None for a model file of version 1)."""
         return self._fitted("model_").alarm_limit
+
+    @property
+    def severity_low_limit_(self) -> float | None:
+        """The severity (dB) below which a spot is in alarm (a fault can
+        lower the tracking error); None for a model file before version 3."""
+        return self._fitted("model_").severity_low_limit
+
+    @property
+    def health_limit_(self) -> float | None:
+        """The health below which a spot is in alarm: the distance of the
+        health inputs beyond its limit, set out of sample (leave-one-out)
+        for ``false_alarm_rate``; None for a model file before version 3."""
+        return self._fitted("model_").health_limit
+
+    @property
+    def feature_names_(self) -> list[str]:
+        """The names of ``Assessment.features`` and ``contributions``:
+        phi1 .. phip (the paper's), then each extra channel's."""
+        return list(self._fitted("model_").feature_names)
+
+    @property
+    def channels_(self) -> list[str]:
+        """The extra channels' names, in order."""
+        return list(self._fitted("model_").channel_names)

@@ -17,7 +17,7 @@ from hsa import _extras
 
 
 #: The per-spot outputs as columns, in order (``Assessment.spot_columns``).
-SPOT_COLUMNS = ("spot", "time_s", "status", "md", "cv", "severity_db", "health", "alarm", "bad_samples")
+SPOT_COLUMNS = ("spot", "cycle", "time_s", "status", "md", "cv", "severity_db", "health", "alarm", "bad_samples")
 
 
 @dataclass(frozen=True, eq=False)
@@ -67,6 +67,14 @@ class Assessment:
     #: Samples after the last whole spot, too few for a spot and not
     #: assessed (a log that is not a multiple of ``window`` samples).
     tail_samples: int
+    #: Per spot, the id of its cycle (a cyclic log's cycle column; 0 for a
+    #: plain run).
+    cycle: np.ndarray
+    #: Each extra channel's residual by name, one per sample (in units of
+    #: the channel's training standard deviation).
+    channel_residuals: dict
+    #: The names of the columns of ``features`` and ``contributions``.
+    feature_names: tuple
 
     def __len__(self) -> int:
         return len(self.cv)
@@ -98,6 +106,7 @@ class Assessment:
         n = len(self)
         columns: dict[str, np.ndarray] = {
             "spot": np.arange(n),
+            "cycle": self.cycle,
             "time_s": self.spot_time,
             "status": self.status,
             "md": self.md,
@@ -107,8 +116,10 @@ class Assessment:
             "alarm": self.alarm if self.alarm is not None else np.zeros(n, dtype=bool),
             "bad_samples": self.bad_samples,
         }
-        for j in range(self.contributions.shape[1]):
-            columns[f"contribution_{j + 1}"] = self.contributions[:, j]
+        for j, name in enumerate(self.feature_names):
+            # the paper's features by number, as before; a channel's by name
+            key = f"contribution_{j + 1}" if name.startswith("phi") else f"contribution_{name}"
+            columns[key] = self.contributions[:, j]
         return columns
 
     def to_frame(self) -> Any:
@@ -127,7 +138,9 @@ class Assessment:
         if path is not None:
             _extras.check_figure_path(path)
         plt = _extras.pyplot()
-        time = self.spot_time
+        # a cyclic log's spot times restart at each cycle: spots in order
+        cyclic = len(np.unique(self.cycle)) > 1
+        time = np.arange(len(self), dtype=float) if cyclic else self.spot_time
         fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
         top.plot(time, self.cv, "o-", ms=3, lw=1, color="tab:blue", label="CV (paper, Eq. 17)")
         if self.health is not None:
@@ -138,7 +151,7 @@ class Assessment:
         if self.alarm is not None and self.alarm.any():
             bottom.plot(time[self.alarm], self.severity[self.alarm], "v", color="tab:red", ms=5, label="alarm")
         bottom.set_ylabel("severity, dB")
-        bottom.set_xlabel("time, s")
+        bottom.set_xlabel("spot (one per cycle, in order)" if cyclic else "time, s")
         spot = float(time[1] - time[0]) if len(time) > 1 else 1.0
         for ax in (top, bottom):
             for t in time[self.status != "assessed"]:

@@ -42,8 +42,8 @@ def _simulate(args: argparse.Namespace) -> int:
         print(f"{name:<10} {len(run):>7} {peak_error:>14.4f} {peak_x:>12.3f} {wall:>7.2f}")
         if args.csv:
             path = f"{args.csv}{name}.csv"
-            columns = np.column_stack([run.t, run.r, run.y, run.x, run.force, run.current])
-            np.savetxt(path, columns, delimiter=",", header="t,r,y,x,force,current", comments="")
+            columns = np.column_stack([run.t, run.r, run.y, run.x, run.force, run.current, run.pa, run.pb])
+            np.savetxt(path, columns, delimiter=",", header="t,r,y,x,force,current,pa,pb", comments="")
             print(f"  wrote {path}")
     return 0
 
@@ -64,17 +64,22 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 
 def _log_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("log", help="CSV or Parquet log with a header (default columns t,r,y)")
+    parser.add_argument("log", nargs="+", help="CSV or Parquet log(s) with a header (default columns t,r,y); "
+                        "several logs are several runs")
     parser.add_argument("--t", default="t", metavar="NAME", help="time column, s (default t)")
     parser.add_argument("--r", default="r", metavar="NAME", help="command column (default r)")
     parser.add_argument("--y", default="y", metavar="NAME", help="measured position column (default y)")
     parser.add_argument("--units", default="m", choices=sorted(UNITS), help="unit of r and y (default m)")
     parser.add_argument("--time-units", default="s", choices=sorted(TIME_UNITS), help="unit of t (default s)")
+    parser.add_argument("--cycle", metavar="NAME", help="column naming each row's cycle (a move): time may "
+                        "restart at each, and each cycle is one spot")
     parser.add_argument("--quiet", action="store_true", help="no progress bar, only errors")
 
 
-def _read(args: argparse.Namespace) -> "hsa.Log":
-    log = hsa.read_log(args.log, t=args.t, r=args.r, y=args.y, units=args.units, time_units=args.time_units)
+def _read(args: argparse.Namespace, aux: list[str] | tuple[str, ...] = ()) -> "hsa.Log":
+    source = args.log if len(args.log) > 1 else args.log[0]
+    log = hsa.read_log(source, t=args.t, r=args.r, y=args.y, units=args.units, time_units=args.time_units,
+                       cycle=args.cycle, aux=aux)
     if not args.quiet:
         print(repr(log))
         for gap in log.gaps:
@@ -104,9 +109,46 @@ def _same_file(a: str, b: str) -> bool:
     return os.path.realpath(a) == os.path.realpath(b)
 
 
+def _logs(args: argparse.Namespace) -> dict[str, str]:
+    return {f"the log {path!r}": path for path in args.log}
+
+
+def _aux(values: list[str] | None) -> list[str]:
+    """--aux a --aux b, or --aux a,b."""
+    return [name for value in values or [] for name in value.split(",") if name]
+
+
+def _frame(args: argparse.Namespace) -> object:
+    """The logs as one long frame (pandas), for a fleet (``--by``)."""
+    from hsa import _extras
+
+    pandas = _extras.require("pandas", "hsa fit/assess with a fleet (--by)")
+    if args.time_units != "s":
+        raise hsa.ParameterError("--time-units is for a single model; with --by the time column is in s")
+    parts = []
+    for path in args.log:
+        try:
+            parts.append(pandas.read_parquet(path) if path.lower().endswith((".parquet", ".pq"))
+                         else pandas.read_csv(path, sep=None, engine="python"))
+        except (OSError, ValueError) as err:
+            raise hsa.FileError(f"cannot read {path!r}: {err}") from None
+    return pandas.concat(parts, ignore_index=True)
+
+
 def _fit(args: argparse.Namespace) -> int:
-    _check_outputs(args, {"the log": args.log})
-    log = _read(args)
+    _check_outputs(args, _logs(args))
+    aux = _aux(args.aux)
+    if args.by:
+        fleet = hsa.Fleet(by=args.by, t=args.t, r=args.r, y=args.y, units=args.units, cycle=args.cycle, aux=aux,
+                          settings={"spot_seconds": args.spot_seconds})
+        fleet.fit(_frame(args))
+        fleet.save(args.output)
+        if not args.quiet:
+            for group in fleet:
+                print(f"{args.by} {group!r}: {_summary(fleet[group]).splitlines()[-1]}")
+            print(f"wrote {args.output} ({len(fleet)} models, one per {args.by})")
+        return 0
+    log = _read(args, aux)
     assessor = hsa.Assessor(spot_seconds=args.spot_seconds)
     assessor.fit(log, progress=not args.quiet)
     assessor.save(args.output)
@@ -117,9 +159,11 @@ def _fit(args: argparse.Namespace) -> int:
 
 
 def _summary(assessor: "hsa.Assessor") -> str:
+    spots = ("one spot per cycle" if assessor.spot_ == "cycle" else
+             f"spots of {assessor.window_} samples ({assessor.window_ * assessor.sample_time_:g} s)")
     lines = [
-        f"sample time {assessor.sample_time_:g} s, spots of {assessor.window_} samples "
-        f"({assessor.window_ * assessor.sample_time_:g} s)",
+        f"sample time {assessor.sample_time_:g} s, {spots}"
+        + (f", extra channels {', '.join(assessor.channels_)}" if assessor.channels_ else ""),
         f"observer {len(assessor.observer_.selected_)} neurons, "
         f"threshold network {len(assessor.threshold_net_.selected_)} neurons, CV shape a = {assessor.shape_:.4g}",
     ]
@@ -129,40 +173,83 @@ def _summary(assessor: "hsa.Assessor") -> str:
         pass  # a loaded model file keeps the model, not its training run
     else:
         lines.append(f"training run: {training!r}")
-    if assessor.alarm_limit_ is not None:
+    if assessor.health_limit_ is not None:
+        lines.append(
+            f"alarm below health {assessor.health_limit_:.3f} or severity outside "
+            f"[{assessor.severity_low_limit_:.2f}, {assessor.alarm_limit_:.2f}] dB "
+            f"(false-alarm rate {assessor.false_alarm_rate:g} per spot)"
+        )
+    elif assessor.alarm_limit_ is not None:
         lines.append(
             f"alarm above {assessor.alarm_limit_:.2f} dB severity "
-            f"(false-alarm rate {assessor.false_alarm_rate:g} per spot)"
+            f"(false-alarm rate {assessor.false_alarm_rate:g} per spot; a version-2 model)"
         )
     else:
         lines.append("no health calibration (a version-1 model or too short a training run)")
     return "\n".join(lines)
 
 
+def _is_fleet_file(path: str) -> bool:
+    import json
+
+    try:
+        with open(path, encoding="utf-8") as f:
+            head = json.load(f)
+    except (OSError, ValueError):
+        return False  # Assessor.load says what is wrong
+    return isinstance(head, dict) and head.get("format") == "hsa-fleet"
+
+
+def _assess_fleet(args: argparse.Namespace) -> int:
+    if args.plot or args.report:
+        raise hsa.ParameterError("--plot and --report take a single model's file, not a fleet's")
+    fleet = hsa.Fleet.load(args.model)
+    table = fleet.assess(_frame(args))
+    if args.output:
+        text = table.to_csv(index=False)
+        from hsa._core import write_atomically
+
+        write_atomically(args.output, text)
+    if not args.quiet:
+        assessed = table[table.status == "assessed"]
+        for group, rows in assessed.groupby(fleet.by, sort=True):
+            print(f"{fleet.by} {group!r}: {len(rows)} spots, health median {rows.health.median():.3f}, "
+                  f"{int(rows.alarm.sum())} in alarm")
+        if args.output:
+            print(f"wrote {args.output}")
+    return 0
+
+
 def _assess(args: argparse.Namespace) -> int:
-    _check_outputs(args, {"the log": args.log, "the model file": args.model})
+    _check_outputs(args, {**_logs(args), "the model file": args.model})
+    if _is_fleet_file(args.model):
+        return _assess_fleet(args)
     if args.plot:
         check_figure_path(args.plot)
     if args.report:
         pyplot()  # the report's figure: a missing extra is found before any work
     assessor = hsa.Assessor.load(args.model)
-    log = _read(args)
+    log = _read(args, assessor.channels_)
     result = assessor.assess(log)
     if args.output:
         _write_results(result, args.output)
     if args.plot:
-        result.plot(title=os.path.basename(args.log), path=args.plot)
+        result.plot(title=", ".join(map(os.path.basename, args.log)), path=args.plot)
     if args.report:
         from hsa.report import write_report
 
-        write_report(args.report, result, title=f"hsa: {os.path.basename(args.log)}", log=log, model=assessor)
+        title = f"hsa: {', '.join(map(os.path.basename, args.log))}"
+        write_report(args.report, result, title=title, log=log, model=assessor)
     if not args.quiet:
         print(repr(result))
         if result.tail_samples:
             print(f"  the last {result.tail_samples} samples are less than a spot: not assessed")
         if result.alarm is not None and result.alarm.any():
-            first = float(result.spot_time[np.argmax(result.alarm)])
-            print(f"  ALARM: {int(result.alarm.sum())} spots, the first at t = {first:.12g} s")
+            i = int(np.argmax(result.alarm))
+            where = f"t = {float(result.spot_time[i]):.12g} s"
+            if log.cycles:
+                where = f"cycle {result.cycle[i]!r}, " + where
+            print(f"  ALARM: {int(result.alarm.sum())} spots, the first at {where}")
         for option in ("output", "plot", "report"):
             if getattr(args, option):
                 print(f"wrote {getattr(args, option)}")
@@ -227,7 +314,13 @@ def main(argv: list[str] | None = None) -> int:
     fit = sub.add_parser("fit", help="fit a model on a log of the healthy axis")
     _log_arguments(fit)
     fit.add_argument("-o", "--output", required=True, metavar="MODEL", help="model file to write (JSON)")
-    fit.add_argument("--spot-seconds", type=float, default=5.0, help="spot length, s (default 5, the paper's)")
+    fit.add_argument("--spot-seconds", type=float, default=5.0,
+                     help="spot length, s (default 5, the paper's; with --cycle each cycle is one spot)")
+    fit.add_argument("--aux", action="append", metavar="NAME",
+                     help="an extra channel's column (a motor current, a chamber pressure); repeat or comma-separate")
+    fit.add_argument("--by", metavar="NAME",
+                     help="fit one model per value of this column (an operating condition, an axis): "
+                          "a fleet file; hsa assess sends each row to its model")
     fit.set_defaults(func=_fit)
 
     assess = sub.add_parser("assess", help="assess a log with a model file")

@@ -11,6 +11,11 @@ left out and listed in the result's ``attrs["unknown_axes"]``
 time step different from its model's, duplicate time stamps) is an error
 naming the axis. Rows without an axis id (NaN, None) are an error, not
 left out. On a cluster, ``hsa.dask`` runs the same per partition.
+
+The groups need not be axes: ``Fleet(by="load", cycle="group",
+aux=["current"])`` fits one model per operating condition of a cyclic log
+with extra channels, and ``assess`` sends each cycle to its condition's
+model.
 """
 
 from __future__ import annotations
@@ -40,8 +45,9 @@ class Fleet:
     ----------
     by : str
         The axis-id column of the frames (default ``"axis"``).
-    t, r, y, units
-        The log columns and unit, as for ``hsa.read_log``.
+    t, r, y, units, cycle, aux
+        The log columns and unit, as for ``hsa.read_log`` (``cycle``: the
+        column naming each row's cycle; ``aux``: extra channels).
     settings : dict
         ``hsa.Assessor`` settings for every axis (default: the Assessor's,
         with ``spot_seconds=5.0``, the paper's spot length at any rate).
@@ -67,10 +73,14 @@ class Fleet:
         units: str = "m",
         settings: dict[str, Any] | None = None,
         n_jobs: int | None = None,
+        cycle: str | None = None,
+        aux: Any = (),
     ) -> None:
         self.by, self.t, self.r, self.y, self.units = by, t, r, y, units
         self.settings = settings
         self.n_jobs = n_jobs
+        self.cycle = cycle
+        self.aux = aux
 
     # -- fitting -----------------------------------------------------------
 
@@ -85,7 +95,7 @@ class Fleet:
 
         def fit_one(item: tuple[Any, Any]) -> tuple[Any, Assessor]:
             axis, rows = item
-            return axis, _for_axis(axis, lambda: Assessor(**settings).fit(self._log(rows)))
+            return axis, _for_axis(axis, lambda: Assessor(**settings).fit(self._log(rows)), self.by)
 
         self.models_ = dict(self._map(fit_one, groups))
         return self
@@ -107,14 +117,14 @@ class Fleet:
         missing = [axis for axis, _ in groups if axis not in models]
         if missing and unknown == "error":
             raise _core.DataError(
-                f"no model for axis {', '.join(map(repr, missing[:10]))}"
+                f"no model for {self.by} {', '.join(map(repr, missing[:10]))}"
                 + (f" and {len(missing) - 10} more" if len(missing) > 10 else "")
                 + " (fit them, or assess with unknown='skip')"
             )
 
         def assess_one(item: tuple[Any, Any]) -> tuple[Any, Any]:
             axis, rows = item
-            return axis, _for_axis(axis, lambda: models[axis].assess(self._log(rows)))
+            return axis, _for_axis(axis, lambda: models[axis].assess(self._log(rows)), self.by)
 
         results = self._map(assess_one, [(a, rows) for a, rows in groups if a in models])
         table = result_frame(results, self.by)
@@ -150,7 +160,8 @@ class Fleet:
         document = {
             "format": FORMAT,
             "version": VERSION,
-            "columns": {"by": self.by, "t": self.t, "r": self.r, "y": self.y, "units": self.units},
+            "columns": {"by": self.by, "t": self.t, "r": self.r, "y": self.y, "units": self.units,
+                        "cycle": self.cycle, "aux": list(_aux(self.aux))},
             "settings": self.settings,
             "axes": [[_axis_json(axis), json.loads(m.model_.to_json())] for axis, m in models.items()],
         }
@@ -191,7 +202,7 @@ class Fleet:
     def _unfitted(self, n_jobs: int | None = None) -> "Fleet":
         """A new unfitted fleet with these settings (``n_jobs`` if given)."""
         return Fleet(self.by, self.t, self.r, self.y, self.units, self.settings,
-                     self.n_jobs if n_jobs is None else n_jobs)
+                     self.n_jobs if n_jobs is None else n_jobs, self.cycle, self.aux)
 
     def _models(self) -> dict[Any, Assessor]:
         try:
@@ -203,11 +214,12 @@ class Fleet:
         """(axis, rows) per axis, axes sorted, rows in time order."""
         if not hasattr(frame, "groupby") or not hasattr(frame, "columns"):
             raise _core.ParameterError(f"a fleet frame is a pandas DataFrame, got {type(frame).__name__}")
-        missing = [c for c in (self.by, self.t, self.r, self.y) if c not in frame.columns]
+        wanted = (self.by, self.t, self.r, self.y, *([self.cycle] if self.cycle else []), *_aux(self.aux))
+        missing = [c for c in wanted if c not in frame.columns]
         if missing:
             raise _core.DataError(
                 f"the frame has no column {', '.join(map(repr, missing))} (columns: "
-                f"{', '.join(map(str, frame.columns))}); name them with by=, t=, r=, y="
+                f"{', '.join(map(str, frame.columns))}); name them with by=, t=, r=, y=, cycle=, aux="
             )
         unlabelled = int(frame[self.by].isna().sum())
         if unlabelled:
@@ -221,7 +233,7 @@ class Fleet:
         ]
 
     def _log(self, rows: Any) -> Any:
-        return read_log(rows, t=self.t, r=self.r, y=self.y, units=self.units)
+        return read_log(rows, t=self.t, r=self.r, y=self.y, units=self.units, cycle=self.cycle, aux=self.aux)
 
     def _map(self, work: Any, items: list[Any]) -> list[Any]:
         jobs = self.n_jobs or os.cpu_count() or 1
@@ -248,19 +260,24 @@ def empty_result(by: str = "axis", axis_dtype: Any = object) -> Any:
     """A result frame with no rows and the result's dtypes (Dask's ``meta``)."""
     pandas = _extras.require("pandas", "a fleet's result frame")
     dtypes = {
-        by: axis_dtype, "spot": np.int64, "time_s": np.float64, "status": object, "md": np.float64,
+        by: axis_dtype, "spot": np.int64, "cycle": object, "time_s": np.float64, "status": object, "md": np.float64,
         "cv": np.float64, "severity_db": np.float64, "health": np.float64, "alarm": bool,
         "bad_samples": np.int64,
     }
     return pandas.DataFrame({name: pandas.Series(dtype=dtype) for name, dtype in dtypes.items()})
 
 
-def _for_axis(axis: Any, work: Any) -> Any:
-    """``work()``, an hsa error re-raised as the same class naming the axis."""
+def _for_axis(axis: Any, work: Any, by: str = "axis") -> Any:
+    """``work()``, an hsa error re-raised as the same class naming the group
+    (``by`` = its value)."""
     try:
         return work()
     except _core.HsaError as err:
-        raise type(err)(f"axis {axis!r}: {err}") from None
+        raise type(err)(f"{by} {axis!r}: {err}") from None
+
+
+def _aux(aux: Any) -> tuple[str, ...]:
+    return (aux,) if isinstance(aux, str) else tuple(aux or ())
 
 
 def _plain(axis: Any) -> Any:

@@ -52,28 +52,65 @@ def exact_tolerance_factor(n, alpha, confidence):
     return stats.nct.ppf(confidence, df=n - 1, nc=zp * math.sqrt(n)) / math.sqrt(n)
 
 
+def leave_one_out_squared_distances(inputs):
+    """D^2 of each spot to the space of the other n - 1, by refitting that
+    space n times (no closed form)."""
+    inputs = np.asarray(inputs, dtype=float)
+    n, k = inputs.shape
+    out = []
+    for i in range(n):
+        rest = ref.mahalanobis_fit(np.delete(inputs, i, axis=0))
+        out.append(k * float(ref.mahalanobis_distance(rest, inputs[i : i + 1])[0]))
+    return np.array(out)
+
+
 def fit(inputs, level=0.9, alpha=1e-3, confidence=0.9):
-    """The calibration on the training spots' health inputs."""
+    """The calibration on the training spots' health inputs (severity in
+    column ``order``: here the inputs' last column when there are no
+    channels)."""
+    return fit_with_severity(inputs, inputs.shape[1] - 1, level, alpha, confidence)
+
+
+def fit_with_severity(inputs, severity_column, level=0.9, alpha=1e-3, confidence=0.9):
     inputs = np.asarray(inputs, dtype=float)
     n, k = inputs.shape
     space = ref.mahalanobis_fit(inputs)
     distances = np.sqrt(k * ref.mahalanobis_distance(space, inputs))
-    sev = inputs[:, -1]
+    sev = inputs[:, severity_column]
     mean, std = sev.mean(), sev.std(ddof=1)
+    side = tolerance_factor(n, alpha / 4.0, confidence)
+    log_loo = np.log(leave_one_out_squared_distances(inputs))
+    log_limit = log_loo.mean() + tolerance_factor(n, alpha / 2.0, confidence) * log_loo.std(ddof=1)
     return {
         "space": space,
+        "severity_column": severity_column,
         "half_distance": level / (1.0 - level) * float(np.median(distances)),
-        "alarm_limit": float(mean + tolerance_factor(n, alpha, confidence) * std),
+        "alarm_limit": float(mean + side * std),
+        "severity_low_limit": float(mean - side * std),
+        "distance_limit": float(np.sqrt(np.exp(log_limit))),
     }
+
+
+def distance(model, inputs):
+    inputs = np.atleast_2d(np.asarray(inputs, dtype=float))
+    k = inputs.shape[1]
+    return np.sqrt(k * ref.mahalanobis_distance(model["space"], inputs))
 
 
 def health(model, inputs):
     """D_half / (D_half + D) per spot."""
-    inputs = np.atleast_2d(np.asarray(inputs, dtype=float))
-    k = inputs.shape[1]
-    d = np.sqrt(k * ref.mahalanobis_distance(model["space"], inputs))
+    d = distance(model, inputs)
     return model["half_distance"] / (model["half_distance"] + d)
 
 
-def alarm(model, severities):
-    return np.asarray(severities) > model["alarm_limit"]
+def health_limit(model):
+    return model["half_distance"] / (model["half_distance"] + model["distance_limit"])
+
+
+def alarm(model, inputs):
+    """Severity outside [low, high] or the distance beyond its limit."""
+    inputs = np.atleast_2d(np.asarray(inputs, dtype=float))
+    sev = inputs[:, model["severity_column"]]
+    return (sev > model["alarm_limit"]) | (sev < model["severity_low_limit"]) | (
+        distance(model, inputs) > model["distance_limit"]
+    )

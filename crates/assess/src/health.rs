@@ -107,55 +107,117 @@ pub fn monotonicity(values: &[f64]) -> Result<f64> {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HealthModel {
-    /// Mahalanobis space of `[phi(eps) - phi(tau), severity]` over the
-    /// training spots.
+    /// Mahalanobis space of the health inputs `[phi(eps) - phi(tau),
+    /// severity, channel features]` over the training spots.
     pub space: MahalanobisSpace,
     /// D at which health is 1/2.
     pub half_distance: f64,
     /// Mean and sample standard deviation of the training spots' severity, dB.
     pub severity_mean: f64,
     pub severity_std: f64,
-    /// The alarm limit on severity, dB.
+    /// The upper alarm limit on severity, dB.
     pub alarm_limit: f64,
+    /// The lower alarm limit on severity, dB (model file version 3; a
+    /// version-2 model's alarm is one-sided, on severity alone).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub severity_low_limit: Option<f64>,
+    /// The alarm limit on the unscaled distance D of the health inputs
+    /// (model file version 3).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub distance_limit: Option<f64>,
+}
+
+/// The exact leave-one-out form of the squared Mahalanobis distance: the
+/// distance of spot i to the space of the other n - 1 spots, from its
+/// distance `d2` to the space of all n (both unscaled, `z' C^-1 z`, with
+/// n - 1 in the covariance). With `u = x_i - mean`, removing x_i moves the
+/// mean by `-u / (n - 1)` and the scatter by `-n/(n-1) u u'`
+/// (Sherman-Morrison):
+///
+/// `D2_(i) = n^2 (n - 2) d2 / ((n - 1) ((n - 1)^2 - n d2))`.
+///
+/// In-sample distances are optimistic (their mean is k (n - 1) / n, a new
+/// spot's is about k (n + 1) / (n - k - 2) under normality); these are
+/// what a spot not in the training set gives. `None` where the remaining
+/// spots leave no room (`n d2 >= (n - 1)^2`, a spot that alone spans a
+/// direction).
+pub fn leave_one_out_distance(d2: f64, n: usize) -> Option<f64> {
+    let nf = n as f64;
+    let room = (nf - 1.0) * (nf - 1.0) - nf * d2;
+    if n < 3 || room.is_nan() || room <= 0.0 {
+        return None;
+    }
+    Some(nf * nf * (nf - 2.0) * d2 / ((nf - 1.0) * room))
 }
 
 impl HealthModel {
-    /// Calibrates on the training spots' health inputs (n x (p + 1): the
-    /// settled features and the severity, in its last column).
+    /// Calibrates on the training spots' health inputs (n x k: the settled
+    /// features, the severity in column `severity_column`, the channels'
+    /// features).
+    ///
+    /// The alarm is the union of three one-sided rules, each at a share of
+    /// `alpha` (so that a healthy spot is in alarm with probability at most
+    /// `alpha`): severity above `mean + k sd` or below `mean - k sd`
+    /// (alpha / 4 each: a fault can lower the tracking error as well as
+    /// raise it), and the distance D above its limit (alpha / 2). The
+    /// distance limit is set out of sample: the exact leave-one-out
+    /// distances of the training spots ([`leave_one_out_distance`]), on
+    /// the log scale of Fisher's z (the log of an F-distributed ratio is
+    /// close to normal), and the same one-sided normal tolerance factor as
+    /// the severity's: `ln D2_lim = mean + k sd` of `ln D2_(i)`.
     #[cfg(feature = "train")]
-    pub fn fit(inputs: &Matrix, level: f64, alpha: f64, confidence: f64) -> Result<Self> {
+    pub fn fit(
+        inputs: &Matrix,
+        severity_column: usize,
+        level: f64,
+        alpha: f64,
+        confidence: f64,
+    ) -> Result<Self> {
         let space = MahalanobisSpace::fit(inputs)?;
         let k = space.n_features();
         let n = inputs.rows();
-        let mut distances = (0..n)
-            .map(|i| {
-                space
-                    .distance(inputs.row(i))
-                    .map(|md| (md * k as f64).sqrt())
-            })
+        let squared = (0..n)
+            .map(|i| space.distance(inputs.row(i)).map(|md| md * k as f64))
             .collect::<Result<Vec<f64>>>()?;
+        let distances: Vec<f64> = squared.iter().map(|d2| d2.sqrt()).collect();
         let median = crate::cv::median(&distances)?;
-        distances.clear();
         // health(median) = level: D_half / (D_half + median) = level
         let half_distance = level / (1.0 - level) * median;
-        let severity: Vec<f64> = (0..n).map(|i| inputs.get(i, k - 1)).collect();
-        let mean = severity.iter().sum::<f64>() / n as f64;
-        let std =
-            (severity.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / (n as f64 - 1.0)).sqrt();
+        let severity: Vec<f64> = (0..n).map(|i| inputs.get(i, severity_column)).collect();
+        let (mean, std) = mean_std(&severity);
+        let two_sided = tolerance_factor(n, alpha / 4.0, confidence)?;
+        let log_loo = squared
+            .iter()
+            .map(|&d2| {
+                leave_one_out_distance(d2, n)
+                    .filter(|d| *d > 0.0)
+                    .map(hsa_math::ln)
+                    .ok_or_else(|| {
+                        AssessError::Singular(format!(
+                            "a training spot's leave-one-out distance is not defined \
+                             ({n} spots for {k} health features: more training spots are needed)"
+                        ))
+                    })
+            })
+            .collect::<Result<Vec<f64>>>()?;
+        let (log_mean, log_std) = mean_std(&log_loo);
+        let log_limit = log_mean + tolerance_factor(n, alpha / 2.0, confidence)? * log_std;
         let model = Self {
             space,
             half_distance,
             severity_mean: mean,
             severity_std: std,
-            alarm_limit: mean + tolerance_factor(n, alpha, confidence)? * std,
+            alarm_limit: mean + two_sided * std,
+            severity_low_limit: Some(mean - two_sided * std),
+            distance_limit: Some(hsa_math::exp(0.5 * log_limit)),
         };
-        model.validate(k - 1)?;
+        model.validate(k)?;
         Ok(model)
     }
 
-    /// Checks a model read from a file (p AR features).
-    pub fn validate(&self, order: usize) -> Result<()> {
-        self.space.validate(order + 1).map_err(|e| match e {
+    /// Checks a model read from a file (k health features).
+    pub fn validate(&self, features: usize) -> Result<()> {
+        self.space.validate(features).map_err(|e| match e {
             AssessError::ModelFile(what) => AssessError::ModelFile(format!("health: {what}")),
             other => other,
         })?;
@@ -164,30 +226,73 @@ impl HealthModel {
             self.severity_mean,
             self.severity_std,
             self.alarm_limit,
+            self.severity_low_limit.unwrap_or(0.0),
+            self.distance_limit.unwrap_or(1.0),
         ];
-        if numbers.iter().any(|v| !v.is_finite()) || self.half_distance <= 0.0 {
+        if numbers.iter().any(|v| !v.is_finite())
+            || self.half_distance <= 0.0
+            || self.distance_limit.is_some_and(|d| d <= 0.0)
+            || self
+                .severity_low_limit
+                .is_some_and(|low| low > self.alarm_limit)
+        {
             return Err(AssessError::ModelFile(
-                "health: a non-finite number or a non-positive half distance".into(),
+                "health: a non-finite number, a non-positive half distance or distance limit, \
+                 or a lower severity limit above the upper one"
+                    .into(),
             ));
         }
         Ok(())
     }
 
-    /// Health in [0, 1] of a spot's input `[features, severity]`: 0 when the
-    /// spot is beyond the floating-point range of the space.
-    pub fn health(&self, input: &[f64]) -> Result<f64> {
+    /// The unscaled distance D of a spot's health input to the training
+    /// spots: infinite when beyond the floating-point range of the space.
+    pub fn distance(&self, input: &[f64]) -> Result<f64> {
         let k = self.space.n_features() as f64;
         match self.space.distance(input) {
-            Ok(md) => Ok(self.half_distance / (self.half_distance + (md * k).sqrt())),
-            Err(AssessError::OutOfRange { .. }) => Ok(0.0),
+            Ok(md) => Ok((md * k).sqrt()),
+            Err(AssessError::OutOfRange { .. }) => Ok(f64::INFINITY),
             Err(err) => Err(err),
         }
     }
 
-    /// Whether a spot of this severity is in alarm.
-    pub fn alarm(&self, severity: f64) -> bool {
-        severity > self.alarm_limit
+    /// Health in [0, 1] of a spot at distance D ([`Self::distance`]): 0
+    /// beyond the floating-point range of the space.
+    pub fn health_at(&self, distance: f64) -> f64 {
+        if distance.is_finite() {
+            self.half_distance / (self.half_distance + distance)
+        } else {
+            0.0
+        }
     }
+
+    /// Health in [0, 1] of a spot's health input.
+    pub fn health(&self, input: &[f64]) -> Result<f64> {
+        self.distance(input).map(|d| self.health_at(d))
+    }
+
+    /// The health below which a spot is in alarm (the distance limit as a
+    /// health); `None` for a version-2 model.
+    pub fn health_limit(&self) -> Option<f64> {
+        self.distance_limit.map(|d| self.health_at(d))
+    }
+
+    /// Whether a spot of this severity (dB) and distance D is in alarm.
+    /// A version-2 model alarms on the upper severity limit alone.
+    pub fn alarm(&self, severity: f64, distance: f64) -> bool {
+        severity > self.alarm_limit
+            || self.severity_low_limit.is_some_and(|low| severity < low)
+            || self.distance_limit.is_some_and(|limit| distance > limit)
+    }
+}
+
+/// Mean and sample standard deviation (n - 1).
+#[cfg(feature = "train")]
+fn mean_std(values: &[f64]) -> (f64, f64) {
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let ss = values.iter().map(|s| (s - mean).powi(2)).sum::<f64>();
+    (mean, (ss / (n - 1.0)).sqrt())
 }
 
 #[cfg(test)]
@@ -214,6 +319,35 @@ mod tests {
         assert!(tolerance_factor(30, 1e-3, 0.9).unwrap() > k);
         assert!(tolerance_factor(120, 1e-4, 0.9).unwrap() > k);
         assert!(tolerance_factor(2, 1e-3, 0.9).is_err());
+    }
+
+    #[test]
+    #[cfg(feature = "train")]
+    fn leave_one_out_distance_is_the_distance_to_the_others() {
+        // 12 spots of 3 features from a fixed sequence
+        let n = 12;
+        let data: Vec<f64> = (0..n * 3)
+            .map(|i| ((i * 7919 % 61) as f64 / 61.0 - 0.5) * (1.0 + (i % 3) as f64))
+            .collect();
+        let all = Matrix::new(n, 3, data.clone()).unwrap();
+        let space = MahalanobisSpace::fit(&all).unwrap();
+        for i in 0..n {
+            let spot = &data[i * 3..i * 3 + 3];
+            let others: Vec<f64> = (0..n)
+                .filter(|&j| j != i)
+                .flat_map(|j| data[j * 3..j * 3 + 3].to_vec())
+                .collect();
+            let rest = MahalanobisSpace::fit(&Matrix::new(n - 1, 3, others).unwrap()).unwrap();
+            let direct = 3.0 * rest.distance(spot).unwrap();
+            let d2 = 3.0 * space.distance(spot).unwrap();
+            let loo = leave_one_out_distance(d2, n).unwrap();
+            assert!(
+                (loo - direct).abs() < 1e-9 * direct,
+                "{i}: {loo} vs {direct}"
+            );
+            assert!(loo > d2);
+        }
+        assert!(leave_one_out_distance(121.0 / 12.0, 12).is_none());
     }
 
     #[test]

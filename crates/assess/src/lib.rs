@@ -14,8 +14,11 @@
 //! the RBF kernel's notes.
 
 pub mod ar;
+pub mod channels;
 pub mod cv;
+pub mod cycles;
 pub mod error;
+mod features;
 pub mod health;
 #[cfg(feature = "train")]
 pub mod linalg;
@@ -35,6 +38,7 @@ pub mod stream;
 #[cfg(test)]
 mod test_data;
 
+pub use cycles::Recording;
 pub use error::{AssessError, Result};
 pub use matrix::Matrix;
 pub use method::{Assessment, Assessor, AssessorConfig, Fitted};

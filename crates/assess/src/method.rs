@@ -9,10 +9,14 @@ use std::ops::ControlFlow;
 
 use serde::{Deserialize, Serialize};
 
-use crate::ar::BurgWorkspace;
+use crate::channels::{self, Channel};
 use crate::cv;
+use crate::cycles::{Layout, Recording};
 use crate::error::{AssessError, Result, check_finite};
-use crate::health::{self, HealthModel};
+#[cfg(feature = "train")]
+use crate::features::threshold_inputs;
+use crate::features::{Signals, SpotFeatures};
+use crate::health::HealthModel;
 use crate::matrix::{Matrix, zeros};
 use crate::mts::MahalanobisSpace;
 use crate::rbf::{GoalMetric, RbfConfig, RbfNetwork};
@@ -62,6 +66,13 @@ pub struct AssessorConfig {
     pub false_alarm_rate: f64,
     /// Confidence, over training runs, that the alarm limit keeps that rate.
     pub alarm_confidence: f64,
+    /// Each cycle of a cyclic log is one spot, whatever its length
+    /// ([`crate::cycles`]); else spots of `window` samples within each cycle.
+    pub whole_cycles: bool,
+    /// MSE goal of each extra channel's observer ([`crate::channels`]), in
+    /// units of the channel's training variance; 0 trains up to the
+    /// observer's neuron limit (or the rank rule).
+    pub channel_goal: f64,
 }
 
 impl Default for AssessorConfig {
@@ -88,6 +99,8 @@ impl Default for AssessorConfig {
             health_level: 0.9,
             false_alarm_rate: 1e-3,
             alarm_confidence: 0.9,
+            whole_cycles: false,
+            channel_goal: 0.0,
         }
     }
 }
@@ -108,6 +121,10 @@ pub struct Assessor {
     /// Severity, health and alarm calibration ([`crate::health`]); `None`
     /// in a version-1 model file, which gives the paper's outputs only.
     pub health: Option<HealthModel>,
+    /// The extra channels' observers ([`crate::channels`]), in the order
+    /// their features follow the paper's.
+    #[serde(default)]
+    pub channels: Vec<Channel>,
 }
 
 /// The result of assessing one run.
@@ -117,15 +134,22 @@ pub struct Assessment {
     pub residual: Vec<f64>,
     /// The adaptive threshold in output units, one per sample.
     pub threshold: Vec<f64>,
-    /// Per spot: phi(residual window) - phi(threshold window) (spots x p).
+    /// Per spot: phi(residual window) - phi(threshold window) (p), then
+    /// each channel's features (spots x features).
     pub features: Matrix,
     /// Scaled Mahalanobis distance per spot.
     pub md: Vec<f64>,
     /// Confidence value per spot (Eq. 17).
     pub cv: Vec<f64>,
-    /// Time of each spot's first sample, s.
+    /// Time of each spot's first sample from the start of its cycle, s.
     pub spot_time: Vec<f64>,
-    /// Per-feature terms of each spot's MD (spots x p).
+    /// The cycle of each spot (its index in the run's cycles; 0 for a
+    /// plain run).
+    pub cycle: Vec<usize>,
+    /// Each extra channel's residual ([`crate::channels`]), one per sample.
+    pub channel_residuals: Vec<Vec<f64>>,
+    /// Per-feature terms of each spot's MD (spots x features, named by
+    /// [`Assessor::feature_names`]).
     pub contributions: Matrix,
     /// What each spot gave.
     pub status: Vec<SpotStatus>,
@@ -140,8 +164,8 @@ pub struct Assessment {
     pub health: Option<Vec<f64>>,
     /// Alarm per spot (false if not assessed); `None` without a calibration.
     pub alarm: Option<Vec<bool>>,
-    /// Samples after the last whole spot: too few for a spot, not assessed
-    /// (their residual and threshold are computed).
+    /// Samples after the last whole spot of each cycle: too few for a
+    /// spot, not assessed (their residual and threshold are computed).
     pub tail_samples: usize,
 }
 
@@ -270,6 +294,7 @@ impl AssessorConfig {
             ));
         }
         not_negative("observer_goal", self.observer_goal)?;
+        not_negative("channel_goal", self.channel_goal)?;
         not_negative("threshold_goal", self.threshold_goal)?;
         positive("observer_spread", self.observer_spread)?;
         positive("threshold_spread", self.threshold_spread)?;
@@ -287,6 +312,14 @@ impl AssessorConfig {
             goal_metric: GoalMetric::Mse,
             rank_tol: self.rank_tol,
             kernel_cache_mb: self.kernel_cache_mb,
+        }
+    }
+
+    #[cfg(feature = "train")]
+    pub(crate) fn channel_net(&self) -> RbfConfig {
+        RbfConfig {
+            goal: self.channel_goal,
+            ..self.observer_net()
         }
     }
 
@@ -330,7 +363,7 @@ impl AssessorConfig {
         }
     }
 
-    fn regressors(&self, r: &[f64], y: &[f64]) -> Result<Matrix> {
+    pub(crate) fn regressors(&self, r: &[f64], y: &[f64]) -> Result<Matrix> {
         let width = self.n_regressors();
         let len = r.len().checked_mul(width).ok_or(AssessError::TooLarge {
             what: "observer regressors",
@@ -342,7 +375,6 @@ impl AssessorConfig {
         }
         Matrix::new(r.len(), width, data)
     }
-
     /// Fits the method on a normal run (r, y in SI).
     #[cfg(feature = "train")]
     pub fn fit(&self, r: &[f64], y: &[f64]) -> Result<Fitted> {
@@ -358,17 +390,68 @@ impl AssessorConfig {
         y: &[f64],
         monitor: &mut dyn FnMut(usize) -> ControlFlow<()>,
     ) -> Result<Fitted> {
+        self.fit_recording(&Recording::plain(r, y), &[], monitor)
+    }
+
+    /// Fits the method on the healthy cycles of `recording`, with an
+    /// observer per extra channel (`channel_names`, in the order of
+    /// `recording.aux`). Each cycle starts at rest (its lags restart); a
+    /// plain run is fitted exactly as [`Self::fit`] fits it.
+    #[cfg(feature = "train")]
+    pub fn fit_recording(
+        &self,
+        recording: &Recording<'_>,
+        channel_names: &[&str],
+        monitor: &mut dyn FnMut(usize) -> ControlFlow<()>,
+    ) -> Result<Fitted> {
         self.validate()?;
+        recording.check()?;
+        let (r, y) = (recording.r, recording.y);
         check_signals(r, y, self.output_scale)?;
-        if r.len() < self.samples_needed() {
+        if channel_names.len() != recording.aux.len() {
+            return Err(AssessError::Shape {
+                what: "extra channels",
+                detail: format!(
+                    "{} names for {} channels",
+                    channel_names.len(),
+                    recording.aux.len()
+                ),
+            });
+        }
+        let layout = Layout::new(recording, self.window, self.whole_cycles);
+        if layout.cycles.len() == 1 && !self.whole_cycles && r.len() < self.samples_needed() {
             return Err(AssessError::TooShort {
                 what: "training run (samples for order + 1 spots of `window` samples)",
                 needed: self.samples_needed(),
                 got: r.len(),
             });
         }
+        let features =
+            self.order + channels::features_per_channel(self.order) * channel_names.len();
+        if layout.spots.len() < features + 1 {
+            return Err(AssessError::TooShort {
+                what: "training run (spots for the Mahalanobis space: features + 1)",
+                needed: features + 1,
+                got: layout.spots.len(),
+            });
+        }
+        if let Some((spot, _)) = layout
+            .spots
+            .iter()
+            .find(|(spot, _)| spot.len() <= self.order + self.settle_samples)
+        {
+            return Err(AssessError::TooShort {
+                what: if self.whole_cycles {
+                    "a training cycle (samples for an AR model after settling: order + settle_samples + 1)"
+                } else {
+                    "a training spot (samples for an AR model after settling)"
+                },
+                needed: self.order + self.settle_samples + 1,
+                got: spot.len(),
+            });
+        }
         let scale = self.output_scale;
-        let x = self.regressors(r, y)?;
+        let x = self.cycle_regressors(r, y, &layout.cycles)?;
         let target = Matrix::column(y.iter().map(|v| v * scale).collect());
         let observer = self.observer_net().fit_with(&x, &target, monitor)?;
         let estimate = observer.predict(&x)?.into_vec();
@@ -383,8 +466,24 @@ impl AssessorConfig {
             &Matrix::column(threshold_target),
             monitor,
         )?;
-        let signals = Signals::compute(self, &observer, &threshold, r, y)?;
-        let spots = SpotFeatures::compute(self, &signals, vec![0; r.len() / self.window], true)?;
+        let channels = channel_names
+            .iter()
+            .zip(recording.aux)
+            .map(|(name, values)| Channel::fit(self, name, r, y, values, &layout.cycles, monitor))
+            .collect::<Result<Vec<Channel>>>()?;
+        let mut signals = Signals::empty(r.len(), channels.len());
+        for cycle in &layout.cycles {
+            signals.compute(
+                self,
+                &observer,
+                &threshold,
+                &channels,
+                recording,
+                cycle.clone(),
+            )?;
+        }
+        let bad_samples = vec![0; layout.spots.len()];
+        let spots = SpotFeatures::compute(self, &channels, &signals, &layout, bad_samples, true)?;
         let features = &spots.features;
         let space = MahalanobisSpace::fit(features)?;
         let md = (0..features.rows())
@@ -394,13 +493,15 @@ impl AssessorConfig {
             Some(a) => a,
             None => cv::calibrate_shape(&md, self.reference_level)?,
         };
-        // The health space has one feature more than the paper's: a run
-        // of exactly order + 1 spots (the fewest the paper's space needs)
-        // fits the paper's method without a health calibration, as a
-        // version-1 model file gives.
-        let health = if spots.health_inputs.rows() > spots.health_inputs.cols() {
+        // The health space has one feature more than the paper's, and its
+        // leave-one-out distances need one spot more than a space: a run
+        // of features + 1 or + 2 spots (the fewest the paper's space
+        // needs) fits the paper's method without a health calibration, as
+        // a version-1 model file gives.
+        let health = if spots.health_inputs.rows() > spots.health_inputs.cols() + 1 {
             Some(HealthModel::fit(
                 &spots.health_inputs,
+                self.order,
                 self.health_level,
                 self.false_alarm_rate,
                 self.alarm_confidence,
@@ -415,25 +516,34 @@ impl AssessorConfig {
             space,
             shape,
             health,
+            channels,
         };
-        let training = assessor.finish(signals, spots, true)?;
+        let training = assessor.finish(signals, spots, &layout, true)?;
         Ok(Fitted { assessor, training })
     }
-}
 
-fn check_lengths(r: &[f64], y: &[f64]) -> Result<()> {
-    if r.len() != y.len() {
-        return Err(AssessError::Shape {
-            what: "signals",
-            detail: format!("r has {} samples, y has {}", r.len(), y.len()),
-        });
+    /// The observer's regressors of every cycle, each starting at rest.
+    #[cfg(feature = "train")]
+    fn cycle_regressors(
+        &self,
+        r: &[f64],
+        y: &[f64],
+        cycles: &[std::ops::Range<usize>],
+    ) -> Result<Matrix> {
+        if cycles.len() == 1 {
+            return self.regressors(r, y);
+        }
+        let mut data = Vec::new();
+        for cycle in cycles {
+            let part = self.regressors(&r[cycle.clone()], &y[cycle.clone()])?;
+            data.extend_from_slice(part.as_slice());
+        }
+        Matrix::new(r.len(), self.n_regressors(), data)
     }
-    Ok(())
 }
 
 /// Finite signals whose positions stay finite in output units.
 fn check_signals(r: &[f64], y: &[f64], scale: f64) -> Result<()> {
-    check_lengths(r, y)?;
     check_finite("command r", r, |i| format!("sample {i}"))?;
     check_finite("position y", y, |i| format!("sample {i}"))?;
     match y.iter().position(|v| !(v * scale).is_finite()) {
@@ -447,176 +557,6 @@ fn check_signals(r: &[f64], y: &[f64], scale: f64) -> Result<()> {
     }
 }
 
-fn threshold_inputs(r: &[f64], estimate: &[f64], scale: f64) -> Result<Matrix> {
-    let mut data = zeros(r.len().saturating_mul(2), "threshold inputs")?;
-    for ((row, rk), e) in data.chunks_exact_mut(2).zip(r).zip(estimate) {
-        row[0] = *rk;
-        row[1] = e / scale;
-    }
-    Matrix::new(r.len(), 2, data)
-}
-
-/// Residual and threshold of a run, in output units (spec sections 2, 3).
-struct Signals {
-    residual: Vec<f64>,
-    threshold: Vec<f64>,
-}
-
-impl Signals {
-    /// The signals of one stretch of clean samples, its lags starting at
-    /// its first sample (spec section 2: a run starts at rest).
-    fn compute(
-        config: &AssessorConfig,
-        observer: &RbfNetwork,
-        threshold_net: &RbfNetwork,
-        r: &[f64],
-        y: &[f64],
-    ) -> Result<Self> {
-        let scale = config.output_scale;
-        let estimate = observer.predict(&config.regressors(r, y)?)?.into_vec();
-        let residual = y
-            .iter()
-            .zip(&estimate)
-            .map(|(v, e)| v * scale - e)
-            .collect();
-        let threshold = threshold_net
-            .predict(&threshold_inputs(r, &estimate, scale)?)?
-            .into_vec();
-        Ok(Self {
-            residual,
-            threshold,
-        })
-    }
-}
-
-/// The feature of every spot and what became of it.
-struct SpotFeatures {
-    /// phi(residual window) - phi(threshold window), NaN if not assessed.
-    features: Matrix,
-    /// [settled features, severity] per spot ([`health_input`]), NaN if not
-    /// assessed.
-    health_inputs: Matrix,
-    status: Vec<SpotStatus>,
-    bad_samples: Vec<usize>,
-}
-
-impl SpotFeatures {
-    /// Spots with bad samples are invalid; a window where Burg breaks down
-    /// is degenerate, or an error if `strict`.
-    fn compute(
-        config: &AssessorConfig,
-        signals: &Signals,
-        bad_samples: Vec<usize>,
-        strict: bool,
-    ) -> Result<Self> {
-        let (m, p) = (config.window, config.order);
-        let n = bad_samples.len();
-        let mut burg = BurgWorkspace::new(p, m);
-        let mut psi = vec![0.0; p];
-        let mut features = vec![f64::NAN; n * p];
-        let mut health_inputs = vec![f64::NAN; n * (p + 1)];
-        let mut status = vec![SpotStatus::Invalid; n];
-        for (i, (feature, input)) in features
-            .chunks_mut(p)
-            .zip(health_inputs.chunks_mut(p + 1))
-            .enumerate()
-        {
-            if bad_samples[i] > 0 {
-                continue;
-            }
-            let window = i * m..(i + 1) * m;
-            let (residual, threshold) = (
-                &signals.residual[window.clone()],
-                &signals.threshold[window],
-            );
-            match spot_feature(&mut burg, residual, threshold, i, &mut psi, feature) {
-                Ok(()) => status[i] = SpotStatus::Assessed,
-                Err(err) if strict => return Err(err),
-                Err(_) => {
-                    feature.fill(f64::NAN);
-                    status[i] = SpotStatus::Degenerate;
-                    continue;
-                }
-            }
-            // the first spot of a run, or after an invalid one, settles
-            let first = i == 0 || bad_samples[i - 1] > 0;
-            let settle = if first { config.settle_samples } else { 0 };
-            let done = health_input(
-                &mut burg, residual, threshold, i, settle, &mut psi, feature, input,
-            );
-            match done {
-                Ok(()) => {}
-                Err(err) if strict => return Err(err),
-                Err(_) => input.fill(f64::NAN),
-            }
-        }
-        Ok(Self {
-            features: Matrix::new(n, p, features)?,
-            health_inputs: Matrix::new(n, p + 1, health_inputs)?,
-            status,
-            bad_samples,
-        })
-    }
-}
-
-/// A spot's health input `[features, severity]` into `out` (p + 1 values):
-/// on the window less its first `settle` samples (the first spot after a
-/// start), else the paper's `feature` as it is and the whole window's
-/// severity. No allocation but on error; batch and stream go through here.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn health_input(
-    burg: &mut BurgWorkspace,
-    residual: &[f64],
-    threshold: &[f64],
-    index: usize,
-    settle: usize,
-    psi: &mut [f64],
-    feature: &[f64],
-    out: &mut [f64],
-) -> Result<()> {
-    let p = feature.len();
-    let (residual, threshold) = (&residual[settle..], &threshold[settle..]);
-    if settle > 0 {
-        spot_feature(burg, residual, threshold, index, psi, &mut out[..p])?;
-    } else {
-        out[..p].copy_from_slice(feature);
-    }
-    out[p] = health::severity(residual, threshold);
-    if out[p].is_finite() {
-        Ok(())
-    } else {
-        Err(AssessError::OutOfRange {
-            what: "severity",
-            position: format!("spot {index}"),
-            value: out[p],
-            reason: "the threshold or the residual has no power".into(),
-        })
-    }
-}
-
-/// Spot `index`'s feature `phi(residual window) - phi(threshold window)`
-/// (spec section 5) into `feature`, with `psi` as scratch for the
-/// threshold's coefficients. No allocation but on error; the batch method
-/// and the stream both go through here.
-pub(crate) fn spot_feature(
-    burg: &mut BurgWorkspace,
-    residual: &[f64],
-    threshold: &[f64],
-    index: usize,
-    psi: &mut [f64],
-    feature: &mut [f64],
-) -> Result<()> {
-    burg.fit(threshold, || format!("threshold window {index}"))?;
-    for (psi, phi) in psi.iter_mut().zip(burg.coefficients()) {
-        *psi = phi;
-    }
-    burg.fit(residual, || format!("residual window {index}"))?;
-    for ((f, phi), psi) in feature.iter_mut().zip(burg.coefficients()).zip(psi.iter()) {
-        *f = phi - psi;
-    }
-    Ok(())
-}
-
 impl Assessor {
     /// Assesses a run (r, y in SI), as the stream does: a spot holding
     /// non-finite samples (or positions that overflow in output units) is
@@ -627,13 +567,13 @@ impl Assessor {
     /// threshold over invalid spots). A trailing partial spot is not
     /// assessed.
     pub fn assess(&self, r: &[f64], y: &[f64]) -> Result<Assessment> {
-        self.assess_checked(r, y, false)
+        self.assess_recording(&Recording::plain(r, y), false)
     }
 
     /// [`Self::assess`], but a non-finite sample or a degenerate window is
     /// an error naming where it is.
     pub fn assess_strict(&self, r: &[f64], y: &[f64]) -> Result<Assessment> {
-        self.assess_checked(r, y, true)
+        self.assess_recording(&Recording::plain(r, y), true)
     }
 
     /// Assesses many runs (r, y pairs), in parallel with the `train`
@@ -661,7 +601,7 @@ impl Assessor {
                     let Some((r, y)) = runs.get(i) else {
                         break done;
                     };
-                    done.push((i, self.assess_checked(r, y, strict)));
+                    done.push((i, self.assess_recording(&Recording::plain(r, y), strict)));
                 }
             })
             .into_iter()
@@ -671,67 +611,117 @@ impl Assessor {
             return results.into_iter().map(|(_, result)| result).collect();
         }
         runs.iter()
-            .map(|(r, y)| self.assess_checked(r, y, strict))
+            .map(|(r, y)| self.assess_recording(&Recording::plain(r, y), strict))
             .collect()
     }
 
-    fn assess_checked(&self, r: &[f64], y: &[f64], strict: bool) -> Result<Assessment> {
-        check_lengths(r, y)?;
-        if strict {
-            check_signals(r, y, self.config.output_scale)?;
+    /// Assesses a recording: its cycles (each starting at rest, as a run
+    /// does) and the model's extra channels, in the model's order. A plain
+    /// recording is [`Self::assess`] (or, `strict`, [`Self::assess_strict`]).
+    /// A spot too short for an AR model after settling (a short cycle) is
+    /// [`SpotStatus::Degenerate`], or an error if `strict`.
+    pub fn assess_recording(&self, recording: &Recording<'_>, strict: bool) -> Result<Assessment> {
+        recording.check()?;
+        let (r, y) = (recording.r, recording.y);
+        if recording.aux.len() != self.channels.len() {
+            return Err(AssessError::Shape {
+                what: "extra channels",
+                detail: format!(
+                    "the model has {} ({}), the run {}",
+                    self.channels.len(),
+                    self.channel_names().join(", "),
+                    recording.aux.len()
+                ),
+            });
         }
         let config = &self.config;
-        let m = config.window;
-        if r.len() < m {
+        let scale = config.output_scale;
+        if strict {
+            check_signals(r, y, scale)?;
+            for (channel, values) in self.channels.iter().zip(recording.aux) {
+                check_finite("extra channel", values, |i| {
+                    format!("channel {:?}, sample {i}", channel.name)
+                })?;
+            }
+        }
+        let layout = Layout::new(recording, config.window, config.whole_cycles);
+        if layout.spots.is_empty() {
             return Err(AssessError::TooShort {
                 what: "run (samples for one spot)",
-                needed: m,
+                needed: config.window,
                 got: r.len(),
             });
         }
-        let spots = r.len() / m;
-        let scale = config.output_scale;
-        let bad = |k: usize| !(r[k].is_finite() && (y[k] * scale).is_finite());
-        let bad_samples: Vec<usize> = (0..spots)
-            .map(|i| (i * m..(i + 1) * m).filter(|&k| bad(k)).count())
+        let bad = |k: usize| {
+            !(r[k].is_finite()
+                && (y[k] * scale).is_finite()
+                && recording.aux.iter().all(|c| c[k].is_finite()))
+        };
+        let bad_samples: Vec<usize> = layout
+            .spots
+            .iter()
+            .map(|(spot, _)| spot.clone().filter(|&k| bad(k)).count())
             .collect();
-        // Stretches of consecutive valid spots; the last one runs on into
-        // the trailing partial window up to its first bad sample.
-        let mut residual = vec![f64::NAN; r.len()];
-        let mut threshold = vec![f64::NAN; r.len()];
+        // Per cycle, stretches of consecutive valid spots; the cycle's last
+        // one runs on into its trailing partial window up to its first bad
+        // sample.
+        let mut signals = Signals::empty(r.len(), self.channels.len());
+        let spots = layout.spots.len();
         let mut i = 0;
         while i < spots {
             if bad_samples[i] > 0 {
                 i += 1;
                 continue;
             }
-            let start = i;
-            while i < spots && bad_samples[i] == 0 {
+            let (start, cycle) = (i, layout.spots[i].1);
+            while i < spots && bad_samples[i] == 0 && layout.spots[i].1 == cycle {
                 i += 1;
             }
-            let mut end = i * m;
-            if i == spots {
-                while end < r.len() && !bad(end) {
+            let mut end = layout.spots[i - 1].0.end;
+            if i == spots || layout.spots[i].1 != cycle {
+                while end < layout.cycles[cycle].end && !bad(end) {
                     end += 1;
                 }
             }
-            let stretch = start * m..end;
-            let signals = Signals::compute(
+            let stretch = layout.spots[start].0.start..end;
+            signals.compute(
                 config,
                 &self.observer,
                 &self.threshold,
-                &r[stretch.clone()],
-                &y[stretch.clone()],
+                &self.channels,
+                recording,
+                stretch,
             )?;
-            residual[stretch.clone()].copy_from_slice(&signals.residual);
-            threshold[stretch].copy_from_slice(&signals.threshold);
         }
-        let signals = Signals {
-            residual,
-            threshold,
-        };
-        let spots = SpotFeatures::compute(config, &signals, bad_samples, strict)?;
-        self.finish(signals, spots, strict)
+        let spots = SpotFeatures::compute(
+            config,
+            &self.channels,
+            &signals,
+            &layout,
+            bad_samples,
+            strict,
+        )?;
+        self.finish(signals, spots, &layout, strict)
+    }
+
+    /// The names of the features of `Assessment::features` and
+    /// `contributions`: `phi1 .. phip` (the paper's), then each channel's
+    /// ([`channels::feature_names`]).
+    pub fn feature_names(&self) -> Vec<String> {
+        let p = self.config.order;
+        (1..=p)
+            .map(|i| format!("phi{i}"))
+            .chain(
+                self.channels
+                    .iter()
+                    .flat_map(|c| channels::feature_names(&c.name, p)),
+            )
+            .collect()
+    }
+
+    /// The extra channels' names, in order.
+    pub fn channel_names(&self) -> Vec<&str> {
+        self.channels.iter().map(|c| c.name.as_str()).collect()
     }
 
     /// MD and CV of every spot with a feature (spec sections 5, 6).
@@ -741,12 +731,14 @@ impl Assessor {
         &self,
         signals: Signals,
         mut spots: SpotFeatures,
+        layout: &Layout,
         strict: bool,
     ) -> Result<Assessment> {
         let config = &self.config;
         let p = config.order;
+        let width = spots.features.cols();
         let n = spots.status.len();
-        let mut contributions = vec![f64::NAN; n * p];
+        let mut contributions = vec![f64::NAN; n * width];
         let mut md = vec![f64::NAN; n];
         let mut cv = vec![f64::NAN; n];
         for i in 0..n {
@@ -754,7 +746,7 @@ impl Assessor {
                 continue;
             }
             let feature = spots.features.row(i);
-            let terms = &mut contributions[i * p..(i + 1) * p];
+            let terms = &mut contributions[i * width..(i + 1) * width];
             match self
                 .space
                 .distance(feature)
@@ -781,8 +773,9 @@ impl Assessor {
             }
             severity[i] = input[p];
             if let Some(model) = &self.health {
-                health[i] = model.health(input)?;
-                alarm[i] = model.alarm(input[p]);
+                let distance = model.distance(input)?;
+                health[i] = model.health_at(distance);
+                alarm[i] = model.alarm(input[p], distance);
             }
         }
         let (health, alarm) = match self.health {
@@ -793,21 +786,27 @@ impl Assessor {
             let mut data = spots.features.into_vec();
             for (i, status) in spots.status.iter().enumerate() {
                 if *status != SpotStatus::Assessed {
-                    data[i * p..(i + 1) * p].fill(f64::NAN);
+                    data[i * width..(i + 1) * width].fill(f64::NAN);
                 }
             }
-            Matrix::new(n, p, data)?
+            Matrix::new(n, width, data)?
         };
-        let tail_samples = signals.residual.len() - n * config.window;
+        let spot_time = layout
+            .spots
+            .iter()
+            .map(|(spot, c)| (spot.start - layout.cycles[*c].start) as f64 * config.sample_time)
+            .collect();
         Ok(Assessment {
-            tail_samples,
+            tail_samples: layout.tail_samples,
             residual: signals.residual,
             threshold: signals.threshold,
+            channel_residuals: signals.channels,
             features,
             md,
             cv,
-            spot_time: (0..n).map(|i| config.spot_time(i)).collect(),
-            contributions: Matrix::new(n, p, contributions)?,
+            spot_time,
+            cycle: layout.spots.iter().map(|(_, c)| *c).collect(),
+            contributions: Matrix::new(n, width, contributions)?,
             status: spots.status,
             bad_samples: spots.bad_samples,
             severity,
@@ -823,9 +822,14 @@ impl Assessor {
         self.observer
             .validate("observer", self.config.n_regressors(), 1)?;
         self.threshold.validate("threshold network", 2, 1)?;
-        self.space.validate(self.config.order)?;
+        for channel in &self.channels {
+            channel.validate(&self.config)?;
+        }
+        let features = self.config.order
+            + channels::features_per_channel(self.config.order) * self.channels.len();
+        self.space.validate(features)?;
         if let Some(health) = &self.health {
-            health.validate(self.config.order)?;
+            health.validate(features + 1)?;
         }
         if !self.shape.is_finite() {
             return bad(format!("shape {} is not finite", self.shape));
@@ -881,12 +885,12 @@ mod tests {
             back.assess(&r2, &y2).unwrap(),
             fitted.assessor.assess(&r2, &y2).unwrap()
         );
-        let wrong = text.replace("\"version\": 2", "\"version\": 3");
+        let wrong = text.replace("\"version\": 3", "\"version\": 4");
         assert!(
             Assessor::from_json(&wrong)
                 .unwrap_err()
                 .to_string()
-                .contains("version 3")
+                .contains("version 4")
         );
         assert!(Assessor::from_json(&text[..text.len() / 2]).is_err());
         // version 2 needs the health calibration
@@ -936,6 +940,37 @@ mod tests {
             .insert("health".into(), health);
         let err = Assessor::from_json(&document.to_string()).unwrap_err();
         assert!(err.to_string().contains("health"), "{err}");
+    }
+
+    #[test]
+    fn a_version_2_model_file_alarms_on_the_upper_severity_limit_alone() {
+        let (r, y) = run(2000, 0.3);
+        let fitted = AssessorConfig::default().fit(&r, &y).unwrap();
+        let mut document: serde_json::Value =
+            serde_json::from_str(&fitted.assessor.to_json().unwrap()).unwrap();
+        let file = document.as_object_mut().unwrap();
+        file["version"] = 2.into();
+        let config = file["config"].as_object_mut().unwrap();
+        config.remove("whole_cycles").unwrap();
+        config.remove("channel_goal").unwrap();
+        // a version-2 file with the new limits is refused
+        assert!(Assessor::from_json(&document.to_string()).is_err());
+        let health = document["health"].as_object_mut().unwrap();
+        health.remove("distance_limit").unwrap();
+        health.remove("severity_low_limit").unwrap();
+        let old = Assessor::from_json(&document.to_string()).unwrap();
+        assert_eq!(old.file_version(), 2);
+        assert!(old.to_json().unwrap().contains("\"version\": 2"));
+        // a run far from the training one: the old rule is severity > limit
+        let (r2, y2) = run(1000, 0.05);
+        let (new, old_result) = (
+            fitted.assessor.assess(&r2, &y2).unwrap(),
+            old.assess(&r2, &y2).unwrap(),
+        );
+        assert_eq!((&old_result.md, &old_result.health), (&new.md, &new.health));
+        let limit = old.health.as_ref().unwrap().alarm_limit;
+        let expected: Vec<bool> = old_result.severity.iter().map(|s| *s > limit).collect();
+        assert_eq!(old_result.alarm.unwrap(), expected);
     }
 
     #[test]

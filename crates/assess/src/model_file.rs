@@ -7,6 +7,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use crate::channels::Channel;
 use crate::error::{AssessError, Result};
 use crate::health::HealthModel;
 use crate::method::{Assessor, AssessorConfig};
@@ -15,10 +16,12 @@ use crate::rbf::RbfNetwork;
 
 /// Identifies a model file.
 pub const FORMAT: &str = "hsa-assessor";
-/// The model-file version this build writes (version 1, the paper's
-/// outputs without the health calibration, is read too, and written for a
-/// model that came from one).
-pub const VERSION: u32 = 2;
+/// The model-file version this build writes. Version 3 added the
+/// extra channels, cyclic spots and the alarm on the distance and on both
+/// sides of the severity; version 2 (the alarm on the upper severity limit
+/// alone) and version 1 (the paper's outputs without the health
+/// calibration) are read too, and written for a model that came from one.
+pub const VERSION: u32 = 3;
 
 /// The file as written.
 #[derive(Serialize)]
@@ -32,6 +35,8 @@ struct Written<'a> {
     shape: f64,
     #[serde(skip_serializing_if = "Option::is_none")]
     health: Option<&'a HealthModel>,
+    #[serde(skip_serializing_if = "<[Channel]>::is_empty")]
+    channels: &'a [Channel],
 }
 
 /// The file as read: every field named, no other allowed.
@@ -49,6 +54,8 @@ struct Read {
     shape: f64,
     #[serde(default)]
     health: Option<HealthModel>,
+    #[serde(default)]
+    channels: Vec<Channel>,
 }
 
 #[derive(Deserialize)]
@@ -62,15 +69,27 @@ impl Assessor {
     pub fn to_json(&self) -> Result<String> {
         serde_json::to_string_pretty(&Written {
             format: FORMAT,
-            version: if self.health.is_some() { VERSION } else { 1 },
+            version: self.file_version(),
             config: &self.config,
             observer: &self.observer,
             threshold: &self.threshold,
             space: &self.space,
             shape: self.shape,
             health: self.health.as_ref(),
+            channels: &self.channels,
         })
         .map_err(|e| AssessError::ModelFile(e.to_string()))
+    }
+
+    /// The version of the file this model is written as: 1 without a
+    /// health calibration, 2 with the upper severity alarm alone (a model
+    /// read from such a file), else 3.
+    pub fn file_version(&self) -> u32 {
+        match &self.health {
+            None => 1,
+            Some(h) if h.distance_limit.is_none() && self.channels.is_empty() => 2,
+            Some(_) => VERSION,
+        }
     }
 
     /// Reads and validates a model file.
@@ -91,7 +110,7 @@ impl Assessor {
             }
         }
         let version = match header.version {
-            Some(v @ (1 | VERSION)) => v,
+            Some(v @ 1..=VERSION) => v,
             Some(other) => {
                 return Err(AssessError::ModelFile(format!(
                     "version {other} is not supported (this build reads versions 1 to {VERSION})"
@@ -110,12 +129,32 @@ impl Assessor {
                     "a version-1 file has no \"health\" field".into(),
                 ));
             }
-            (VERSION, None) => {
+            (2.., None) => {
                 return Err(AssessError::ModelFile(format!(
-                    "no \"health\" field (version {VERSION} needs one)"
+                    "no \"health\" field (version {version} needs one)"
                 )));
             }
             _ => {}
+        }
+        let newer = !file.channels.is_empty()
+            || file
+                .health
+                .as_ref()
+                .is_some_and(|h| h.distance_limit.is_some() || h.severity_low_limit.is_some());
+        if version < 3 && newer {
+            return Err(AssessError::ModelFile(format!(
+                "a version-{version} file has no channels and no distance or lower severity limit"
+            )));
+        }
+        if version == 3
+            && file
+                .health
+                .as_ref()
+                .is_some_and(|h| h.distance_limit.is_none() || h.severity_low_limit.is_none())
+        {
+            return Err(AssessError::ModelFile(
+                "health: version 3 needs \"distance_limit\" and \"severity_low_limit\"".into(),
+            ));
         }
         let model = Assessor {
             config: file.config,
@@ -124,6 +163,7 @@ impl Assessor {
             space: file.space,
             shape: file.shape,
             health: file.health,
+            channels: file.channels,
         };
         model.validate().map_err(|e| match e {
             AssessError::ModelFile(_) => e,
@@ -158,6 +198,10 @@ const SINCE_VERSION_2: [&str; 5] = [
     "alarm_confidence",
 ];
 
+/// Settings a version-2 file lacks (added with version 3; their defaults
+/// are a plain run's).
+const SINCE_VERSION_3: [&str; 2] = ["whole_cycles", "channel_goal"];
+
 /// Every setting of the file's version present in `config`, and each one's
 /// value valid for its type: an error names the setting.
 fn check_config(document: &serde_json::Value, version: u32) -> Result<()> {
@@ -168,7 +212,10 @@ fn check_config(document: &serde_json::Value, version: u32) -> Result<()> {
         Ok(serde_json::Value::Object(map)) => map,
         _ => return Err(AssessError::ModelFile("settings cannot be listed".into())),
     };
-    let optional = |k: &str| version == 1 && SINCE_VERSION_2.contains(&k);
+    let optional = |k: &str| {
+        (version == 1 && SINCE_VERSION_2.contains(&k))
+            || (version <= 2 && SINCE_VERSION_3.contains(&k))
+    };
     if let Some(missing) = defaults
         .keys()
         .find(|k| !config.contains_key(*k) && !optional(k))

@@ -14,8 +14,9 @@
 
 use crate::ar::BurgWorkspace;
 use crate::cv;
-use crate::error::Result;
-use crate::method::{Assessor, health_input, spot_feature};
+use crate::error::{AssessError, Result};
+use crate::features::{health_input, spot_feature};
+use crate::method::Assessor;
 use crate::spot::SpotStatus;
 
 /// What a spot gave (its [`SpotStatus`] with the values).
@@ -93,6 +94,18 @@ impl Stream {
     /// its parts fit together.
     pub fn new(model: &Assessor) -> Result<Self> {
         model.validate()?;
+        if !model.channels.is_empty() || model.config.whole_cycles {
+            return Err(AssessError::InvalidSetting {
+                name: if model.config.whole_cycles {
+                    "whole_cycles"
+                } else {
+                    "channels"
+                },
+                value: "a model of a cyclic log or with extra channels".into(),
+                reason: "the stream takes (r, y) samples of a plain run: assess such a model's \
+                         logs in batch (Assessor::assess_recording)",
+            });
+        }
         let c = &model.config;
         Ok(Self {
             r_history: vec![0.0; c.input_lags.max(1)],
@@ -220,10 +233,10 @@ impl Stream {
         };
         let (health, alarm) = match (&self.model.health, severity) {
             (None, _) => (None, None),
-            (Some(model), Some(s)) => (
-                Some(model.health(&self.health_input).unwrap_or(f64::NAN)),
-                Some(model.alarm(s)),
-            ),
+            (Some(model), Some(s)) => match model.distance(&self.health_input) {
+                Ok(d) => (Some(model.health_at(d)), Some(model.alarm(s, d))),
+                Err(_) => (Some(f64::NAN), Some(model.alarm(s, 0.0))),
+            },
             (Some(_), None) => (Some(f64::NAN), Some(false)),
         };
         SpotOutcome::Assessed {

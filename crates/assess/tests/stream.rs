@@ -103,7 +103,7 @@ fn malformed_model_files_are_errors() {
         ),
         (
             "wrong version",
-            good.replacen("\"version\": 2", "\"version\": 7", 1),
+            good.replacen("\"version\": 3", "\"version\": 7", 1),
         ),
         (
             "wrong format",

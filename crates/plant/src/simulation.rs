@@ -423,6 +423,10 @@ pub struct Run {
     pub force: Vec<f64>,
     /// Command current i, mA.
     pub current: Vec<f64>,
+    /// Chamber pressures pA and pB, Pa (as measured by ideal transducers:
+    /// an extra channel for the assessment, `aux=["pa", "pb"]`).
+    pub pa: Vec<f64>,
+    pub pb: Vec<f64>,
     /// The full state at the last sample (to resume a run).
     pub final_state: State,
 }
@@ -575,6 +579,8 @@ impl Simulation {
             x: record(n)?,
             force: record(n)?,
             current: record(n)?,
+            pa: record(n)?,
+            pb: record(n)?,
             final_state: cfg
                 .initial_state
                 .unwrap_or_else(|| State::at_rest(plant.params())),
@@ -604,6 +610,8 @@ impl Simulation {
             run.x.push(state.x);
             run.force.push(plant.measured_force(&state));
             run.current.push(plant.current(r, &state));
+            run.pa.push(state.pa);
+            run.pb.push(state.pb);
             let progress = Progress {
                 samples_done: k + 1,
                 samples_total: n,

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use hsa_assess::{Assessment, Assessor, AssessorConfig};
+use hsa_assess::{Assessment, Assessor, AssessorConfig, Recording};
 use numpy::IntoPyArray;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -43,6 +43,14 @@ fn assessment_dict<'py>(py: Python<'py>, a: Assessment) -> PyResult<Bound<'py, P
     dict.set_item("bad_samples", bad.into_pyarray(py))?;
     dict.set_item("severity", a.severity.into_pyarray(py))?;
     dict.set_item("tail_samples", a.tail_samples)?;
+    let cycle: Vec<u64> = a.cycle.iter().map(|&c| c as u64).collect();
+    dict.set_item("cycle", cycle.into_pyarray(py))?;
+    let channels: Vec<_> = a
+        .channel_residuals
+        .into_iter()
+        .map(|c| c.into_pyarray(py))
+        .collect();
+    dict.set_item("channel_residuals", channels)?;
     match (a.health, a.alarm) {
         (Some(health), Some(alarm)) => {
             dict.set_item("health", health.into_pyarray(py))?;
@@ -54,6 +62,34 @@ fn assessment_dict<'py>(py: Python<'py>, a: Assessment) -> PyResult<Bound<'py, P
         }
     }
     Ok(dict)
+}
+
+/// The extra channels (a list of 1-D arrays, the model's order) and the
+/// cycles' lengths (a list of ints) of a call, checked and converted.
+fn channels_and_cycles(
+    channels: Option<&Bound<'_, PyAny>>,
+    cycles: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(Vec<Vec<f64>>, Vec<usize>)> {
+    let channels = match channels {
+        None => Vec::new(),
+        Some(list) => list
+            .try_iter()
+            .map_err(|_| {
+                crate::errors::ParameterError::new_err("channels must be a list of 1-D arrays")
+            })?
+            .enumerate()
+            .map(|(i, c)| signal(&c?, &format!("channel {i}")))
+            .collect::<PyResult<_>>()?,
+    };
+    let cycles = match cycles {
+        None => Vec::new(),
+        Some(c) => c.extract::<Vec<usize>>().map_err(|_| {
+            crate::errors::ParameterError::new_err(
+                "cycles must be a list of the cycles' lengths (ints >= 1)",
+            )
+        })?,
+    };
+    Ok((channels, cycles))
 }
 
 /// A fitted assessor (immutable): observer, threshold network, Mahalanobis
@@ -78,24 +114,33 @@ impl PyAssessor {
 
     /// Assesses a run (r, y in SI); GIL released. Spots with non-finite
     /// samples are reported invalid unless `strict`, which raises.
-    #[pyo3(signature = (r, y, strict = None))]
+    /// `channels`: the model's extra channels, in its order; `cycles`: the
+    /// cycles' lengths (a plain run is one cycle).
+    #[pyo3(signature = (r, y, strict = None, channels = None, cycles = None))]
     fn assess<'py>(
         &self,
         py: Python<'py>,
         r: &Bound<'py, PyAny>,
         y: &Bound<'py, PyAny>,
         strict: Option<&Bound<'py, PyAny>>,
+        channels: Option<&Bound<'py, PyAny>>,
+        cycles: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let (r, y) = (signal(r, "r")?, signal(y, "y")?);
         let strict = crate::convert::flag(strict, "strict", false)?;
+        let (aux, cycles) = channels_and_cycles(channels, cycles)?;
+        let aux: Vec<&[f64]> = aux.iter().map(Vec::as_slice).collect();
+        let recording = Recording {
+            r: &r,
+            y: &y,
+            aux: &aux,
+            cycles: &cycles,
+        };
         let result = py.detach(|| {
             guard(|| {
-                if strict {
-                    self.0.assess_strict(&r, &y)
-                } else {
-                    self.0.assess(&r, &y)
-                }
-                .map_err(assess_error)
+                self.0
+                    .assess_recording(&recording, strict)
+                    .map_err(assess_error)
             })
         })?;
         assessment_dict(py, result)
@@ -191,6 +236,41 @@ impl PyAssessor {
         self.0.health.as_ref().map(|h| h.alarm_limit)
     }
 
+    /// The lower alarm limit on severity, dB (None before version 3).
+    #[getter]
+    fn severity_low_limit(&self) -> Option<f64> {
+        self.0.health.as_ref().and_then(|h| h.severity_low_limit)
+    }
+
+    /// The health below which a spot is in alarm (None before version 3).
+    #[getter]
+    fn health_limit(&self) -> Option<f64> {
+        self.0.health.as_ref().and_then(|h| h.health_limit())
+    }
+
+    /// The model file's version this model is written as.
+    #[getter]
+    fn file_version(&self) -> u32 {
+        self.0.file_version()
+    }
+
+    /// The names of the features (and contributions): phi1..phip, then the
+    /// extra channels'.
+    #[getter]
+    fn feature_names(&self) -> Vec<String> {
+        self.0.feature_names()
+    }
+
+    /// The extra channels' names, in order.
+    #[getter]
+    fn channel_names(&self) -> Vec<String> {
+        self.0
+            .channel_names()
+            .into_iter()
+            .map(str::to_owned)
+            .collect()
+    }
+
     fn __getnewargs__(&self) -> PyResult<(String,)> {
         Ok((self.to_json()?,))
     }
@@ -206,20 +286,38 @@ impl PyAssessor {
 
 /// Fits the method on a normal run; returns the fitted assessor and the
 /// assessment of the training run (a dict, see `assess`). GIL released;
-/// `progress(neurons)` is called after every neuron of either network.
+/// `progress(neurons)` is called after every neuron of any network.
+/// `channel_names` and `channels`: the extra channels' names and samples;
+/// `cycles`: the cycles' lengths.
 #[pyfunction]
-#[pyo3(signature = (r, y, progress=None, **settings))]
+#[pyo3(signature = (r, y, progress=None, channel_names=None, channels=None, cycles=None, **settings))]
+#[allow(clippy::too_many_arguments)]
 pub fn fit_assessor<'py>(
     py: Python<'py>,
     r: &Bound<'py, PyAny>,
     y: &Bound<'py, PyAny>,
     progress: Option<Py<PyAny>>,
+    channel_names: Option<Vec<String>>,
+    channels: Option<&Bound<'py, PyAny>>,
+    cycles: Option<&Bound<'py, PyAny>>,
     settings: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<(PyAssessor, Bound<'py, PyDict>)> {
     let config: AssessorConfig = with_overrides("Assessor", &AssessorConfig::default(), settings)?;
     let (r, y) = (signal(r, "r")?, signal(y, "y")?);
-    let fitted = interruptible_reporting(py, progress, |monitor| config.fit_with(&r, &y, monitor))?
-        .map_err(assess_error)?;
+    let (aux, cycles) = channels_and_cycles(channels, cycles)?;
+    let aux: Vec<&[f64]> = aux.iter().map(Vec::as_slice).collect();
+    let names = channel_names.unwrap_or_default();
+    let names: Vec<&str> = names.iter().map(String::as_str).collect();
+    let recording = Recording {
+        r: &r,
+        y: &y,
+        aux: &aux,
+        cycles: &cycles,
+    };
+    let fitted = interruptible_reporting(py, progress, |monitor| {
+        config.fit_recording(&recording, &names, monitor)
+    })?
+    .map_err(assess_error)?;
     Ok((
         PyAssessor(fitted.assessor),
         assessment_dict(py, fitted.training)?,

@@ -247,6 +247,9 @@ pub struct PyRun {
     force: Py<PyArray1<f64>>,
     /// Command current, mA.
     current: Py<PyArray1<f64>>,
+    /// Chamber pressures, Pa.
+    pa: Py<PyArray1<f64>>,
+    pb: Py<PyArray1<f64>>,
     /// The state at the last sample, [x, v, pa, pb, xs, vs] (to resume).
     final_state: Py<PyArray1<f64>>,
 }
@@ -320,7 +323,7 @@ fn command_from(py_command: &Bound<'_, PyAny>, config: &SimulationConfig) -> PyR
 /// Returns
 /// -------
 /// Run
-///     t (s), r, y, x (m), force (N), current (mA), one entry per sample,
+///     t (s), r, y, x (m), force (N), current (mA), pa, pb (Pa), one entry per sample,
 ///     and `final_state`.
 ///
 /// Raises
@@ -395,6 +398,8 @@ impl PyRun {
             x: array(py, run.x),
             force: array(py, run.force),
             current: array(py, run.current),
+            pa: array(py, run.pa),
+            pb: array(py, run.pb),
             final_state: array(py, run.final_state.to_array().to_vec()),
         }
     }

@@ -1,0 +1,55 @@
+"""The real-axis protocol on the Cranfield actuator data (20 kg), read from
+``../shared/data/cranfield-ema-20kg`` at run time (never copied into the
+project): examples/real_axis.py's protocol, both halves.
+
+What is asserted is what the method gives on these files, with margin
+(README, "A real axis"): no more than 1 false alarm on the 50 held-out
+normal moves, the faults that change the motor current (backlash 2, lack of
+lubrication) in alarm on nearly every move, and the current channel
+lifting the health index's separation. The issue's detection targets for
+the spalling levels are not met (the README's table says so).
+"""
+
+import importlib.util
+import os
+
+import numpy as np
+import pytest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+spec = importlib.util.spec_from_file_location("real_axis", os.path.join(HERE, "..", "examples", "real_axis.py"))
+real_axis = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(real_axis)
+
+if not os.path.isdir(real_axis.DATA):
+    pytest.skip(f"the Cranfield data is not at {real_axis.DATA} (CI has ../shared)", allow_module_level=True)
+
+
+@pytest.fixture(scope="module")
+def with_current():
+    return real_axis.protocol(aux=["current"])
+
+
+@pytest.fixture(scope="module")
+def position_only():
+    return real_axis.protocol(aux=[])
+
+
+def test_held_out_normal_moves_are_not_in_alarm(with_current, position_only):
+    for result in (with_current, position_only):
+        assert result["normal_moves"] == 50
+        assert result["false_alarms"] <= 1
+
+
+def test_faults_of_the_current_are_in_alarm(with_current):
+    for condition in ("backlash2", "lackLubrication1", "lackLubrication2"):
+        assert with_current["detection"][condition] >= 0.9, condition
+        assert with_current["auc"][condition] >= 0.99, condition
+
+
+def test_the_current_channel_lifts_health(with_current, position_only):
+    current = np.mean(list(with_current["auc"].values()))
+    position = np.mean(list(position_only["auc"].values()))
+    assert current >= 0.93 and current > position + 0.03, (current, position)
+    # the alarm sees more than the position alone gives it
+    assert np.mean(list(with_current["detection"].values())) > 2 * np.mean(list(position_only["detection"].values()))

@@ -1,0 +1,250 @@
+"""Real axes (docs/health.md, "Extra channels and cycles"; the alarm):
+cyclic logs whose cycles each start at rest, extra measured channels with
+observers of their own, one model per operating condition, and the alarm
+on the distance and on both sides of the severity.
+
+The channel features are checked against the NumPy reference's Burg on
+hsa's own channel residual (the networks are checked in test_method.py),
+and a cyclic log against the same cycles assessed as separate runs.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+import hsa
+from reference import method as ref
+
+NOISE = 2e-4
+
+
+def _run(scenario, seed, duration=120.0, **kw):
+    return hsa.simulate(scenario, duration=duration, noise_std=NOISE, seed=seed, **kw)
+
+
+def _frame(runs, cycle_ids, **extra):
+    """A cyclic log as a dict: the runs one after another, time restarting."""
+    columns = {"t": np.concatenate([run.t - run.t[0] for run in runs]),
+               "r": np.concatenate([run.r for run in runs]),
+               "y": np.concatenate([run.y for run in runs]),
+               "cycle": np.concatenate([[c] * len(run) for c, run in zip(cycle_ids, runs)])}
+    for name in ("pa", "pb"):
+        columns[name] = np.concatenate([getattr(run, name) for run in runs])
+    columns.update(extra)
+    return columns
+
+
+@pytest.fixture(scope="module")
+def training_runs():
+    return hsa.simulate_many([dict(scenario="normal", duration=120.0, noise_std=NOISE, seed=s) for s in (31, 32, 33)])
+
+
+@pytest.fixture(scope="module")
+def cyclic_model(training_runs):
+    log = hsa.read_log(_frame(training_runs, [1, 2, 3]), cycle="cycle")
+    return hsa.Assessor(spot="window").fit(log), log
+
+
+def test_a_cyclic_log_is_its_cycles_each_assessed_as_a_run(cyclic_model, training_runs):
+    model, log = cyclic_model
+    assert [c.id for c in log.cycles] == [1, 2, 3] and [c.samples for c in log.cycles] == [1200] * 3
+    tests = [_run("normal", 41), _run("leakage", 42), _run("amplifier", 43)]
+    cyclic = model.assess(hsa.read_log(_frame(tests, ["a", "b", "c"]), cycle="cycle"))
+    assert len(cyclic) == 72 and list(cyclic.cycle[[0, 24, 48]]) == ["a", "b", "c"]
+    # the lags restart at each cycle: each cycle's spots are the spots of
+    # that cycle assessed alone (same bits)
+    for i, run in enumerate(tests):
+        alone = model.assess(run.r, run.y)
+        part = slice(24 * i, 24 * (i + 1))
+        for name in ("md", "cv", "severity", "health", "alarm", "spot_time"):
+            np.testing.assert_array_equal(getattr(cyclic, name)[part], getattr(alone, name), err_msg=name)
+    # glued end to end without cycles, the joints are transients
+    glued = model.assess(np.concatenate([t.r for t in tests]), np.concatenate([t.y for t in tests]))
+    assert not np.array_equal(glued.cv[24:], cyclic.cv[24:])
+
+
+def test_each_cycle_is_one_spot_by_default(training_runs):
+    # 12 cycles of 300 samples (30 s): spot="auto" makes each one spot
+    runs = [hsa.simulate("normal", duration=30.0, noise_std=NOISE, seed=50 + i) for i in range(12)]
+    log = hsa.read_log(_frame(runs, list(range(12))), cycle="cycle")
+    with pytest.warns(hsa.ShortTrainingWarning, match="one per cycle"):
+        model = hsa.Assessor().fit(log)
+    assert model.spot_ == "cycle" and len(model.training_) == 12
+    # cycles of other lengths, one too short for an AR model after settling
+    parts = [hsa.simulate("leakage", duration=d, noise_std=NOISE, seed=70) for d in (30.0, 17.3, 0.6)]
+    result = model.assess(hsa.read_log(_frame(parts, ["x", "y", "z"]), cycle="cycle"))
+    assert list(result.status) == ["assessed", "assessed", "degenerate"]
+    assert list(result.cycle) == ["x", "y", "z"] and result.tail_samples == 0
+    # in training, a cycle too short is an error naming what is needed
+    short = hsa.read_log(_frame(runs[:11] + parts[2:], list(range(12))), cycle="cycle")
+    with pytest.raises(hsa.DataError, match="order \\+ settle_samples \\+ 1"):
+        hsa.Assessor().fit(short)
+
+
+def test_several_files_are_several_runs(tmp_path, training_runs):
+    paths = []
+    for i, run in enumerate(training_runs):
+        path = tmp_path / f"day{i}.csv"
+        np.savetxt(path, np.column_stack([run.t, run.r, run.y]), delimiter=",", header="t,r,y", comments="")
+        paths.append(str(path))
+    log = hsa.read_log(paths)
+    assert [c.id for c in log.cycles] == ["day0.csv", "day1.csv", "day2.csv"]
+    model = hsa.Assessor().fit(log)
+    # windows within each run (no cycle column): 3 x 24 spots, each run's
+    # lags from rest
+    assert model.spot_ == "window" and len(model.training_) == 72
+    alone = model.assess(training_runs[1].r, training_runs[1].y)
+    np.testing.assert_array_equal(model.training_.md[24:48], alone.md)
+
+
+def test_bad_cyclic_logs_are_clear_errors(training_runs):
+    good = _frame(training_runs[:2], [1, 2])
+    with pytest.raises(hsa.DataError, match="no cycle id"):
+        hsa.read_log({**good, "cycle": np.where(np.arange(2400) == 5, np.nan, good["cycle"])}, cycle="cycle")
+    one = {k: np.append(v, v[-1]) for k, v in good.items()}
+    one["cycle"][-1] = 9
+    with pytest.raises(hsa.DataError, match="cycle 9.*one sample"):
+        hsa.read_log(one, cycle="cycle")
+    with pytest.raises(hsa.DataError, match="no column 'current'"):
+        hsa.read_log(good, cycle="cycle", aux=["current"])
+    with pytest.raises(hsa.DataError, match="'pa' is constant"):
+        hsa.read_log({**good, "pa": np.full(2400, 3.0)}, aux=["pa"], cycle="cycle")
+    with pytest.raises(hsa.ParameterError, match="both r and y"):
+        hsa.read_log(good, r="y")
+    with pytest.raises(hsa.ParameterError, match="both t and cycle"):
+        hsa.read_log(good, cycle="t")
+
+
+@pytest.fixture(scope="module")
+def channel_model(training_runs):
+    run = hsa.simulate("normal", duration=300.0, noise_std=NOISE, seed=61)
+    return hsa.Assessor().fit(run.r, run.y, aux={"pa": run.pa, "pb": run.pb})
+
+
+def test_extra_channels_get_features_in_both_spaces(channel_model):
+    model = channel_model
+    assert model.channels_ == ["pa", "pb"]
+    names = model.feature_names_
+    assert names[:3] == ["phi1", "phi2", "phi3"] and names[3:8] == [f"pa:{n}" for n in
+                                                                    ("phi1", "phi2", "phi3", "power", "level")]
+    assert len(names) == 13 and model.space_.n_features_in_ == 13
+    leak = hsa.simulate("leakage", duration=300.0, noise_std=NOISE, seed=62)
+    result = model.assess(leak.r, leak.y, aux={"pa": leak.pa, "pb": leak.pb})
+    assert result.features.shape == (60, 13) and result.contributions.shape == (60, 13)
+    np.testing.assert_allclose(result.contributions.sum(axis=1), result.md, rtol=1e-9)
+    # each channel's features: the reference Burg of hsa's channel residual,
+    # its power against the training residual's and its level
+    train = model.training_
+    for c, name in enumerate(("pa", "pb")):
+        p0 = float(np.mean(train.channel_residuals[name] ** 2))
+        e = result.channel_residuals[name]
+        for i in (0, 17, 59):
+            w = e[50 * i:50 * (i + 1)]
+            want = np.concatenate([ref.burg(w, 3)[0], [10 * math.log10(np.mean(w * w) / p0),
+                                                       np.mean(w) / math.sqrt(p0)]])
+            np.testing.assert_allclose(result.features[i, 3 + 5 * c:8 + 5 * c], want, rtol=1e-7, atol=1e-9)
+    # the leak shows in the pressures: beyond the healthy range after it
+    assert result.alarm[30:].mean() > 0.9 and not result.alarm[:15].any()
+    columns = result.spot_columns()
+    assert "contribution_pa:power" in columns and "contribution_1" in columns
+
+
+def test_a_model_with_channels_needs_them(channel_model, tmp_path):
+    run = _run("normal", 63, duration=60.0)
+    with pytest.raises(hsa.DataError, match="'pa', 'pb'"):
+        channel_model.assess(run.r, run.y)
+    with pytest.raises(hsa.DataError, match="no channel 'force'"):
+        channel_model.assess(run.r, run.y, aux={"pa": run.pa, "pb": run.pb, "force": run.force})
+    with pytest.raises(hsa.HsaError, match="stream"):
+        channel_model.stream()
+    # the model file keeps the channels, version 3
+    path = tmp_path / "m.json"
+    channel_model.save(path)
+    back = hsa.Assessor.load(path)
+    assert back.channels_ == ["pa", "pb"] and back.model_.file_version == 3
+    aux = {"pa": run.pa, "pb": run.pb}
+    np.testing.assert_array_equal(back.assess(run.r, run.y, aux=aux).health,
+                                  channel_model.assess(run.r, run.y, aux=aux).health)
+
+
+def test_a_constant_channel_is_an_error():
+    run = _run("normal", 64, duration=60.0)
+    with pytest.raises(hsa.DataError, match="constant"):
+        hsa.Assessor().fit(run.r, run.y, aux={"pa": np.full(len(run), 5e6)})
+
+
+def test_one_model_per_condition():
+    pd = pytest.importorskip("pandas")
+    frames = []
+    for load, pressure in ((1, 50e5), (2, 70e5)):
+        for cycle in range(3):
+            run = hsa.simulate("normal", duration=120.0, noise_std=NOISE, seed=80 + 10 * load + cycle,
+                               params=hsa.PlantParams(supply_pressure=pressure))
+            frames.append(pd.DataFrame({"load": load, "move": f"{load}-{cycle}", "time": run.t, "r": run.r,
+                                        "y": run.y, "pa": run.pa}))
+    healthy = pd.concat(frames, ignore_index=True)
+    fleet = hsa.Fleet(by="load", t="time", cycle="move", aux=["pa"], settings={"spot": "window"}).fit(healthy)
+    assert sorted(fleet) == [1, 2] and fleet[1].channels_ == ["pa"]
+    spots = fleet.assess(healthy)
+    assert set(spots["cycle"]) == {f"{load}-{c}" for load in (1, 2) for c in range(3)}
+    assert len(spots) == 6 * 24
+    # an unseen condition is an error naming it, or left out
+    other = healthy.assign(load=healthy["load"] + 10)
+    with pytest.raises(hsa.DataError, match="no model for load 11, 12"):
+        fleet.assess(other)
+    assert fleet.assess(other, unknown="skip").attrs["unknown_axes"] == [11, 12]
+    # too few cycles to calibrate a condition: an error naming it
+    few = healthy[healthy["move"] == "1-0"].iloc[:400]
+    with pytest.raises(hsa.DataError, match="load 1: "):
+        hsa.Fleet(by="load", t="time", cycle="move", aux=["pa"]).fit(few)
+
+
+def _cli(*args):
+    import subprocess
+    import sys
+
+    return subprocess.run([sys.executable, "-m", "hsa", *args], capture_output=True, text=True, timeout=300)
+
+
+def _moves(runs, first):
+    """Runs cut into moves of 20 s (200 samples), time restarting at each."""
+    frame = _frame(runs, range(len(runs)))
+    k = np.arange(len(frame["t"]))
+    frame["cycle"] = first + k // 200
+    frame["t"] = (k % 200) * 0.1
+    return frame
+
+
+def test_the_command_line_takes_cyclic_logs_channels_and_conditions(tmp_path, training_runs):
+    pd = pytest.importorskip("pandas")
+    more = hsa.simulate_many([dict(scenario="normal", duration=120.0, noise_std=NOISE, seed=s) for s in (34, 35, 36)])
+    healthy = pd.DataFrame(_moves(training_runs, 0)).assign(load=20)
+    other = pd.DataFrame(_moves(more, 100)).assign(load=40)
+    healthy.to_csv(tmp_path / "a.csv", index=False)
+    other.to_csv(tmp_path / "b.csv", index=False)
+    model = tmp_path / "m.json"
+    done = _cli("fit", str(tmp_path / "a.csv"), str(tmp_path / "b.csv"), "--cycle", "cycle", "--aux", "pa,pb",
+                "-o", str(model), "--quiet")
+    assert done.returncode == 0, done.stderr
+    info = _cli("info", str(model))
+    assert "one spot per cycle, extra channels pa, pb" in info.stdout, info.stdout
+    leak = hsa.simulate("leakage", duration=200.0, noise_std=NOISE, seed=90)
+    pd.DataFrame(_moves([leak], 7)).to_csv(tmp_path / "leak.csv", index=False)
+    done = _cli("assess", str(model), str(tmp_path / "leak.csv"), "--cycle", "cycle", "-o", str(tmp_path / "s.csv"))
+    assert done.returncode == 0, done.stderr
+    spots = pd.read_csv(tmp_path / "s.csv")
+    assert list(spots["cycle"]) == list(range(7, 17)) and list(spots["time_s"]) == [0.0] * 10
+    # the leak starts at 150 s: in alarm from the move that holds it on
+    assert list(spots["alarm"]) == [0] * 7 + [1] * 3
+    assert "the first at cycle " in done.stdout, done.stdout
+    # one model per condition: a fleet file, each row to its condition's
+    fleet = tmp_path / "fleet.json"
+    done = _cli("fit", str(tmp_path / "a.csv"), str(tmp_path / "b.csv"), "--cycle", "cycle", "--aux", "pa",
+                "--by", "load", "-o", str(fleet), "--quiet")
+    assert done.returncode == 0, done.stderr
+    done = _cli("assess", str(fleet), str(tmp_path / "b.csv"), "-o", str(tmp_path / "f.csv"))
+    assert done.returncode == 0, done.stderr
+    rows = pd.read_csv(tmp_path / "f.csv")
+    assert set(rows["load"]) == {40} and sorted(set(rows["cycle"])) == list(range(100, 118))
+    assert "load 40: 18 spots" in done.stdout, done.stdout
