@@ -19,6 +19,10 @@ Rows (``--only`` takes a comma-separated subset):
     many      8 runs at once: hsa.simulate_many vs a loop of hsa.simulate,
               Assessor.assess_many vs a loop of assess, if hsa has them
               (target speed-up >= 1.8x on 2 cores)
+    channels  a fit with one extra channel (the chamber pressure pa) vs the
+              plain fit of the same 600 s run (target <= 2x), and assessing
+              that run with the channel, in samples per second (target
+              >= 2e6 samples/s)
 
 Times are the best of N repetitions (``--repeat``, 3 by default; 1 for the
 big and many rows) with time.perf_counter. OPENBLAS_NUM_THREADS is set to 1
@@ -60,7 +64,7 @@ except ImportError:  # the plant row then reports "numba not installed"
 
 
 REPO = os.environ.get("HSA_REPO") or os.path.join(os.path.dirname(__file__), "..")
-ROWS = ("plant", "rbf", "observer", "big", "many")
+ROWS = ("plant", "rbf", "observer", "big", "many", "channels")
 
 FULL = dict(plant_duration=600.0, rbf_rows=6000, rbf_neurons=50, observer_duration=600.0,
             big_rows=40000, big_neurons=50, many_duration=600.0)
@@ -484,7 +488,28 @@ def row_many(size, repeat, quick):
     return rows
 
 
-ROW_FUNCTIONS = dict(plant=row_plant, rbf=row_rbf, observer=row_observer, big=row_big, many=row_many)
+def row_channels(size, repeat, quick):
+    duration = size["observer_duration"]
+    run = hsa.simulate("normal", duration=duration, noise_std=2e-4, seed=1)
+    aux = {"pa": run.pa}
+    (plain_time, _), (aux_time, model) = best_of_interleaved(
+        repeat, lambda: hsa.Assessor().fit(run.r, run.y), lambda: hsa.Assessor().fit(run.r, run.y, aux=aux))
+    neurons = len(model.observer_.selected_)
+    print(f"channels: plain fit {fmt_s(plain_time)}, with pa {fmt_s(aux_time)} (observer {neurons} neurons)")
+    test = hsa.simulate("leakage", duration=duration, noise_std=2e-4, seed=2)
+    assess_time, result = best_of(max(repeat, 20), lambda: model.assess(test.r, test.y, aux={"pa": test.pa}))
+    rate = len(test.r) / assess_time
+    print(f"channels: assess with pa {fmt_s(assess_time)} for {len(test.r)} samples: {rate:.3g} samples/s; "
+          f"{int(result.alarm.sum())} of {len(result)} spots in alarm")
+    return [
+        (f"fit with one extra channel (pa), {duration:g} s run", fmt_s(aux_time), f"plain fit {fmt_s(plain_time)}",
+         ratio(aux_time, plain_time), "<= 2"),
+        (f"assess with one extra channel, {duration:g} s run", f"{rate:.3g} samples/s", "—", "—", ">= 2e6 samples/s"),
+    ]
+
+
+ROW_FUNCTIONS = dict(plant=row_plant, rbf=row_rbf, observer=row_observer, big=row_big, many=row_many,
+                     channels=row_channels)
 
 
 def main():

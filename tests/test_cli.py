@@ -100,7 +100,7 @@ def test_info_describes_the_model(assessed):
     _, _, model, _ = assessed
     info = hsa_command("info", model)
     assert info.returncode == 0, info.stderr
-    assert "sample time 0.01 s" in info.stdout and "observer" in info.stdout and "alarm above" in info.stdout
+    assert "sample time 0.01 s" in info.stdout and "observer" in info.stdout and "alarm below health" in info.stdout and "severity outside" in info.stdout
 
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")

@@ -61,8 +61,10 @@ class Assessment:
     #: 1/2 nine times as far from the training spots), from the paper's
     #: features and the severity. None for a model file of version 1.
     health: np.ndarray | None
-    #: Per spot, True when the severity is above the alarm limit set for
-    #: the model's ``false_alarm_rate``. None for a model file of version 1.
+    #: Per spot, True when the health is below its limit or the severity
+    #: outside its range, the limits set for the model's
+    #: ``false_alarm_rate`` (docs/health.md; a version-2 model: the severity
+    #: above its limit alone). None for a model file of version 1.
     alarm: np.ndarray | None
     #: Samples after the last whole spot, too few for a spot and not
     #: assessed (a log that is not a multiple of ``window`` samples).

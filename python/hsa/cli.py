@@ -110,6 +110,9 @@ def _same_file(a: str, b: str) -> bool:
 
 
 def _logs(args: argparse.Namespace) -> dict[str, str]:
+    """The input logs, by what an error calls them."""
+    if len(args.log) == 1:
+        return {"the log": args.log[0]}
     return {f"the log {path!r}": path for path in args.log}
 
 

@@ -333,7 +333,8 @@ def _write_health_figure(result: Reproduction, path: Path) -> None:
         spots = np.arange(len(severity))
         ax.plot(spots, severity, "-", lw=1, color="tab:purple", label="severity (dB)")
         ax.plot(spots[alarm], severity[alarm], "v", ms=4, color="tab:red", label="alarm")
-        ax.axhline(pair.assessor.alarm_limit_, color="tab:red", ls=":", lw=1, label="alarm limit")
+        ax.axhline(pair.assessor.alarm_limit_, color="tab:red", ls=":", lw=1, label="severity alarm limits")
+        ax.axhline(pair.assessor.severity_low_limit_, color="tab:red", ls=":", lw=1)
         for spot in FAULT_SPOTS[test]:
             ax.axvline(spot, color="tab:red", ls="--", lw=1)
         ax.set_ylabel("severity (dB)")
@@ -410,8 +411,9 @@ def _health_report(result: Reproduction, rows: list[dict[str, Any]]) -> list[str
         "Severity: 10 log10 of the residual's power over the adaptive threshold's in a spot's window"
         " (dB; 0 dB: the residual's RMS is the threshold's). Health: the Mahalanobis distance of the"
         " paper's features and the severity to the training spots, mapped into [0, 1] so that the"
-        " median training spot has 0.9. Alarm: severity above the limit set from the training spots"
-        " for a false-alarm probability per spot of at most the `false_alarm_rate` setting (1e-3)."
+        " median training spot has 0.9. Alarm: health below, or severity outside, the limits set from"
+        " the training spots (the distance's out of sample, by leave-one-out) for a false-alarm"
+        " probability per spot of at most the `false_alarm_rate` setting (1e-3)."
         + (" Figure: `health.png`." if "health.png" in result.written else ""),
         "",
         f"| test | phase | spots | mean severity (dB) ± SE{over} | mean health ± SE{over} | spots in alarm |",

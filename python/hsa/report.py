@@ -85,7 +85,11 @@ def _page(a: Assessment, title: str, figure: str, log: Any, model: Any) -> str:
                 verdict = f"healthy: no spot of {int(assessed.sum())} in alarm"
         else:
             verdict = "no alarm decision (a version-1 model has no health calibration)"
-    if model is not None and getattr(model, "alarm_limit_", None) is not None:
+    if model is not None and getattr(model, "health_limit_", None) is not None:
+        rows.append(("alarm limits", f"health below {model.health_limit_:.3f}, or severity outside "
+                                     f"[{model.severity_low_limit_:.2f}, {model.alarm_limit_:.2f}] dB "
+                                     f"(false-alarm rate {model.false_alarm_rate:g} per spot)"))
+    elif model is not None and getattr(model, "alarm_limit_", None) is not None:
         rows.append(("alarm limit", f"severity above {model.alarm_limit_:.2f} dB "
                                     f"(false-alarm rate {model.false_alarm_rate:g} per spot)"))
     summary = "\n".join(f"<tr><th>{e(k)}</th><td>{v}</td></tr>" for k, v in rows)
@@ -144,9 +148,9 @@ error looks like the healthy training run, lower when its shape changed.
 in dB (about &minus;4 dB on a healthy axis; +10 dB is ten times the power),
 so it grades how large a fault is. <b>Health</b> (0 to 1) combines both:
 0.9 is a typical healthy spot and it keeps falling as a fault grows.
-<b>Alarm</b> is the decision: the severity above a limit set from the
-training run so that a healthy spot is in alarm at most at the stated
-false-alarm rate.</p>
+<b>Alarm</b> is the decision: the health below, or the severity outside,
+limits set from the training run so that a healthy spot is in alarm at
+most at the stated false-alarm rate.</p>
 <p><b>MD dominated by</b> names the paper's feature (the difference of
 an AR coefficient between the residual and the threshold) that contributes
 most to the spot's Mahalanobis distance, with its share of the distance.</p>
