@@ -28,9 +28,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::ar::BurgWorkspace;
 use crate::error::{AssessError, Result};
-#[cfg(feature = "train")]
-use crate::matrix::Matrix;
-use crate::matrix::zeros;
+use crate::matrix::{Matrix, zeros};
 use crate::method::AssessorConfig;
 use crate::rbf::RbfNetwork;
 
@@ -155,14 +153,13 @@ impl Channel {
         values: &[f64],
     ) -> Result<Vec<f64>> {
         let width = config.n_regressors() + 1;
-        let x = regressors(config, r, y)?;
-        let mut estimate = [0.0];
-        Ok(x.chunks_exact(width)
+        let x = Matrix::new(r.len(), width, regressors(config, r, y)?)?;
+        let estimate = self.observer.predict(&x)?;
+        Ok(estimate
+            .as_slice()
+            .iter()
             .zip(values)
-            .map(|(row, v)| {
-                self.observer.predict_into(row, &mut estimate);
-                (v - self.mean) / self.scale - estimate[0]
-            })
+            .map(|(e, v)| (v - self.mean) / self.scale - e)
             .collect())
     }
 
