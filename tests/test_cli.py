@@ -215,3 +215,35 @@ def test_fit_reads_time_stamps_in_milliseconds(tmp_path):
     done = hsa_command("fit", path, "-o", tmp_path / "m.json", "--time-units", "ms", "--quiet")
     assert done.returncode == 0, done.stderr
     assert hsa.Assessor.load(tmp_path / "m.json").sample_time_ == 0.1
+
+
+@pytest.mark.parametrize("option", ["-o", "--plot", "--report"])
+def test_a_failed_write_leaves_the_previous_output_whole(assessed, logs, tmp_path, monkeypatch, capsys, option):
+    # every output goes through one atomic write (hsa._paths.write_file):
+    # when it fails (a full disk), the previous file is as it was and no
+    # partial file is left beside it
+    from hsa import _paths, cli
+
+    _, test, _ = logs
+    _, _, model, _ = assessed
+    target = tmp_path / {"-o": "spots.csv", "--plot": "spots.png", "--report": "report.html"}[option]
+    target.write_bytes(b"the previous result")
+
+    def full_disk(path, data):
+        raise hsa.FileError(f"cannot access {path}: No space left on device")
+
+    monkeypatch.setattr(_paths._core, "write_atomically", full_disk)
+    status = cli.main(["assess", str(model), str(test), option, str(target), "--quiet"])
+    assert status == 2 and "No space left on device" in capsys.readouterr().err
+    assert target.read_bytes() == b"the previous result"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [target.name]
+
+
+def test_simulate_csv_writes_through_the_atomic_write(tmp_path, monkeypatch, capsys):
+    from hsa import _paths, cli
+
+    written = {}
+    monkeypatch.setattr(_paths._core, "write_atomically", lambda path, data: written.update({path: data}))
+    assert cli.main(["simulate", "normal", "--duration", "2", "--csv", str(tmp_path / "s-")]) == 0
+    assert list(written) == [str(tmp_path / "s-normal.csv")] and not any(tmp_path.iterdir())
+    assert written[str(tmp_path / "s-normal.csv")].startswith("t,r,y,x,force,current,pa,pb\n")

@@ -48,7 +48,7 @@ from hsa._estimators import (
     ShortTrainingWarning,
     confidence_value,
 )
-from hsa.logs import Gap, Log, UnitsWarning, read_log, resample
+from hsa.logs import Cycle, Gap, Log, UnitsWarning, read_log, resample
 from hsa.fleet import Fleet
 from hsa.experiment import reproduce
 
@@ -56,6 +56,7 @@ __all__ = [
     "Assessment",
     "Assessor",
     "Command",
+    "Cycle",
     "DataError",
     "Fault",
     "FileError",

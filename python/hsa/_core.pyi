@@ -293,7 +293,7 @@ def fit_assessor(
     ``channel_names``/``channels``: extra channels; ``cycles``: the cycles'
     lengths (each starts at rest)."""
 
-def write_atomically(path: str | os.PathLike[str], text: str) -> None:
+def write_atomically(path: str | os.PathLike[str], data: str | bytes) -> None:
     """Writes ``text`` to ``path`` atomically (temporary file, fsync, rename)."""
 
 def fill_gaps(t: ArrayLike, signals: Sequence[ArrayLike], jitter: float) -> dict[str, Any]:

@@ -10,6 +10,24 @@ from pathlib import Path
 from hsa import _core
 
 
+def write_file(path: str | os.PathLike[str], data: str | bytes) -> None:
+    """Every output of hsa goes through here: ``path`` then holds the old
+    file or the whole new one, never a part (a temporary file in the same
+    folder, fsync, rename; on a full disk nothing is left behind)."""
+    _core.write_atomically(os.fspath(path), data)
+
+
+def save_figure(fig: object, path: str | os.PathLike[str], dpi: int) -> None:
+    """A matplotlib figure written through ``write_file`` (its format from
+    the file's extension)."""
+    import io
+
+    buffer = io.BytesIO()
+    suffix = Path(os.fspath(path)).suffix.lstrip(".").lower() or "png"
+    fig.savefig(buffer, format=suffix, dpi=dpi)  # type: ignore[attr-defined]
+    write_file(path, buffer.getvalue())
+
+
 def writable_folder(path: str | os.PathLike[str], what: str = "output folder") -> Path:
     """``path`` as a folder that exists (made if needed) and can be written,
     else ``hsa.FileError`` naming it."""

@@ -164,7 +164,9 @@ class Assessment:
             fig.suptitle(title)
         fig.tight_layout()
         if path is not None:
-            fig.savefig(path, dpi=110)
+            from hsa._paths import save_figure
+
+            save_figure(fig, path, dpi=110)
         return fig
 
     @classmethod

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import io
 import os
 import sys
 import time
@@ -12,7 +13,7 @@ import numpy as np
 
 import hsa
 from hsa._extras import check_figure_path, pyplot
-from hsa._paths import writable_folder
+from hsa._paths import writable_folder, write_file
 from hsa.assessment import SPOT_COLUMNS
 from hsa.logs import TIME_UNITS, UNITS
 
@@ -43,7 +44,9 @@ def _simulate(args: argparse.Namespace) -> int:
         if args.csv:
             path = f"{args.csv}{name}.csv"
             columns = np.column_stack([run.t, run.r, run.y, run.x, run.force, run.current, run.pa, run.pb])
-            np.savetxt(path, columns, delimiter=",", header="t,r,y,x,force,current,pa,pb", comments="")
+            text = io.StringIO()
+            np.savetxt(text, columns, delimiter=",", header="t,r,y,x,force,current,pa,pb", comments="")
+            write_file(path, text.getvalue())
             print(f"  wrote {path}")
     return 0
 
@@ -209,10 +212,7 @@ def _assess_fleet(args: argparse.Namespace) -> int:
     fleet = hsa.Fleet.load(args.model)
     table = fleet.assess(_frame(args))
     if args.output:
-        text = table.to_csv(index=False)
-        from hsa._core import write_atomically
-
-        write_atomically(args.output, text)
+        write_file(args.output, table.to_csv(index=False))
     if not args.quiet:
         assessed = table[table.status == "assessed"]
         for group, rows in assessed.groupby(fleet.by, sort=True):
@@ -271,10 +271,9 @@ def _write_results(result: "hsa.Assessment", path: str) -> None:
             return str(value)
         return repr(float(value))
 
-    with open(path, "w", encoding="utf-8") as f:
-        f.write(",".join(SPOT_COLUMNS) + "\n")
-        for i in range(len(result)):
-            f.write(",".join(text(columns[name][i]) for name in SPOT_COLUMNS) + "\n")
+    lines = [",".join(SPOT_COLUMNS)]
+    lines += [",".join(text(columns[name][i]) for name in SPOT_COLUMNS) for i in range(len(result))]
+    write_file(path, "\n".join(lines) + "\n")
 
 
 def _info(args: argparse.Namespace) -> int:

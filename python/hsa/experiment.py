@@ -9,6 +9,7 @@ orchestrates runs, averages phases and writes files.
 
 from __future__ import annotations
 
+import io
 import os
 import warnings
 from dataclasses import dataclass, field
@@ -19,7 +20,7 @@ import numpy as np
 
 import hsa
 from hsa import _extras
-from hsa._paths import writable_folder
+from hsa._paths import save_figure, writable_folder, write_file
 
 DURATION = 600.0
 TESTS = ("normal", "amplifier", "sensor", "leakage")
@@ -266,7 +267,7 @@ def reproduce(out: str | os.PathLike[str], seeds: int = 1, noise: float = 2e-4, 
         else:
             result.written.append(name)
     report = _report(result, noise)
-    (out / "report.md").write_text(report, encoding="utf-8")
+    write_file(out / "report.md", report)
     result.written.append("report.md")
     return result
 
@@ -277,14 +278,16 @@ def _write_csv(result: Reproduction, path: Path) -> None:
     sample_time = result.pairs[0].assessor.sample_time_
     columns = [np.arange(spots), np.arange(spots) * window * sample_time]
     columns += [result.cv(test).mean(axis=0) for test in TESTS]
+    text = io.StringIO()
     np.savetxt(
-        path,
+        text,
         np.column_stack(columns),
         delimiter=",",
         header="spot,time_s," + ",".join(TESTS),
         comments="",
         fmt=["%d", "%.1f"] + ["%.6f"] * len(TESTS),
     )
+    write_file(path, text.getvalue())
 
 
 def _write_figure(result: Reproduction, path: Path) -> None:
@@ -318,7 +321,7 @@ def _write_figure(result: Reproduction, path: Path) -> None:
     axes[-1].set_xlabel("spot (5 s each)")
     fig.suptitle("Confidence value per spot (cf. the paper's Fig. 6)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -353,7 +356,7 @@ def _write_health_figure(result: Reproduction, path: Path) -> None:
     axes[-1].set_xlabel("spot (5 s each)")
     fig.suptitle("Severity, health and alarms per spot (beyond the paper)")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 

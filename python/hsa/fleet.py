@@ -29,6 +29,7 @@ import numpy as np
 
 from hsa import _core, _extras
 from hsa._estimators import Assessor, NotFittedError
+from hsa._paths import write_file
 from hsa.assessment import SPOT_COLUMNS
 from hsa.logs import read_log
 
@@ -165,7 +166,7 @@ class Fleet:
             "settings": self.settings,
             "axes": [[_axis_json(axis), json.loads(m.model_.to_json())] for axis, m in models.items()],
         }
-        _core.write_atomically(os.fspath(path), json.dumps(document))
+        write_file(path, json.dumps(document))
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> "Fleet":

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from hsa import _extras
+from hsa._paths import write_file
 from hsa.assessment import Assessment
 
 #: Spots listed in the table of the worst ones.
@@ -42,8 +43,7 @@ def write_report(
     """
     figure = _figure_png(assessment, title)
     page = _page(assessment, title, figure, log, model)
-    with open(path, "w", encoding="utf-8") as f:
-        f.write(page)
+    write_file(path, page)
 
 
 def _figure_png(assessment: Assessment, title: str) -> str:

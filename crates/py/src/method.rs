@@ -324,10 +324,17 @@ pub fn fit_assessor<'py>(
     ))
 }
 
-/// Writes `text` to `path` atomically, as `Assessor.save` does: a temporary
-/// file in the same folder, synced, then renamed over `path` (which holds
-/// the old file or the whole new one, never a part).
+/// Writes `data` (str, as UTF-8, or bytes) to `path` atomically, as
+/// `Assessor.save` does: a temporary file in the same folder, synced, then
+/// renamed over `path` (which holds the old file or the whole new one,
+/// never a part; a failed write leaves no temporary file).
 #[pyfunction]
-pub fn write_atomically(path: PathBuf, text: &str) -> PyResult<()> {
-    guard(|| hsa_assess::model_file::write_atomically(&path, text.as_bytes()).map_err(assess_error))
+pub fn write_atomically(path: PathBuf, data: &Bound<'_, PyAny>) -> PyResult<()> {
+    let bytes: Vec<u8> = match data.extract::<String>() {
+        Ok(text) => text.into_bytes(),
+        Err(_) => data.extract::<Vec<u8>>().map_err(|_| {
+            crate::errors::ParameterError::new_err("write_atomically takes a str or bytes")
+        })?,
+    };
+    guard(|| hsa_assess::model_file::write_atomically(&path, &bytes).map_err(assess_error))
 }
