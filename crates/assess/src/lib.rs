@@ -31,6 +31,7 @@ pub mod mts;
 pub mod rbf;
 pub mod samples;
 pub mod sampling;
+pub mod settings;
 #[cfg(feature = "train")]
 pub mod simd;
 pub mod spot;

@@ -17,93 +17,11 @@ use crate::error::{AssessError, Result, check_finite};
 use crate::features::threshold_inputs;
 use crate::features::{Signals, SpotFeatures};
 use crate::health::HealthModel;
-use crate::matrix::{Matrix, zeros};
+use crate::matrix::Matrix;
 use crate::mts::MahalanobisSpace;
-use crate::rbf::{GoalMetric, RbfConfig, RbfNetwork};
+use crate::rbf::RbfNetwork;
+pub use crate::settings::{AssessorConfig, MAX_LAGS, MAX_SAMPLE_TIME, MAX_WINDOW};
 use crate::spot::SpotStatus;
-
-/// Every setting of the method; the defaults are the spec's.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct AssessorConfig {
-    /// Command terms of the observer: r(k) .. r(k - input_lags + 1).
-    pub input_lags: usize,
-    /// Output terms of the observer: y(k-1) .. y(k - output_lags).
-    pub output_lags: usize,
-    /// Network targets, residual and threshold are SI x output_scale (mm).
-    pub output_scale: f64,
-    /// Observer MSE goal (output units squared), spread and neuron limit.
-    pub observer_goal: f64,
-    pub observer_spread: f64,
-    pub observer_neurons: usize,
-    /// Threshold network MSE goal, spread and neuron limit.
-    pub threshold_goal: f64,
-    pub threshold_spread: f64,
-    pub threshold_neurons: usize,
-    /// The rank rule of both networks (spec section 1, step 6).
-    pub rank_tol: f64,
-    /// Correction coefficient of Eq. 7, output units.
-    pub beta: f64,
-    /// Samples per spot M.
-    pub window: usize,
-    /// AR order p.
-    pub order: usize,
-    /// Shape a of Eq. 17; `None` calibrates it on the training spots.
-    pub shape: Option<f64>,
-    /// CV of the median training MD when a is calibrated.
-    pub reference_level: f64,
-    /// Sample time of the signals, s (stamps the spots).
-    pub sample_time: f64,
-    /// Memory for the RBF training kernels, MB (speed only: the model is
-    /// the same whatever it is).
-    pub kernel_cache_mb: usize,
-    /// Samples the first spot after a start leaves out for severity and
-    /// health (the start-up transient; see [`crate::health`]).
-    pub settle_samples: usize,
-    /// Health of the median training spot.
-    pub health_level: f64,
-    /// Probability that a healthy spot is in alarm (an upper bound).
-    pub false_alarm_rate: f64,
-    /// Confidence, over training runs, that the alarm limit keeps that rate.
-    pub alarm_confidence: f64,
-    /// Each cycle of a cyclic log is one spot, whatever its length
-    /// ([`crate::cycles`]); else spots of `window` samples within each cycle.
-    pub whole_cycles: bool,
-    /// MSE goal of each extra channel's observer ([`crate::channels`]), in
-    /// units of the channel's training variance; 0 trains up to the
-    /// observer's neuron limit (or the rank rule).
-    pub channel_goal: f64,
-}
-
-impl Default for AssessorConfig {
-    fn default() -> Self {
-        Self {
-            input_lags: 2,
-            output_lags: 2,
-            output_scale: 1000.0,
-            observer_goal: 0.08,
-            observer_spread: 2.0,
-            observer_neurons: 50,
-            threshold_goal: 0.001,
-            threshold_spread: 2.0,
-            threshold_neurons: 30,
-            rank_tol: 1e-12,
-            beta: 0.2,
-            window: 50,
-            order: 3,
-            shape: None,
-            reference_level: 0.9,
-            sample_time: 0.1,
-            kernel_cache_mb: 1024,
-            settle_samples: 3,
-            health_level: 0.9,
-            false_alarm_rate: 1e-3,
-            alarm_confidence: 0.9,
-            whole_cycles: false,
-            channel_goal: 0.0,
-        }
-    }
-}
 
 /// The fitted method: plain data, immutable.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -176,205 +94,7 @@ pub struct Fitted {
     pub training: Assessment,
 }
 
-pub(crate) fn positive(name: &'static str, value: f64) -> Result<()> {
-    if value.is_finite() && value > 0.0 {
-        Ok(())
-    } else {
-        Err(AssessError::setting(
-            name,
-            value,
-            "must be positive and finite",
-        ))
-    }
-}
-
-/// Largest `input_lags` or `output_lags`: a NARX model of a servo axis
-/// looks back a few samples, and the stream holds this many per lag.
-pub const MAX_LAGS: usize = 1000;
-/// Largest `sample_time`, s (11.6 days between samples).
-pub const MAX_SAMPLE_TIME: f64 = 1e6;
-/// Largest `window` (samples per spot) and AR `order`.
-pub const MAX_WINDOW: usize = 1 << 20;
-
-fn at_least_one(name: &'static str, value: usize) -> Result<()> {
-    if value == 0 {
-        Err(AssessError::setting(name, 0, "must be at least 1"))
-    } else {
-        Ok(())
-    }
-}
-
-fn not_negative(name: &'static str, value: f64) -> Result<()> {
-    if value.is_finite() && value >= 0.0 {
-        Ok(())
-    } else {
-        Err(AssessError::setting(
-            name,
-            value,
-            "must be finite and not negative",
-        ))
-    }
-}
-
 impl AssessorConfig {
-    /// Checks every setting; an error names the setting as the user wrote it.
-    pub fn validate(&self) -> Result<()> {
-        if self.input_lags == 0 {
-            return Err(AssessError::setting(
-                "input_lags",
-                0,
-                "must be at least 1 (r(k))",
-            ));
-        }
-        for (name, lags) in [
-            ("input_lags", self.input_lags),
-            ("output_lags", self.output_lags),
-        ] {
-            if lags > MAX_LAGS {
-                return Err(AssessError::setting(name, lags, "must be at most 1000"));
-            }
-        }
-        positive("output_scale", self.output_scale)?;
-        positive("sample_time", self.sample_time)?;
-        if self.sample_time > MAX_SAMPLE_TIME {
-            return Err(AssessError::setting(
-                "sample_time",
-                self.sample_time,
-                "must be at most 1e6 s",
-            ));
-        }
-        at_least_one("order", self.order)?;
-        if self.window > MAX_WINDOW {
-            return Err(AssessError::setting(
-                "window",
-                self.window,
-                "must be at most 1048576 samples",
-            ));
-        }
-        if self.window <= self.order {
-            return Err(AssessError::setting(
-                "window",
-                self.window,
-                "must exceed `order`, the AR order (lower `order`, or make the spots longer)",
-            ));
-        }
-        not_negative("beta", self.beta)?;
-        if let Some(a) = self.shape
-            && !a.is_finite()
-        {
-            return Err(AssessError::setting("shape", a, "must be finite"));
-        }
-        if !(self.reference_level > 0.0 && self.reference_level < 1.0) {
-            return Err(AssessError::setting(
-                "reference_level",
-                self.reference_level,
-                "must be in (0, 1)",
-            ));
-        }
-        if self.settle_samples + self.order >= self.window {
-            return Err(AssessError::setting(
-                "settle_samples",
-                self.settle_samples,
-                "must leave more than `order` samples of the first window",
-            ));
-        }
-        for (name, value) in [
-            ("health_level", self.health_level),
-            ("alarm_confidence", self.alarm_confidence),
-        ] {
-            if !(value > 0.0 && value < 1.0) {
-                return Err(AssessError::setting(name, value, "must be in (0, 1)"));
-            }
-        }
-        if !(self.false_alarm_rate > 0.0 && self.false_alarm_rate < 0.5) {
-            return Err(AssessError::setting(
-                "false_alarm_rate",
-                self.false_alarm_rate,
-                "must be in (0, 0.5)",
-            ));
-        }
-        not_negative("observer_goal", self.observer_goal)?;
-        not_negative("channel_goal", self.channel_goal)?;
-        not_negative("threshold_goal", self.threshold_goal)?;
-        positive("observer_spread", self.observer_spread)?;
-        positive("threshold_spread", self.threshold_spread)?;
-        at_least_one("observer_neurons", self.observer_neurons)?;
-        at_least_one("threshold_neurons", self.threshold_neurons)?;
-        self.observer_net().validate()?;
-        self.threshold_net().validate()
-    }
-
-    fn observer_net(&self) -> RbfConfig {
-        RbfConfig {
-            goal: self.observer_goal,
-            spread: self.observer_spread,
-            max_neurons: Some(self.observer_neurons),
-            goal_metric: GoalMetric::Mse,
-            rank_tol: self.rank_tol,
-            kernel_cache_mb: self.kernel_cache_mb,
-        }
-    }
-
-    #[cfg(feature = "train")]
-    pub(crate) fn channel_net(&self) -> RbfConfig {
-        RbfConfig {
-            goal: self.channel_goal,
-            ..self.observer_net()
-        }
-    }
-
-    fn threshold_net(&self) -> RbfConfig {
-        RbfConfig {
-            goal: self.threshold_goal,
-            spread: self.threshold_spread,
-            max_neurons: Some(self.threshold_neurons),
-            goal_metric: GoalMetric::Mse,
-            rank_tol: self.rank_tol,
-            kernel_cache_mb: self.kernel_cache_mb,
-        }
-    }
-
-    /// Number of observer inputs.
-    pub fn n_regressors(&self) -> usize {
-        self.input_lags + self.output_lags
-    }
-
-    /// Time of spot i's first sample, s.
-    pub fn spot_time(&self, spot: usize) -> f64 {
-        (spot * self.window) as f64 * self.sample_time
-    }
-
-    /// Samples needed to fit: features + 1 spots (the settings' limits
-    /// keep the product far from overflow).
-    pub fn samples_needed(&self) -> usize {
-        self.order.saturating_add(1).saturating_mul(self.window)
-    }
-
-    /// The observer's regressors at sample k (spec section 2): r(k) ..
-    /// r(k - input_lags + 1), y(k-1) .. y(k - output_lags); values before
-    /// the first sample repeat the first sample.
-    pub fn regressors_into(&self, r: &[f64], y: &[f64], k: usize, out: &mut [f64]) {
-        let (u, v) = out.split_at_mut(self.input_lags);
-        for (lag, o) in u.iter_mut().enumerate() {
-            *o = r[k.saturating_sub(lag)];
-        }
-        for (lag, o) in v.iter_mut().enumerate() {
-            *o = y[k.saturating_sub(lag + 1)];
-        }
-    }
-
-    pub(crate) fn regressors(&self, r: &[f64], y: &[f64]) -> Result<Matrix> {
-        let width = self.n_regressors();
-        let len = r.len().checked_mul(width).ok_or(AssessError::TooLarge {
-            what: "observer regressors",
-            detail: format!("{} samples x {width} lags", r.len()),
-        })?;
-        let mut data = zeros(len, "observer regressors")?;
-        for (k, row) in data.chunks_mut(width.max(1)).enumerate() {
-            self.regressors_into(r, y, k, row);
-        }
-        Matrix::new(r.len(), width, data)
-    }
     /// Fits the method on a normal run (r, y in SI).
     #[cfg(feature = "train")]
     pub fn fit(&self, r: &[f64], y: &[f64]) -> Result<Fitted> {
@@ -1016,6 +736,66 @@ mod tests {
                 assert_eq!(result.as_ref().unwrap(), &model.assess(r, y).unwrap());
             }
         }
+    }
+
+    #[test]
+    fn a_cyclic_recording_is_its_cycles_assessed_as_runs() {
+        let model = AssessorConfig::default()
+            .fit(&run(2000, 0.3).0, &run(2000, 0.3).1)
+            .unwrap()
+            .assessor;
+        let (a, b) = (run(600, 0.25), run(450, 0.2));
+        let r = [a.0.clone(), b.0.clone()].concat();
+        let y = [a.1.clone(), b.1.clone()].concat();
+        let cycles = [600, 450];
+        let recording = Recording {
+            cycles: &cycles,
+            ..Recording::plain(&r, &y)
+        };
+        let both = model.assess_recording(&recording, false).unwrap();
+        let (first, second) = (
+            model.assess(&a.0, &a.1).unwrap(),
+            model.assess(&b.0, &b.1).unwrap(),
+        );
+        assert_eq!(both.cycle, [vec![0; 12], vec![1; 9]].concat());
+        assert_eq!(both.md, [first.md.clone(), second.md.clone()].concat());
+        assert_eq!(both.severity, [first.severity, second.severity].concat());
+        assert_eq!(both.spot_time, [first.spot_time, second.spot_time].concat());
+        assert_eq!(both.tail_samples, 0);
+    }
+
+    #[test]
+    fn an_extra_channel_joins_both_spaces() {
+        let (r, y) = run(3000, 0.3);
+        // a "current": the velocity and a wobble of its own
+        let current: Vec<f64> = (0..r.len())
+            .map(|k| 50.0 * (y[k] - y[k.saturating_sub(1)]) + 0.01 * (k as f64 * 0.7).sin())
+            .collect();
+        let aux: [&[f64]; 1] = [&current];
+        let recording = Recording {
+            aux: &aux,
+            ..Recording::plain(&r, &y)
+        };
+        let fitted = AssessorConfig::default()
+            .fit_recording(&recording, &["current"], &mut |_| ControlFlow::Continue(()))
+            .unwrap();
+        let model = fitted.assessor;
+        assert_eq!(model.feature_names().len(), 3 + 5);
+        assert_eq!(model.feature_names()[7], "current:level");
+        assert_eq!(model.space.n_features(), 8);
+        assert_eq!(fitted.training.features.cols(), 8);
+        // the in-sample mean MD of the wider space is still (n - 1) / n
+        let n = fitted.training.md.len() as f64;
+        let mean = fitted.training.md.iter().sum::<f64>() / n;
+        assert!((mean - (n - 1.0) / n).abs() < 1e-9, "{mean}");
+        // the model file keeps the channel
+        let back = Assessor::from_json(&model.to_json().unwrap()).unwrap();
+        assert_eq!(back, model);
+        assert_eq!(back.file_version(), 3);
+        // without the channel, an assessment is an error naming it
+        let err = model.assess(&r, &y).unwrap_err().to_string();
+        assert!(err.contains("current"), "{err}");
+        assert!(model.stream().is_err());
     }
 
     #[test]

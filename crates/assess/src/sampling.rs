@@ -202,7 +202,7 @@ impl Clock {
     /// A clock for stamps `sample_time` s apart, within `jitter` sample
     /// times (in [0, 0.5)).
     pub fn new(sample_time: f64, jitter: f64) -> Result<Self> {
-        crate::method::positive("sample_time", sample_time)?;
+        crate::settings::positive("sample_time", sample_time)?;
         check_jitter(jitter)?;
         Ok(Self {
             sample_time,
