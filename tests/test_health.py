@@ -238,3 +238,13 @@ def test_monotonicity_needs_two_finite_values(values):
 def test_bad_health_settings_are_parameter_errors(runs, setting, value):
     with pytest.raises(hsa.ParameterError, match=setting):
         hsa.Assessor(**{setting: value}).fit(runs["train"].r[:2000], runs["train"].y[:2000])
+
+
+def test_at_most_one_false_alarm_per_1000_healthy_spots_over_20_runs(assessor):
+    # the alarm's three rules together, out of sample: 20 healthy runs of
+    # 120 spots (other seeds than the training run's)
+    healthy = hsa.simulate_many([dict(scenario="normal", noise_std=NOISE, seed=300 + i) for i in range(20)])
+    results = assessor.assess_many(healthy)
+    spots = sum(len(r) for r in results)
+    alarms = sum(int(r.alarm.sum()) for r in results)
+    assert spots == 2400 and alarms <= spots / 1000, alarms

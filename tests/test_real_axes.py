@@ -248,3 +248,39 @@ def test_the_command_line_takes_cyclic_logs_channels_and_conditions(tmp_path, tr
     rows = pd.read_csv(tmp_path / "f.csv")
     assert set(rows["load"]) == {40} and sorted(set(rows["cycle"])) == list(range(100, 118))
     assert "load 40: 18 spots" in done.stdout, done.stdout
+
+
+def test_assess_many_treats_a_log_as_assess_does(cyclic_model):
+    model, _ = cyclic_model
+    run = _run("normal", 44, duration=60.0)
+    log = hsa.read_log({"t": run.t + 100.0, "r": run.r, "y": run.y})
+    many = model.assess_many([log, (run.r, run.y)])
+    np.testing.assert_array_equal(many[0].spot_time, model.assess(log).spot_time)
+    assert many[0].spot_time[0] == 100.0 and many[1].spot_time[0] == 0.0
+    fast = hsa.read_log({"t": np.arange(len(run)) * 0.01, "r": run.r, "y": run.y})
+    with pytest.raises(hsa.DataError, match="run 0: the log is sampled every 0.01 s, the model every 0.1 s"):
+        model.assess_many([fast])
+
+
+def test_an_exact_grid_passes_with_no_jitter():
+    t = np.arange(100) * 0.1
+    log = hsa.read_log({"t": t, "r": np.sin(t), "y": np.sin(t)}, jitter=0)
+    assert log.sample_time == pytest.approx(0.1) and not log.gaps
+    with pytest.raises(hsa.DataError, match="not uniformly sampled"):
+        hsa.read_log({"t": t + np.where(np.arange(100) == 50, 0.001, 0.0), "r": t, "y": t}, jitter=0)
+
+
+def test_a_command_shorter_than_the_run_is_an_error():
+    with pytest.raises(hsa.ParameterError, match="the command has 10 samples, the run 50"):
+        hsa.simulate(None, command=np.zeros(10), duration=5.0)
+    assert len(hsa.simulate(None, command=np.zeros(50), duration=5.0)) == 50
+
+
+def test_the_simulators_default_csv_can_be_fitted(tmp_path):
+    # hsa simulate --csv writes the paper's measurement noise by default: a
+    # log that hsa fit takes as it is (noise-free samples make a degenerate
+    # space)
+    done = _cli("simulate", "normal", "--duration", "300", "--seed", "3", "--csv", str(tmp_path / "s-"))
+    assert done.returncode == 0, done.stderr
+    done = _cli("fit", str(tmp_path / "s-normal.csv"), "-o", str(tmp_path / "m.json"), "--quiet")
+    assert done.returncode == 0, done.stderr

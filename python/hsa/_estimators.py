@@ -555,15 +555,26 @@ class Assessor(_Estimator):
 
     def assess_many(self, runs: Any, strict: bool = False) -> list[Assessment]:
         """``assess`` on many runs at once, in parallel (the GIL released
-        once): ``runs`` is a list of (r, y) pairs or of objects with ``r``
-        and ``y`` (``hsa.Run``). One Assessment per run, in order."""
+        once): ``runs`` is a list of (r, y) pairs, of objects with ``r``
+        and ``y`` (``hsa.Run``) or of plain ``hsa.Log``s (their sample time
+        checked and their spot times from their first stamp, as ``assess``
+        does). One Assessment per run, in order."""
         model = self._fitted("model_")
         if model.channel_names:
             raise _core.ParameterError(
                 "assess_many takes (r, y) runs; this model has extra channels: assess each with assess()"
             )
+        runs = list(runs) if not isinstance(runs, list) else runs
+        for i, run in enumerate(runs):
+            if isinstance(run, Log):
+                if run.cycles:
+                    raise _core.ParameterError(f"run {i}: a cyclic log (its cycles): assess it with assess()")
+                try:
+                    _signals(run, None, self.sample_time_, "assess")
+                except _core.HsaError as err:
+                    raise type(err)(f"run {i}: {err}") from None
         results = model.assess_many(runs, strict)
-        return [_result(result, None, model) for result in results]
+        return [_result(result, run if isinstance(run, Log) else None, model) for run, result in zip(runs, results)]
 
     def stream(self) -> "_core.Stream":
         """A streaming assessor: ``push(r, y)`` one sample at a time, a Spot

@@ -300,7 +300,8 @@ def main(argv: list[str] | None = None) -> int:
                      help=f"one or more of {', '.join(hsa.SCENARIOS)} (default: all four)")
     sim.add_argument("--duration", type=float, default=600.0, help="seconds (default 600)")
     sim.add_argument("--dt", type=float, default=5e-5, help="integration step, s (default 5e-5)")
-    sim.add_argument("--noise", type=float, default=0.0, help="measurement noise std on y, m")
+    sim.add_argument("--noise", type=float, default=2e-4,
+                     help="measurement noise std on y, m (default 2e-4, the paper's; 0: none, which no model fits)")
     sim.add_argument("--seed", type=int, default=None, help="noise seed (default: a new one each run)")
     sim.add_argument("--csv", metavar="PREFIX", help="write PREFIX<scenario>.csv per run")
     sim.add_argument("--progress", action="store_true", help="show a progress bar")

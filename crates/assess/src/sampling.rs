@@ -158,6 +158,11 @@ fn check_jitter(jitter: f64) -> Result<()> {
     }
 }
 
+/// Rounding of decimal time stamps, in sample times: a step of
+/// 0.1 s between stamps 0.3 and 0.4 is 1 - 2e-15 sample times of the
+/// median step.
+const STAMP_ROUNDING: f64 = 1e-9;
+
 /// Sample times in a step of `step` s (1: the next sample; k: k - 1
 /// missing; at most [`MAX_FILLED`]) when it is within `jitter` of a whole
 /// number of them, else the error naming the stamp at `position`.
@@ -169,7 +174,9 @@ fn sample_times_in(
 ) -> Result<usize> {
     let ratio = step / sample_time;
     let k = ratio.round();
-    if !(k >= 1.0 && (ratio - k).abs() <= jitter) {
+    // stamps written in decimal are off the grid by rounding: jitter 0 is
+    // the exact grid to that rounding, not to no error at all
+    if !(k >= 1.0 && (ratio - k).abs() <= jitter + STAMP_ROUNDING) {
         return Err(AssessError::OutOfRange {
             what: "time step",
             position: position(),

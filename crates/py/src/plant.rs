@@ -278,13 +278,23 @@ fn command_from(py_command: &Bound<'_, PyAny>, config: &SimulationConfig) -> PyR
             "command must be an hsa.Command or a 1-D array of samples: {err}"
         ))
     })?;
-    Command::sampled(
+    let samples = values.len();
+    let command = Command::sampled(
         values,
         config.start_time,
         config.sample_time,
         Interpolation::Hold,
     )
-    .map_err(plant_error)
+    .map_err(plant_error)?;
+    let needed = (config.duration / config.sample_time).round();
+    if (samples as f64) < needed {
+        return Err(ParameterError::new_err(format!(
+            "the command has {samples} samples, the run {needed} ({} s of {} s samples): \
+             give a sample per sample time, or an hsa.Command",
+            config.duration, config.sample_time
+        )));
+    }
+    Ok(command)
 }
 
 /// Simulates the closed-loop hydraulic servo axis of the paper (RK4 at a
