@@ -19,7 +19,12 @@ import resource
 import time
 
 import numpy as np
-import pandas as pd
+
+try:
+    import dask.dataframe as dd
+    import pandas as pd
+except ImportError as missing:
+    raise SystemExit(f"examples/fleet.py needs {missing.name}: pip install 'hsa[dask]'") from None
 
 import hsa
 import hsa.dask
@@ -118,7 +123,6 @@ def main() -> None:
     print(f"in process: fit + assess {in_process:.1f} s, peak memory of the process {peak_mb():.0f} MB")
 
     from distributed import Client, LocalCluster
-    import dask.dataframe as dd
 
     with LocalCluster(processes=True, n_workers=2, threads_per_worker=1, dashboard_address=None) as cluster, \
             Client(cluster) as client:

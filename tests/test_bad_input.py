@@ -853,7 +853,7 @@ ASSESSOR_DATA_BAD = [
     ("one-column DataFrame y", lambda r, y: (r, pd.DataFrame({"y": y})), ["y", "1-D"]),
     ("complex y", lambda r, y: (r, y + 1j), ["complex"]),
     ("str r", lambda r, y: (np.array(["a"] * len(r)), y), ["r"]),
-    ("all zeros", lambda r, y: (np.zeros(600), np.zeros(600)), ["Burg"]),
+    ("all zeros", lambda r, y: (np.zeros(600), np.zeros(600)), ["command r", "never changes"]),
 ]
 
 
@@ -924,7 +924,6 @@ ASSESS_BAD = [
     ("DataFrame r", lambda r, y: (pd.DataFrame({"r": r, "y": y}), y), {}, ["1-D"]),
     ("complex r", lambda r, y: (r + 1j, y), {}, ["complex"]),
     ("all NaN strict", lambda r, y: (np.full(300, np.nan), np.full(300, np.nan)), {"strict": True}, ["NaN", "sample 0"]),
-    ("constant strict names the window", lambda r, y: (np.zeros(300), np.zeros(300)), {"strict": True}, ["window"]),
 ]
 
 
@@ -961,16 +960,25 @@ def test_assess_all_nan_gives_invalid_spots(assessor):
 
 
 @pytest.mark.parametrize(
-    "make", [lambda r, y: (r, y * 1e200), lambda r, y: (r * 1e300, y), lambda r, y: (np.zeros(300), np.zeros(300))],
-    ids=["y x1e200", "r x1e300", "all zeros"],
+    "make, what", [(lambda r, y: (r, y * 1e200), "position y"), (lambda r, y: (r * 1e300, y), "command r"),
+                   (lambda r, y: (r * 1e3, y * 1e3), "command r"), (lambda r, y: (r * 1e-3, y * 1e-3), "command r")],
+    ids=["y x1e200", "r x1e300", "SI read as mm", "mm read as SI"],
 )
-def test_assess_odd_data_stays_in_range(assessor, test_run, make):
+def test_assess_a_run_in_another_unit_is_an_error_naming_units(assessor, test_run, make, what):
     r, y = make(test_run.r, test_run.y)
-    result = assessor.assess(r, y)
-    assessed = result.status == "assessed"
-    assert np.all((result.cv[assessed] >= 0) & (result.cv[assessed] <= 1))
-    assert np.all(np.isfinite(result.md[assessed])) and np.all(result.md[assessed] >= 0)
-    assert np.all(np.isnan(result.cv[~assessed]))
+    message = expect(DataError, lambda: assessor.assess(r, y), what)
+    assert "--units" in message and "times the" in message, message
+    # within a factor of 100 of the training spans, the run is assessed
+    result = assessor.assess(test_run.r * 5, test_run.y * 5)
+    assert np.all(result.status == "assessed")
+
+
+@pytest.mark.parametrize("strict", [False, True])
+def test_assess_a_standing_axis_is_not_scored(assessor, strict):
+    result = assessor.assess(np.zeros(300), np.zeros(300), strict=strict)
+    assert list(result.status) == ["standing"] * 6
+    assert np.all(np.isnan(result.cv)) and np.all(np.isnan(result.md))
+    assert result.alarm is None or not np.any(result.alarm)
 
 
 UNFITTED = [

@@ -153,8 +153,8 @@ def test_python_dash_m_hsa_is_the_command():
     "args, message",
     [
         (["fit", "missing.csv", "-o", "m.json"], "no log file"),
-        (["fit", "{bad}", "-o", "m.json"], "no column 'y'"),
-        (["fit", "{train}", "-o", "m.json", "--y", "nope"], "no column 'nope'"),
+        (["fit", "{bad}", "-o", "m.json"], 'column "y": not in the header'),
+        (["fit", "{train}", "-o", "m.json", "--y", "nope"], 'column "nope": not in the header'),
         (["fit", "{train}", "-o", "{bad}/m.json"], "folder of -o"),
         (["assess", "missing.json", "{train}"], "missing.json"),
         (["assess", "{train}", "{train}"], "model file"),

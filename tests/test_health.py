@@ -181,6 +181,7 @@ def _version_1(text):
     doc = json.loads(text)
     doc["version"] = 1
     del doc["health"]
+    del doc["envelope"]  # came with version 3
     for key in ("kernel_cache_mb", "settle_samples", "health_level", "false_alarm_rate", "alarm_confidence"):
         del doc["config"][key]
     return json.dumps(doc)

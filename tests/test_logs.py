@@ -51,12 +51,12 @@ def test_a_column_named_twice_is_an_error(run, tmp_path):
     path = write_csv(tmp_path / "twice.csv", run.t, run.r, run.y, header="t,r,y")
     text = path.read_text().splitlines()
     path.write_text("\n".join(["t,r,y,y"] + [line + ",0.0" for line in text[1:]]) + "\n")
-    with pytest.raises(hsa.DataError, match="column 'y' appears more than once"):
+    with pytest.raises(hsa.DataError, match='column "y": appears more than once'):
         hsa.read_log(path)
     import pandas as pd
 
     frame = pd.DataFrame(np.column_stack([run.t, run.r, run.y, run.y]), columns=["t", "r", "y", "y"])
-    with pytest.raises(hsa.DataError, match="column 'y' appears more than once"):
+    with pytest.raises(hsa.DataError, match='column "y": appears more than once'):
         hsa.read_log(frame)
 
 
@@ -117,7 +117,7 @@ def test_bad_time_stamps_are_errors(run, change, message):
 
 
 def test_bad_files_are_errors(run, tmp_path):
-    with pytest.raises(hsa.DataError, match="no column 'y'.*columns: t, r, x"):
+    with pytest.raises(hsa.DataError, match='column "y": not in the header .columns: t, r, x'):
         hsa.read_log(write_csv(tmp_path / "a.csv", run.t[:9], run.r[:9], run.y[:9], header="t,r,x"))
     bad = tmp_path / "b.csv"
     bad.write_text("t,r,y\n0.0,0.0,0.0\n0.01,abc,0.0\n")
@@ -338,3 +338,88 @@ def test_spot_seconds_must_be_positive(run):
     for bad in (0.0, -1.0):
         with pytest.raises(hsa.ParameterError, match="spot_seconds must be > 0"):
             hsa.Assessor(spot_seconds=bad).fit(log)
+
+
+# ------------------------------------------------------- date-time stamps
+
+T0 = 1734429600.0  # 2024-12-17 10:00:00 UTC
+
+
+@pytest.fixture(scope="module")
+def dated_run():
+    return hsa.simulate("normal", duration=30.0, noise_std=2e-4, seed=31)
+
+
+def _check_epoch(log, run):
+    assert log.epoch and abs(log.sample_time - 0.1) < 1e-9
+    np.testing.assert_allclose(log.t, T0 + run.t, rtol=0, atol=1e-6)
+    np.testing.assert_array_equal(log.y, run.y)
+
+
+def test_datetime64_stamps_are_epoch_seconds(dated_run):
+    pd = pytest.importorskip("pandas")
+    stamps = pd.to_datetime(T0 + dated_run.t, unit="s")
+    frame = pd.DataFrame({"t": stamps, "r": dated_run.r, "y": dated_run.y})
+    _check_epoch(hsa.read_log(frame), dated_run)
+    # a zone-aware column is the same instants
+    zoned = frame.assign(t=stamps.tz_localize("UTC").tz_convert("Europe/Berlin"))
+    _check_epoch(hsa.read_log(zoned), dated_run)
+    assert "2024-12-17 10:00:00 UTC" in repr(hsa.read_log(frame))
+
+
+def test_timedelta64_stamps_are_seconds(dated_run):
+    pd = pytest.importorskip("pandas")
+    frame = pd.DataFrame({"t": pd.to_timedelta(dated_run.t, unit="s"), "r": dated_run.r, "y": dated_run.y})
+    log = hsa.read_log(frame)
+    assert not log.epoch
+    np.testing.assert_allclose(log.t, dated_run.t, rtol=0, atol=1e-9)
+
+
+def test_parquet_timestamps_are_epoch_seconds(dated_run, tmp_path):
+    pd = pytest.importorskip("pandas")
+    pytest.importorskip("pyarrow")
+    path = tmp_path / "dated.parquet"
+    pd.DataFrame({"t": pd.to_datetime(T0 + dated_run.t, unit="s"), "r": dated_run.r, "y": dated_run.y}).to_parquet(path)
+    _check_epoch(hsa.read_log(path), dated_run)
+
+
+def test_iso_8601_text_stamps_are_epoch_seconds(dated_run, tmp_path):
+    import datetime
+
+    start = datetime.datetime(2024, 12, 17, 10, 0, 0, tzinfo=datetime.timezone.utc)
+    lines = ["t,r,y"] + [
+        f"{(start + datetime.timedelta(seconds=round(float(t), 6))).isoformat().replace('+00:00', 'Z')},{r!r},{y!r}"
+        for t, r, y in zip(dated_run.t, dated_run.r.tolist(), dated_run.y.tolist())
+    ]
+    path = tmp_path / "iso.csv"
+    path.write_text("\n".join(lines) + "\n")
+    _check_epoch(hsa.read_log(path), dated_run)
+    # a date-time without a zone is UTC; numbers and date-times do not mix
+    naive = tmp_path / "naive.csv"
+    naive.write_text("\n".join(line.replace("Z", "") for line in lines) + "\n")
+    _check_epoch(hsa.read_log(naive), dated_run)
+    mixed = tmp_path / "mixed.csv"
+    mixed.write_text("\n".join(lines[:5] + ["0.4,0,0"] + lines[6:]) + "\n")
+    with pytest.raises(hsa.DataError, match="mixes numbers and date-times"):
+        hsa.read_log(mixed)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("\n".join(lines[:5] + ["yesterday,0,0"] + lines[6:]) + "\n")
+    with pytest.raises(hsa.DataError, match="'yesterday' is neither a number of seconds nor an ISO-8601"):
+        hsa.read_log(bad)
+
+
+def test_the_report_shows_date_times(dated_run, tmp_path):
+    pd = pytest.importorskip("pandas")
+    pytest.importorskip("matplotlib")
+    from hsa.report import write_report
+
+    train = hsa.simulate("normal", duration=120.0, noise_std=2e-4, seed=32)
+    model = hsa.Assessor().fit(train.r, train.y)
+    log = hsa.read_log(pd.DataFrame({"t": pd.to_datetime(T0 + dated_run.t, unit="s"), "r": dated_run.r,
+                                     "y": dated_run.y}))
+    result = model.assess(log)
+    assert result.spot_time[0] == pytest.approx(T0, abs=1e-6)
+    path = tmp_path / "report.html"
+    write_report(path, result, log=log, model=model)
+    page = path.read_text()
+    assert "2024-12-17 10:00:" in page and "1.73443e+09" not in page

@@ -256,6 +256,26 @@ def fitted():
     return hsa.Assessor().fit(train.r, train.y), test
 
 
+def span(x):
+    finite = x[np.isfinite(x)]
+    return float(finite.max() - finite.min()) if finite.size else 0.0
+
+
+@functools.lru_cache(maxsize=1)
+def training_spans():
+    train = hsa.simulate("normal", duration=60.0, noise_std=2e-4, seed=1)
+    return span(train.r), span(train.y)
+
+
+def in_another_unit(r, y):
+    """Whether the run spans more than 100 times the training run (r or
+    y), or r less than 1/100 (README: such a run is an error naming
+    --units); a still command or position is not compared."""
+    train_r, train_y = training_spans()
+    ratios = [(span(r) / train_r, True), (span(y) / train_y, False)]
+    return any(q > 0 and (q > 100 or (low and q < 0.01)) for q, low in ratios)
+
+
 @st.composite
 def assess_input(draw):
     """A stretch of the test run, perhaps rescaled, with some samples made
@@ -287,9 +307,11 @@ def test_assess_spots_in_range(data):
     window = assessor.window
     try:
         result = assessor.assess(r, y)
-    except HsaError:
-        assert len(r) < window, "assess raised on a run with at least one spot"
+    except HsaError as err:
+        assert len(r) < window or (in_another_unit(r, y) and "--units" in str(err)), \
+            f"assess raised on a run with at least one spot: {err}"
         return
+    assert not in_another_unit(r, y), "a run in another unit was assessed"
     n = len(r) // window
     assert len(result.cv) == len(result.md) == len(result.status) == len(result.bad_samples) == n
     with np.errstate(over="ignore", invalid="ignore"):  # a position that overflows in output units is bad too
@@ -303,7 +325,7 @@ def test_assess_spots_in_range(data):
             assert 0.0 <= result.cv[i] <= 1.0, result.cv[i]
             assert finite(result.features[i], result.contributions[i])
         else:
-            assert result.status[i] in ("invalid", "degenerate")
+            assert result.status[i] in ("invalid", "degenerate", "standing")
             assert np.isnan(result.cv[i]) and np.isnan(result.md[i])
     try:
         strict = assessor.assess(r, y, strict=True)
@@ -330,10 +352,10 @@ def test_stream_chunks_agree_with_assess(data, cuts):
         singles = [spot for a, b in zip(r, y) if (spot := one.push(float(a), float(b))) is not None]
         np.testing.assert_equal(key(singles), key(whole))
     for s in whole:
-        assert s.status in ("assessed", "invalid", "degenerate")
+        assert s.status in ("assessed", "invalid", "degenerate", "standing")
         if s.status == "assessed":
             assert np.isfinite(s.md) and s.md >= 0 and 0.0 <= s.cv <= 1.0
-    if len(r) >= assessor.window:
+    if len(r) >= assessor.window and not in_another_unit(r, y):
         batch = assessor.assess(r, y)
         assert [s.status for s in whole] == list(batch.status)
         np.testing.assert_array_equal([s.cv for s in whole], batch.cv)

@@ -106,7 +106,7 @@ def test_bad_cyclic_logs_are_clear_errors(training_runs):
     one["cycle"][-1] = 9
     with pytest.raises(hsa.DataError, match="cycle 9.*one sample"):
         hsa.read_log(one, cycle="cycle")
-    with pytest.raises(hsa.DataError, match="no column 'current'"):
+    with pytest.raises(hsa.DataError, match='column "current": not in the header'):
         hsa.read_log(good, cycle="cycle", aux=["current"])
     with pytest.raises(hsa.DataError, match="'pa' is constant"):
         hsa.read_log({**good, "pa": np.full(2400, 3.0)}, aux=["pa"], cycle="cycle")

@@ -3,6 +3,7 @@ small model file and CSV (built without the `train` feature)."""
 
 import math
 import os
+import re
 import subprocess
 import sys
 
@@ -125,7 +126,7 @@ def test_stream_example_reads_the_packages_own_csv(model, stream_exe, tmp_path):
 
 def test_stream_example_help_and_all_malformed_input(model, stream_exe, tmp_path):
     help_ = subprocess.run([stream_exe, "--help"], capture_output=True, text=True, timeout=60)
-    assert help_.returncode == 0 and help_.stdout.startswith("usage: stream MODEL.json")
+    assert help_.returncode == 0 and help_.stdout.startswith("usage: stream [OPTIONS] MODEL.json")
     path = tmp_path / "model.json"
     model.save(path)
     bad = subprocess.run([stream_exe, str(path)], input="r,y\nfoo,bar\n1,2,3\n",
@@ -179,3 +180,85 @@ def test_stream_example_checks_the_time_stamps(model, stream_exe, tmp_path):
     backwards = stream(rows[:80] + rows[60:70])
     assert backwards.returncode == 1 and "line 82: time stamp" in backwards.stderr and "backwards" in backwards.stderr
     assert backwards.stdout.strip().splitlines()[1].startswith("0,")  # the spot before is written
+
+
+def _log_text(run, names=("t", "r", "y"), sep=",", t0=0.0, t_scale=1.0, jitter=None):
+    """The run as a log file's text: header ``names``, fields by ``sep``,
+    stamps ``t0 + t`` in units of ``t_scale`` s, optionally jittered by
+    ``jitter`` sample times (a fixed pattern)."""
+    t = run.t + t0
+    if jitter is not None:
+        t = t + jitter * 0.1 * np.sin(np.arange(len(t)) * 1.7)
+    lines = [sep.join(names)]
+    lines += [sep.join((repr(float(a / t_scale)), repr(float(b)), repr(float(c)))) for a, b, c in zip(t, run.r, run.y)]
+    return "\n".join(lines) + "\n"
+
+
+@pytest.mark.parametrize(
+    "names, sep, t0, time_units, options",
+    [
+        (("time", "cmd", "pos"), ",", 0.0, "s", ["--t", "time", "--r", "cmd", "--y", "pos"]),
+        (("t", "r", "y"), "\t", 0.0, "s", []),
+        (("T", "R", "Y"), ",", 0.0, "s", []),
+        (("t", "r", "y"), ";", 1234.5, "s", []),
+        (("t", "r", "y"), ",", 60.0, "ms", ["--time-units", "ms"]),
+    ],
+    ids=["renamed", "tabs", "upper case", "first stamp 1234.5 s", "ms stamps"],
+)
+def test_stream_example_and_hsa_assess_agree_on_the_same_file(model, stream_exe, tmp_path, names, sep, t0,
+                                                                 time_units, options):
+    path = tmp_path / "model.json"
+    model.save(path)
+    run = hsa.simulate("amplifier", duration=30.0, noise_std=2e-4, seed=13)
+    log = tmp_path / "log.csv"
+    log.write_text(_log_text(run, names, sep, t0, 1e-3 if time_units == "ms" else 1.0))
+    proc = subprocess.run([stream_exe, *options, str(path)], stdin=open(log), capture_output=True, text=True,
+                          timeout=60)
+    assert proc.returncode == 0 and proc.stderr == "", proc.stderr
+    streamed = np.array([line.split(",") for line in proc.stdout.strip().splitlines()[1:]], dtype=float)
+    done = subprocess.run([sys.executable, "-m", "hsa", "assess", str(path), str(log), "-o", str(tmp_path / "s.csv"),
+                           "--quiet", *options], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    batch = np.genfromtxt(tmp_path / "s.csv", delimiter=",", names=True, dtype=None, encoding="utf-8")
+    assert streamed.shape == (6, 7) and len(batch) == 6
+    np.testing.assert_allclose(streamed[:, 1], batch["time_s"], rtol=0, atol=1e-9)
+    assert abs(batch["time_s"][0] - t0) < 1e-9
+    np.testing.assert_array_equal(streamed[:, 2], batch["md"])
+    np.testing.assert_array_equal(streamed[:, 3], batch["cv"])
+    np.testing.assert_array_equal(streamed[:, 5], batch["health"])
+
+
+def test_stream_example_and_hsa_assess_take_logger_jitter_and_stop_on_a_wrong_time_unit(model, stream_exe, tmp_path):
+    path = tmp_path / "model.json"
+    model.save(path)
+    run = hsa.simulate("normal", duration=30.0, noise_std=2e-4, seed=14)
+    # stamps 2 % of the sample time off their grid, steps up to 3 %:
+    # accepted by default, and reported
+    jittery = tmp_path / "jitter.csv"
+    jittery.write_text(_log_text(run, jitter=0.02))
+    proc = subprocess.run([stream_exe, str(path)], stdin=open(jittery), capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    found = re.search(r"jitter by up to ([0-9.]+) %", proc.stderr)
+    assert found and 2.5 < float(found.group(1)) <= 3.0, proc.stderr
+    assert len(proc.stdout.strip().splitlines()) == 7
+    done = subprocess.run([sys.executable, "-m", "hsa", "assess", str(path), str(jittery)], capture_output=True,
+                          text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    found = re.search(r"jitter: time steps up to ([0-9.]+) sample times", done.stdout)
+    assert found and 0.025 < float(found.group(1)) <= 0.031, done.stdout  # against the measured sample time
+    # --jitter below the logger's: both refuse
+    strict = subprocess.run([stream_exe, "--jitter", "0.01", str(path)], stdin=open(jittery), capture_output=True,
+                            text=True, timeout=60)
+    assert strict.returncode == 1 and "not a whole number" in strict.stderr, strict.stderr
+    done = subprocess.run([sys.executable, "-m", "hsa", "assess", str(path), str(jittery), "--jitter", "0.01"],
+                          capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2 and "not uniformly sampled" in done.stderr, done.stderr
+    # stamps in ms read as s: both stop at once and suggest --time-units ms
+    ms = tmp_path / "ms.csv"
+    ms.write_text(_log_text(run, t_scale=1e-3))
+    proc = subprocess.run([stream_exe, str(path)], stdin=open(ms), capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 1 and "--time-units ms" in proc.stderr, proc.stderr
+    assert proc.stdout.strip().splitlines() == ["spot,time_s,md,cv,severity_db,health,alarm"]
+    done = subprocess.run([sys.executable, "-m", "hsa", "assess", str(path), str(ms)], capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 2 and "--time-units ms" in done.stderr, done.stderr

@@ -299,7 +299,29 @@ def write_atomically(path: str | os.PathLike[str], data: str | bytes) -> None:
 def fill_gaps(t: ArrayLike, signals: Sequence[ArrayLike], jitter: float) -> dict[str, Any]:
     """Sample time (median step) and gaps of time stamps ``t`` (s); ``t``
     and each signal with the gaps filled (regular stamps, NaN samples):
-    {"sample_time", "gaps": [(index, after_s, missing)], "t", "signals"}."""
+    {"sample_time", "jitter", "gaps": [(index, after_s, missing)], "t",
+    "signals"}; jitter is the largest deviation of a step from the grid, in
+    sample times."""
+
+def find_column(header: Sequence[str], name: str) -> int:
+    """The index of column ``name``: the exact name, else the one column
+    differing only in case; DataError naming the columns otherwise."""
+
+def delimiter(header: str) -> str:
+    """The field separator of a header line: ",", else ";" or a tab."""
+
+def rate_hint(ratio: float) -> str | None:
+    """What stamps ``ratio`` model sample times apart suggest (a time
+    unit), or None."""
+
+#: Metres per unit of r and y.
+LENGTH_UNITS: dict[str, float]
+#: Seconds per unit of t.
+TIME_UNITS: dict[str, float]
+#: The default tolerance of a stamp off its grid, in sample times.
+DEFAULT_JITTER: float
+#: A logger's jitter above this (sample times) is reported.
+REPORTED_JITTER: float
 
 def decimate(x: ArrayLike, factor: int) -> FloatArray:
     """Anti-aliased decimation: a windowed-sinc low-pass (cut-off 0.8 of
@@ -317,7 +339,7 @@ class Spot:
     severity: float
     health: float | None
     alarm: bool | None
-    status: Literal["assessed", "invalid", "degenerate"]
+    status: Literal["assessed", "invalid", "degenerate", "standing"]
     bad_samples: int
 
 class Stream:

@@ -45,10 +45,12 @@ def _signals(r: Any, y: Any, sample_time: float | None, what: str) -> tuple[Any,
     if y is not None:
         raise _core.ParameterError(f"{what} takes a hsa.Log alone, without y")
     log = r
-    if sample_time is not None and not math.isclose(log.sample_time, sample_time, rel_tol=1e-6):
+    if sample_time is not None and not log.sampled_every(sample_time):
+        hint = _core.rate_hint(log.sample_time / sample_time)
         raise _core.DataError(
             f"the log is sampled every {log.sample_time:g} s, the model every {sample_time:g} s: "
-            + ("fit with sample_time=None to use the log's" if what == "fit" else
+            + (hint if hint is not None else
+               "fit with sample_time=None to use the log's" if what == "fit" else
                "fit a model on logs of this rate (hsa.resample changes the noise the model sees)")
         )
     if what == "fit" and log.gaps:
@@ -550,6 +552,12 @@ class Assessor(_Estimator):
         _, channels = _channels(data, aux, model.channel_names, "assess")
         # the model's sample time (its settings' JSON) only to check a Log
         r, y, _ = _signals(r, y, self.sample_time_ if isinstance(r, Log) else None, "assess")
+        if strict and isinstance(data, Log) and data.gaps:
+            first = data.gaps[0]
+            raise _core.DataError(
+                f"strict: the log has {len(data.gaps)} gap(s), the first {first.duration:g} s ({first.missing} "
+                f"samples) missing after t = {first.after:.12g} s; without strict their spots are reported invalid"
+            )
         cycles = data.cycle_lengths() if isinstance(data, Log) else None
         return _result(model.assess(r, y, strict, channels, cycles), data, model)
 

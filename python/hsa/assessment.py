@@ -29,7 +29,9 @@ class Assessment:
     ``cv``, ``contributions``, ``severity`` and ``health`` and no alarm: ``"invalid"`` spots held non-finite samples
     (counted in ``bad_samples``; their residual and threshold are NaN too)
     and the spot after one starts clean, as at the start of a run;
-    ``"degenerate"`` spots had a window where Burg's recursion breaks down.
+    ``"degenerate"`` spots had a window where Burg's recursion breaks down;
+    ``"standing"`` spots are where the axis stood still (the command
+    constant, the position only noise: nothing to assess).
     """
 
     #: y(k) - yhat(k), the observer's residual (Eq. 6), in output units
@@ -48,7 +50,7 @@ class Assessment:
     spot_time: np.ndarray
     #: Per spot and feature, the feature's term of the MD; a row sums to md.
     contributions: np.ndarray
-    #: Per spot, "assessed", "invalid" or "degenerate".
+    #: Per spot, "assessed", "invalid", "degenerate" or "standing".
     status: np.ndarray
     #: Per spot, the number of non-finite samples.
     bad_samples: np.ndarray
@@ -161,7 +163,7 @@ class Assessment:
             ax.grid(alpha=0.3)
             ax.legend(loc="best", fontsize=8)
         if title:
-            fig.suptitle(title)
+            fig.suptitle(title.replace("$", r"\$"))  # a file name, not math text
         fig.tight_layout()
         if path is not None:
             from hsa._paths import save_figure

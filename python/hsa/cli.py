@@ -12,10 +12,11 @@ import warnings
 import numpy as np
 
 import hsa
+from hsa import _core
 from hsa._extras import check_figure_path, pyplot
 from hsa._paths import writable_folder, write_file
 from hsa.assessment import SPOT_COLUMNS
-from hsa.logs import TIME_UNITS, UNITS
+from hsa.logs import DEFAULT_JITTER, TIME_UNITS, UNITS, format_time
 
 
 def _simulate(args: argparse.Namespace) -> int:
@@ -66,6 +67,11 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+#: The exit status of ``hsa assess --fail-on-alarm`` when a spot is in
+#: alarm (1 is a closed output pipe, 2 an error).
+ALARM_STATUS = 3
+
+
 def _log_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("log", nargs="+", help="CSV or Parquet log(s) with a header (default columns t,r,y); "
                         "several logs are several runs")
@@ -74,6 +80,10 @@ def _log_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--y", default="y", metavar="NAME", help="measured position column (default y)")
     parser.add_argument("--units", default="m", choices=sorted(UNITS), help="unit of r and y (default m)")
     parser.add_argument("--time-units", default="s", choices=sorted(TIME_UNITS), help="unit of t (default s)")
+    parser.add_argument("--jitter", type=float, default=DEFAULT_JITTER, metavar="SAMPLES",
+                        help=f"tolerated deviation of a stamp from the sample grid, in sample times "
+                        f"(default {DEFAULT_JITTER:g}); the largest found is printed when above "
+                        f"{_core.REPORTED_JITTER:g}")
     parser.add_argument("--cycle", metavar="NAME", help="column naming each row's cycle (a move): time may "
                         "restart at each, and each cycle is one spot")
     parser.add_argument("--quiet", action="store_true", help="no progress bar, only errors")
@@ -82,11 +92,15 @@ def _log_arguments(parser: argparse.ArgumentParser) -> None:
 def _read(args: argparse.Namespace, aux: list[str] | tuple[str, ...] = ()) -> "hsa.Log":
     source = args.log if len(args.log) > 1 else args.log[0]
     log = hsa.read_log(source, t=args.t, r=args.r, y=args.y, units=args.units, time_units=args.time_units,
-                       cycle=args.cycle, aux=aux)
+                       jitter=args.jitter, cycle=args.cycle, aux=aux)
     if not args.quiet:
         print(repr(log))
+        if log.jitter > _core.REPORTED_JITTER:
+            print(f"  jitter: time steps up to {log.jitter:.3g} sample times off the grid (accepted up to "
+                  f"{args.jitter:g}, --jitter)")
         for gap in log.gaps:
-            print(f"  gap: {gap.duration:g} s ({gap.missing} samples) missing after t = {gap.after:.12g} s")
+            print(f"  gap: {gap.duration:g} s ({gap.missing} samples) missing after t = "
+                  f"{format_time(gap.after, log.epoch)}")
     return log
 
 
@@ -220,7 +234,13 @@ def _assess_fleet(args: argparse.Namespace) -> int:
                   f"{int(rows.alarm.sum())} in alarm")
         if args.output:
             print(f"wrote {args.output}")
-    return 0
+    return _status(args, bool(table.alarm.any()))
+
+
+def _status(args: argparse.Namespace, alarmed: bool) -> int:
+    """The exit status of ``hsa assess``: ALARM_STATUS with --fail-on-alarm
+    when a spot is in alarm, else 0."""
+    return ALARM_STATUS if args.fail_on_alarm and alarmed else 0
 
 
 def _assess(args: argparse.Namespace) -> int:
@@ -249,14 +269,14 @@ def _assess(args: argparse.Namespace) -> int:
             print(f"  the last {result.tail_samples} samples are less than a spot: not assessed")
         if result.alarm is not None and result.alarm.any():
             i = int(np.argmax(result.alarm))
-            where = f"t = {float(result.spot_time[i]):.12g} s"
+            where = f"t = {format_time(float(result.spot_time[i]), log.epoch)}"
             if log.cycles:
                 where = f"cycle {result.cycle[i]!r}, " + where
             print(f"  ALARM: {int(result.alarm.sum())} spots, the first at {where}")
         for option in ("output", "plot", "report"):
             if getattr(args, option):
                 print(f"wrote {getattr(args, option)}")
-    return 0
+    return _status(args, result.alarm is not None and bool(result.alarm.any()))
 
 
 def _write_results(result: "hsa.Assessment", path: str) -> None:
@@ -332,6 +352,9 @@ def main(argv: list[str] | None = None) -> int:
     assess.add_argument("-o", "--output", metavar="CSV", help="write one line per spot")
     assess.add_argument("--plot", metavar="PNG", help="write a figure (needs hsa[plot])")
     assess.add_argument("--report", metavar="HTML", help="write a self-contained HTML report (needs hsa[plot])")
+    assess.add_argument("--fail-on-alarm", action="store_true",
+                        help=f"exit status {ALARM_STATUS} when a spot is in alarm (0: none; 2: an error), "
+                        "for monitoring scripts")
     assess.set_defaults(func=_assess)
 
     info = sub.add_parser("info", help="describe a model file")

@@ -53,7 +53,8 @@ class Fleet:
         ``hsa.Assessor`` settings for every axis (default: the Assessor's,
         with ``spot_seconds=5.0``, the paper's spot length at any rate).
     n_jobs : int or None
-        Threads for fitting and assessing (default: the CPU count).
+        Threads for fitting and assessing (default None: the CPU count; as
+        in scikit-learn, -1 is every CPU, -2 all but one).
 
     After ``fit``: ``models_`` (axis -> Assessor), ``fleet[axis]``,
     ``len(fleet)``, ``list(fleet)`` (the axes). A fleet pickles, and
@@ -237,11 +238,22 @@ class Fleet:
         return read_log(rows, t=self.t, r=self.r, y=self.y, units=self.units, cycle=self.cycle, aux=self.aux)
 
     def _map(self, work: Any, items: list[Any]) -> list[Any]:
-        jobs = self.n_jobs or os.cpu_count() or 1
+        jobs = _jobs(self.n_jobs)
         if jobs == 1 or len(items) < 2:
             return [work(item) for item in items]
         with ThreadPoolExecutor(max_workers=jobs) as pool:
             return list(pool.map(work, items))
+
+
+def _jobs(n_jobs: Any) -> int:
+    """Threads for ``n_jobs``: None for every CPU, a positive count, or
+    scikit-learn's negative counts (-1 every CPU, -2 all but one)."""
+    cpus = os.cpu_count() or 1
+    if n_jobs is None:
+        return cpus
+    if isinstance(n_jobs, bool) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0:
+        raise _core.ParameterError(f"n_jobs is None, a positive number of threads or -1 (every CPU), got {n_jobs!r}")
+    return int(n_jobs) if n_jobs > 0 else max(1, cpus + 1 + int(n_jobs))
 
 
 def result_frame(results: list[tuple[Any, Any]], by: str = "axis") -> Any:

@@ -18,6 +18,7 @@ and converts units.
 from __future__ import annotations
 
 import csv
+import datetime
 import math
 import os
 import warnings
@@ -29,10 +30,12 @@ import numpy as np
 from hsa import _core
 from hsa._extras import MissingExtraError
 
-#: Length units of r and y, in metres.
-UNITS = {"m": 1.0, "mm": 1e-3, "um": 1e-6}
+#: Length units of r and y, in metres (the core's, shared with the stream).
+UNITS: dict[str, float] = dict(_core.LENGTH_UNITS)
 #: Time units of t, in seconds.
-TIME_UNITS = {"s": 1.0, "ms": 1e-3}
+TIME_UNITS: dict[str, float] = dict(_core.TIME_UNITS)
+#: Tolerated deviation of a stamp from its grid by default, in sample times.
+DEFAULT_JITTER: float = _core.DEFAULT_JITTER
 
 
 class UnitsWarning(UserWarning):
@@ -95,9 +98,21 @@ class Log:
     cycles: tuple[Cycle, ...] = ()
     #: The column that named the cycles (None: each file is one cycle).
     cycle_column: str | None = None
+    #: The largest deviation of a time step from the sample grid, in
+    #: sample times (the logger's jitter; 0 for a log made in memory).
+    jitter: float = 0.0
+    #: Whether ``t`` came from date-times (datetime64, Parquet timestamps,
+    #: ISO-8601 text): then it is in seconds since 1970-01-01 UTC, and
+    #: reports show it as date-times (:func:`format_time`).
+    epoch: bool = False
 
     def __len__(self) -> int:
         return len(self.t)
+
+    def sampled_every(self, sample_time: float) -> bool:
+        """Whether the log's stamps are ``sample_time`` s apart, to what its
+        jitter allows (:func:`same_rate`)."""
+        return same_rate(self.sample_time, sample_time, self.jitter, len(self))
 
     def cycle_lengths(self) -> list[int] | None:
         """The cycles' lengths for the core, None for a plain run."""
@@ -118,8 +133,24 @@ class Log:
         extra += f", channels {', '.join(self.aux)}" if self.aux else ""
         return (
             f"Log({source}{len(self)} samples of {self.sample_time:g} s, "
-            f"t = {float(np.min(self.t)):.12g} to {float(np.max(self.t)):.12g} s{extra}{gaps})"
+            f"t = {_span_text(self.t, self.epoch)}{extra}{gaps})"
         )
+
+
+def _span_text(t: np.ndarray, epoch: bool) -> str:
+    low, high = float(np.min(t)), float(np.max(t))
+    if epoch:
+        return f"{format_time(low, True)} to {format_time(high, True)}"
+    return f"{low:.12g} to {high:.12g} s"
+
+
+def same_rate(measured: float, sample_time: float, jitter: float, samples: int) -> bool:
+    """Whether a sample time ``measured`` over ``samples`` stamps that
+    jitter by up to ``jitter`` sample times is ``sample_time``: the span of
+    the stamps is off by up to twice the jitter, so the sample time by
+    that over the samples (and by 1e-6 of rounding in any case)."""
+    tolerance = max(1e-6, 2.0 * jitter / max(samples - 1, 1))
+    return math.isclose(measured, sample_time, rel_tol=tolerance)
 
 
 def read_log(
@@ -130,7 +161,7 @@ def read_log(
     y: str = "y",
     units: str = "m",
     time_units: str = "s",
-    jitter: float = 0.01,
+    jitter: float = DEFAULT_JITTER,
     cycle: str | None = None,
     aux: Any = (),
 ) -> Log:
@@ -153,7 +184,8 @@ def read_log(
         Unit of t: ``"s"`` (default) or ``"ms"``.
     jitter
         Tolerated deviation of a time step from a whole number of sample
-        times, in sample times (default 0.01).
+        times, in sample times (default 0.05: an ordinary logger's jitter
+        of a few percent; the largest found is ``Log.jitter``).
     cycle
         A column naming the cycle of each row (a move, a machine cycle):
         time may restart at each cycle, the stamps are checked within each,
@@ -192,6 +224,10 @@ def read_log(
         raise _core.ParameterError(f"units must be one of {', '.join(UNITS)}, got {units!r}")
     if time_units not in TIME_UNITS:
         raise _core.ParameterError(f"time_units must be one of {', '.join(TIME_UNITS)}, got {time_units!r}")
+    for role, name in (("t", t), ("r", r), ("y", y), ("cycle", cycle)):
+        if not (isinstance(name, str) and name) and not (role == "cycle" and name is None):
+            raise _core.ParameterError(f"{role} names a column (a non-empty str; an integer name is written "
+                                       f"as text, t='0'), got {name!r}")
     aux = _aux_names(aux)
     options = dict(t=t, r=r, y=y, units=units, time_units=time_units, jitter=jitter, cycle=cycle, aux=aux)
     if isinstance(source, (list, tuple)):
@@ -203,14 +239,14 @@ def read_log(
         roles["cycle"] = cycle
     _distinct(roles)
     numeric = [t, r, y, *aux]
-    columns, description = _columns(source, numeric, labels=cycle)
-    tt = columns[t] * TIME_UNITS[time_units]
+    columns, description, epoch = _columns(source, numeric, labels=cycle, time=t)
+    tt = columns[t] if epoch else columns[t] * TIME_UNITS[time_units]
     rr, yy = columns[r] * UNITS[units], columns[y] * UNITS[units]
     if len(tt) == 0:
         raise _core.DataError(f"{description}: no samples (only a header?)")
     signals = [rr, yy, *(columns[name] for name in aux)]
     parts = _cycle_rows(columns[cycle], description, cycle) if cycle is not None else [(None, np.arange(len(tt)))]
-    pieces, cycles, gaps, sample_time, start = [], [], [], None, 0
+    pieces, cycles, gaps, sample_time, start, largest = [], [], [], None, 0, 0.0
     for ident, rows in parts:
         where = description if ident is None else f"{description}, cycle {ident!r}"
         if len(rows) < 2 and ident is not None:
@@ -221,9 +257,10 @@ def read_log(
         except _core.HsaError as err:
             raise type(err)(f"{where}: {err}") from None
         step = float(filled["sample_time"])
+        largest = max(largest, float(filled["jitter"]))
         if sample_time is None:
             sample_time = step
-        elif not math.isclose(step, sample_time, rel_tol=1e-6):
+        elif not same_rate(step, sample_time, float(filled["jitter"]), len(filled["t"])):
             raise _core.DataError(f"{where}: sampled every {step:g} s, the log's earlier cycles every "
                                   f"{sample_time:g} s")
         gaps.extend(Gap(after=float(a), missing=int(m), duration=m * step, cycle=ident) for _, a, m in filled["gaps"])
@@ -243,7 +280,7 @@ def read_log(
                                   "it says nothing about the axis (leave it out of aux)")
     return Log(
         t=t_all, r=r_si, y=y_si, sample_time=sample_time, gaps=tuple(gaps), source=description, aux=channels,
-        cycles=tuple(cycles) if cycle is not None else (), cycle_column=cycle,
+        cycles=tuple(cycles) if cycle is not None else (), cycle_column=cycle, jitter=largest, epoch=epoch,
     )
 
 
@@ -293,7 +330,7 @@ def _join(logs: list[Log]) -> Log:
     one cycle), their ids prefixed with the log's name."""
     first = logs[0]
     for log in logs[1:]:
-        if not math.isclose(log.sample_time, first.sample_time, rel_tol=1e-6):
+        if not log.sampled_every(first.sample_time):
             raise _core.DataError(f"{log.source}: sampled every {log.sample_time:g} s, {first.source} every "
                                   f"{first.sample_time:g} s: the runs of one log share a sample time")
     names = [os.path.basename(log.source) or f"run {i}" for i, log in enumerate(logs)]
@@ -317,6 +354,8 @@ def _join(logs: list[Log]) -> Log:
         aux={name: np.concatenate([log.aux[name] for log in logs]) for name in first.aux},
         cycles=tuple(cycles),
         cycle_column=first.cycle_column,
+        jitter=max(log.jitter for log in logs),
+        epoch=first.epoch,
     )
 
 
@@ -348,24 +387,35 @@ def resample(log: Log, sample_time: float) -> Log:
     )
 
 
-def _columns(source: Any, wanted: list[str], labels: str | None = None) -> tuple[dict[str, np.ndarray], str]:
+def _columns(
+    source: Any, wanted: list[str], labels: str | None = None, time: str | None = None
+) -> tuple[dict[str, np.ndarray], str, bool]:
     """The wanted columns of the source as float64 arrays (and the
-    ``labels`` column as it is), and a name for it."""
+    ``labels`` column as it is), a name for it, and whether the ``time``
+    column held date-times (then in epoch seconds, :func:`_seconds`)."""
     if isinstance(source, (str, os.PathLike)):
         path = os.fspath(source)
         if not os.path.isfile(path):
             raise _core.FileError(f"no log file {path!r}")
         if path.lower().endswith((".parquet", ".pq")):
-            return _from_frame(_read_parquet(path), wanted, path, labels), path
-        return _read_csv(path, wanted, labels), path
+            columns, epoch = _from_frame(_read_parquet(path), wanted, path, labels, time)
+            return columns, path, epoch
+        columns, epoch = _read_csv(path, wanted, labels, time)
+        return columns, path, epoch
+    if type(source).__name__ == "LazyFrame" and hasattr(source, "collect"):
+        source = source.collect()  # a polars query: its result is the log
     if isinstance(source, dict) or hasattr(source, "columns"):
-        return _from_frame(source, wanted, type(source).__name__, labels), type(source).__name__
+        name = type(source).__name__
+        columns, epoch = _from_frame(source, wanted, name, labels, time)
+        return columns, name, epoch
     raise _core.ParameterError(
         f"a log is a path to a CSV or Parquet file, a DataFrame or a dict of arrays, got {type(source).__name__}"
     )
 
 
-def _read_csv(path: str, wanted: list[str], labels: str | None = None) -> dict[str, np.ndarray]:
+def _read_csv(
+    path: str, wanted: list[str], labels: str | None = None, time: str | None = None
+) -> tuple[dict[str, np.ndarray], bool]:
     try:
         with open(path, newline="", encoding="utf-8-sig") as f:
             reader = csv.reader(f, delimiter=_delimiter(f))
@@ -376,6 +426,7 @@ def _read_csv(path: str, wanted: list[str], labels: str | None = None) -> dict[s
             index = _indices(header, wanted + ([labels] if labels is not None else []), path)
             values: dict[str, list[float]] = {name: [] for name in wanted}
             names: list[str] = []
+            stamps: list[str] = []
             for number, row in enumerate(reader, start=2):
                 if not row:
                     continue
@@ -385,6 +436,9 @@ def _read_csv(path: str, wanted: list[str], labels: str | None = None) -> dict[s
                     names.append(row[index[labels]].strip())
                 for name in wanted:
                     field = row[index[name]].strip()
+                    if name == time:
+                        stamps.append(field)  # seconds, or ISO-8601 date-times: read below
+                        continue
                     try:
                         values[name].append(float(field) if field else math.nan)
                     except ValueError:
@@ -393,12 +447,89 @@ def _read_csv(path: str, wanted: list[str], labels: str | None = None) -> dict[s
                         ) from None
     except UnicodeDecodeError as err:
         raise _core.DataError(f"{path}: not a text file ({err.reason})") from None
+    except csv.Error as err:
+        raise _core.DataError(f"{path}: not a CSV log ({err})") from None
     except OSError as err:
         raise _core.FileError(f"cannot read {path}: {err.strerror or err}") from None
-    columns = {name: np.array(v, dtype=np.float64) for name, v in values.items()}
+    columns = {name: np.array(v, dtype=np.float64) for name, v in values.items() if name != time}
+    epoch = False
+    if time is not None:
+        columns[time], epoch = _seconds(np.array(stamps, dtype=object), time, path)
     if labels is not None:
         columns[labels] = _label_values(names)
-    return columns
+    return columns, epoch
+
+
+_UNIX_EPOCH = datetime.datetime(1970, 1, 1)
+
+
+def _seconds(values: Any, name: str, description: str) -> tuple[np.ndarray, bool]:
+    """Time stamps as float64 seconds, and whether they were date-times:
+    numbers as they are; ``timedelta64`` (and ``timedelta``) as seconds;
+    ``datetime64``, ``datetime`` and ISO-8601 text as seconds since
+    1970-01-01 UTC (a date-time without a time zone is taken as UTC).
+    Missing stamps (empty, None, NaT) are NaN."""
+    array = np.asarray(values)
+    if array.ndim != 1:
+        raise _core.DataError(f"{description}: column {name!r} is not one-dimensional")
+    if array.dtype.kind == "M":
+        nat = np.isnat(array)
+        ns = array.astype("datetime64[ns]").astype(np.int64)
+        return np.where(nat, math.nan, ns / 1e9), True
+    if array.dtype.kind == "m":
+        nat = np.isnat(array)
+        ns = array.astype("timedelta64[ns]").astype(np.int64)
+        return np.where(nat, math.nan, ns / 1e9), False
+    if array.dtype.kind in "biuf":
+        return array.astype(np.float64), False
+    out = np.empty(len(array))
+    kinds = set()
+    for i, v in enumerate(array):
+        stamp, kind = _stamp(v)
+        if kind is None:
+            raise _core.DataError(f"{description}, row {i + 1}: {name} = {v!r} is neither a number of seconds nor "
+                                  "an ISO-8601 date-time")
+        out[i] = stamp
+        if kind != "missing":
+            kinds.add(kind)
+    if len(kinds) > 1:
+        raise _core.DataError(f"{description}: column {name!r} mixes numbers and date-times")
+    return out, kinds == {"date"}
+
+
+def _stamp(value: Any) -> tuple[float, str | None]:
+    """One stamp as (seconds, kind): kind "number", "date", "missing", or
+    None if it is neither."""
+    if value is None or (isinstance(value, float) and math.isnan(value)) or value == "":
+        return math.nan, "missing"
+    if isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool):
+        return float(value), "number"
+    if isinstance(value, datetime.timedelta):
+        return value.total_seconds(), "number"
+    if isinstance(value, str):
+        try:
+            return float(value), "number"
+        except ValueError:
+            pass
+        try:
+            value = datetime.datetime.fromisoformat(value.strip().replace("Z", "+00:00"))
+        except ValueError:
+            return math.nan, None
+    if isinstance(value, datetime.datetime):
+        if value.tzinfo is not None:
+            return value.timestamp(), "date"
+        return (value - _UNIX_EPOCH) / datetime.timedelta(seconds=1), "date"
+    return math.nan, None
+
+
+def format_time(t: float, epoch: bool) -> str:
+    """A time stamp for a report: ``12.5 s``, or for a log of date-times
+    (``Log.epoch``) ``2024-12-17 10:15:02.5 UTC``."""
+    if not epoch or not math.isfinite(t):
+        return f"{t:.12g} s"
+    when = _UNIX_EPOCH + datetime.timedelta(seconds=t)
+    text = when.isoformat(sep=" ", timespec="microseconds").rstrip("0").rstrip(".")
+    return f"{text} UTC"
 
 
 def _label_values(names: list[str]) -> np.ndarray:
@@ -410,47 +541,59 @@ def _label_values(names: list[str]) -> np.ndarray:
 
 
 def _delimiter(f: Any) -> str:
-    """The field separator of the header line: a comma, unless the header
-    has none and a semicolon or a tab instead; the file is rewound."""
+    """The field separator of the header line (the core's rule, as the
+    stream's); the file is rewound."""
     header = f.readline()
     f.seek(0)
-    if "," not in header:
-        for candidate in (";", "\t"):
-            if candidate in header:
-                return candidate
-    return ","
+    return _core.delimiter(header)
 
 
 def _read_parquet(path: str) -> Any:
+    """The Parquet file as a frame (pandas with pyarrow, else polars); a
+    file that is not Parquet is a DataError, not the reader's own."""
+    reader = None
     try:
         import pandas
+        import pyarrow  # noqa: F401  (pandas reads Parquet through it)
+
+        reader = pandas.read_parquet
     except ImportError:
-        pandas = None
-    if pandas is not None:
         try:
-            return pandas.read_parquet(path)
+            import polars
+
+            reader = polars.read_parquet
         except ImportError:
-            pass
+            raise MissingExtraError(
+                f"reading the Parquet file {path} needs pandas with pyarrow, or polars: pip install 'hsa[parquet]'"
+            ) from None
     try:
-        import polars
-    except ImportError:
-        raise MissingExtraError(
-            f"reading the Parquet file {path} needs pandas with pyarrow, or polars: pip install pandas pyarrow"
-        ) from None
-    return polars.read_parquet(path)
+        return reader(path)
+    except OSError as err:
+        if not isinstance(err, (FileNotFoundError, PermissionError, IsADirectoryError)):
+            raise _core.DataError(f"{path}: not a readable Parquet file ({err})") from None
+        raise _core.FileError(f"cannot read {path}: {err.strerror or err}") from None
+    except Exception as err:  # noqa: BLE001 - pyarrow and polars raise their own kinds
+        raise _core.DataError(f"{path}: not a readable Parquet file ({type(err).__name__}: {err})") from None
 
 
-def _from_frame(frame: Any, wanted: list[str], description: str, labels: str | None = None) -> dict[str, np.ndarray]:
-    available = [str(c) for c in (frame.keys() if isinstance(frame, dict) else frame.columns)]
-    _indices(available, wanted + ([labels] if labels is not None else []), description)
-    out = {}
+def _from_frame(
+    frame: Any, wanted: list[str], description: str, labels: str | None = None, time: str | None = None
+) -> tuple[dict[str, np.ndarray], bool]:
+    keys = list(frame.keys() if isinstance(frame, dict) else frame.columns)
+    index = _indices([str(c) for c in keys], wanted + ([labels] if labels is not None else []), description)
+    out, epoch = {}, False
     if labels is not None:
-        column = frame[labels]
+        column = frame[keys[index[labels]]]
         values = column.to_numpy() if hasattr(column, "to_numpy") else column
         out[labels] = np.asarray(values, dtype=object).reshape(-1)
     for name in wanted:
-        column = frame[name]
+        column = frame[keys[index[name]]]
+        if name == time and getattr(getattr(column, "dt", None), "tz", None) is not None:
+            column = column.dt.tz_convert("UTC").dt.tz_localize(None)  # pandas, zone-aware: UTC datetime64
         values = column.to_numpy() if hasattr(column, "to_numpy") else column
+        if name == time:
+            out[name], epoch = _seconds(values, name, description)
+            continue
         try:
             array = np.asarray(values, dtype=np.float64)
         except (TypeError, ValueError):
@@ -458,23 +601,25 @@ def _from_frame(frame: Any, wanted: list[str], description: str, labels: str | N
         if array.ndim != 1:
             raise _core.DataError(f"{description}: column {name!r} is not one-dimensional")
         out[name] = array
-    return out
+    return out, epoch
 
 
 def _indices(header: list[str], wanted: list[str], description: str) -> dict[str, int]:
-    missing = [name for name in wanted if name not in header]
-    if missing:
-        raise _core.DataError(
-            f"{description}: no column {', '.join(map(repr, missing))} (columns: {', '.join(header)}); "
-            "name them with t=, r=, y= (hsa fit/assess: --t, --r, --y)"
-        )
-    repeated = [name for name in dict.fromkeys(wanted) if header.count(name) > 1]
-    if repeated:
-        raise _core.DataError(
-            f"{description}: column {', '.join(map(repr, repeated))} appears more than once in the header "
-            "(which one is meant is not clear: rename the others)"
-        )
-    return {name: header.index(name) for name in wanted}
+    """The column of each wanted name (the core's rule, as the stream's:
+    exact, else the one differing only in case)."""
+    index = {}
+    for name in wanted:
+        try:
+            index[name] = _core.find_column(header, name)
+        except _core.HsaError as err:
+            raise type(err)(f"{description}: {err}") from None
+    found: dict[int, str] = {}
+    for name, i in index.items():
+        if i in found and found[i] != name:
+            raise _core.DataError(f"{description}: {found[i]!r} and {name!r} are the same column {header[i]!r}: "
+                                  "each signal needs its own column")
+        found[i] = name
+    return index
 
 
 # A hydraulic servo axis moves micrometres to about a metre.

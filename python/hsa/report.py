@@ -19,6 +19,7 @@ import numpy as np
 from hsa import _extras
 from hsa._paths import write_file
 from hsa.assessment import Assessment
+from hsa.logs import format_time
 
 #: Spots listed in the table of the worst ones.
 WORST = 15
@@ -56,22 +57,27 @@ def _figure_png(assessment: Assessment, title: str) -> str:
 
 def _page(a: Assessment, title: str, figure: str, log: Any, model: Any) -> str:
     e = html.escape
+    epoch = log is not None and log.epoch
+
+    def when(t: float) -> str:
+        return format_time(float(t), epoch)
+
     assessed = a.status == "assessed"
     rows: list[tuple[str, str]] = [("spots", f"{len(a)} of {_spot_seconds(a):g} s")]
     if log is not None:
         rows.insert(0, ("log", f"{e(str(log.source))}: {len(log)} samples of {log.sample_time:g} s"))
         for gap in log.gaps:
-            rows.append(("gap", f"{gap.duration:g} s missing after t = {gap.after:.12g} s"))
+            rows.append(("gap", f"{gap.duration:g} s missing after t = {when(gap.after)}"))
     not_assessed = int((~assessed).sum())
     if not_assessed:
         spots = "spot" if not_assessed == 1 else "spots"
-        rows.append(("not assessed", f"{not_assessed} {spots} (gaps, non-finite or degenerate windows)"))
+        rows.append(("not assessed", f"{not_assessed} {spots} (gaps, non-finite or degenerate windows, the axis standing still)"))
     if a.tail_samples:
         rows.append(("tail", f"the last {a.tail_samples} samples are less than a spot and were not assessed"))
     verdict = "no assessed spot"
     if assessed.any():
         cv = a.cv[assessed]
-        rows.append(("CV (paper)", f"mean {cv.mean():.3f}, min {cv.min():.3f} at t = {a.spot_time[assessed][cv.argmin()]:g} s"))
+        rows.append(("CV (paper)", f"mean {cv.mean():.3f}, min {cv.min():.3f} at t = {when(a.spot_time[assessed][cv.argmin()])}"))
         rows.append(("severity", f"mean {np.nanmean(a.severity):.1f} dB, max {np.nanmax(a.severity):.1f} dB"))
         if a.health is not None and np.isfinite(a.health).any():
             h = a.health
@@ -79,8 +85,8 @@ def _page(a: Assessment, title: str, figure: str, log: Any, model: Any) -> str:
         if a.alarm is not None:
             n = int(a.alarm.sum())
             if n:
-                first = float(a.spot_time[np.argmax(a.alarm)])
-                verdict = f"FAULT: {n} of {int(assessed.sum())} assessed spots in alarm, the first at t = {first:.12g} s"
+                first = when(a.spot_time[np.argmax(a.alarm)])
+                verdict = f"FAULT: {n} of {int(assessed.sum())} assessed spots in alarm, the first at t = {first}"
             else:
                 verdict = f"healthy: no spot of {int(assessed.sum())} in alarm"
         else:
@@ -99,7 +105,7 @@ def _page(a: Assessment, title: str, figure: str, log: Any, model: Any) -> str:
         verdict=e(verdict),
         summary=summary,
         figure=figure,
-        worst=_worst_table(a),
+        worst=_worst_table(a, epoch),
         explanation=_EXPLANATION,
     )
 
@@ -108,7 +114,7 @@ def _spot_seconds(a: Assessment) -> float:
     return float(a.spot_time[1] - a.spot_time[0]) if len(a) > 1 else 0.0
 
 
-def _worst_table(a: Assessment) -> str:
+def _worst_table(a: Assessment, epoch: bool = False) -> str:
     """The spots in alarm or below LOW_CV, worst health (else CV) first,
     with the feature that dominates each one's MD."""
     assessed = a.status == "assessed"
@@ -121,7 +127,7 @@ def _worst_table(a: Assessment) -> str:
     score = a.health if a.health is not None else a.cv
     index = index[np.argsort(score[index], kind="stable")][:WORST]
     lines = [
-        "<table class='spots'><tr><th>spot</th><th>time, s</th><th>CV</th><th>health</th>"
+        f"<table class='spots'><tr><th>spot</th><th>{'time' if epoch else 'time, s'}</th><th>CV</th><th>health</th>"
         "<th>severity, dB</th><th>alarm</th><th>MD dominated by</th></tr>"
     ]
     for i in index:
@@ -131,7 +137,8 @@ def _worst_table(a: Assessment) -> str:
         health = f"{a.health[i]:.3f}" if a.health is not None else "–"
         alarm = "yes" if a.alarm is not None and a.alarm[i] else ""
         lines.append(
-            f"<tr><td>{i}</td><td>{a.spot_time[i]:g}</td><td>{a.cv[i]:.3f}</td><td>{health}</td>"
+            f"<tr><td>{i}</td><td>{format_time(float(a.spot_time[i]), epoch) if epoch else f'{a.spot_time[i]:g}'}</td>"
+            f"<td>{a.cv[i]:.3f}</td><td>{health}</td>"
             f"<td>{a.severity[i]:.1f}</td><td>{alarm}</td><td>AR coefficient {j + 1} ({share:.0%})</td></tr>"
         )
     lines.append("</table>")

@@ -4,15 +4,18 @@
 //! cargo run --release -p hsa-assess --no-default-features --example stream -- MODEL.json < samples.csv
 //! ```
 //!
-//! stdin: an optional header naming the columns (`r,y`, `t,r,y`, or any
-//! header with `r` and `y`, such as `hsa simulate --csv` writes), then one
-//! sample per line (SI units; without a header, `r,y`). stdout:
-//! `spot,time_s,md,cv,severity_db,health,alarm`, one line per spot (an
-//! invalid or degenerate spot has empty values and a note on stderr; health
-//! and alarm are empty for a version-1 model). A malformed line is reported
-//! on stderr with its line number and skipped; if every line was
-//! malformed the exit status is 1. With a `t` column, the stamps must be
-//! the model's sample time apart: a gap is reported on stderr and its
+//! stdin: a log as `hsa assess` reads it (`hsa_assess::samples`: a header
+//! naming the columns, `t,r,y` by default or `--t/--r/--y`, fields
+//! separated by commas, semicolons or tabs; without a header, `r,y`), r and
+//! y in `--units`, t in `--time-units`. stdout:
+//! `spot,time_s,md,cv,severity_db,health,alarm`, one line per spot, its
+//! time the log's first stamp plus the spot's start (as `hsa assess`); an
+//! invalid, degenerate or standing spot has empty values and a note on
+//! stderr; health and alarm are empty for a version-1 model. A malformed
+//! line is reported on stderr with its line number and skipped; if every
+//! line was malformed the exit status is 1. With a `t` column, the stamps
+//! must be the model's sample time apart (within `--jitter` sample times,
+//! the largest jitter reported): a gap is reported on stderr and its
 //! samples count as missing (their spots invalid, times kept); a stamp off
 //! that grid (another sample rate, time running backwards) stops the
 //! stream with exit status 1.
@@ -20,24 +23,102 @@
 use std::io::{BufRead, BufWriter, Write};
 use std::process::ExitCode;
 
-use hsa_assess::samples::Columns;
-use hsa_assess::sampling::{Clock, DEFAULT_JITTER};
+use hsa_assess::samples::{self, ColumnNames, Columns, DEFAULT_NAMES};
+use hsa_assess::sampling::{Clock, DEFAULT_JITTER, REPORTED_JITTER};
 use hsa_assess::{Assessor, Spot, SpotOutcome};
 
-const USAGE: &str = "usage: stream MODEL.json < samples.csv
+const USAGE: &str = "usage: stream [OPTIONS] MODEL.json < samples.csv
 
-Reads samples from stdin: an optional header naming the columns (r,y or
-t,r,y, or any header with r and y), then one sample per line, in SI units.
+Reads a log from stdin as hsa assess does: a header naming the columns
+(t,r,y by default; without a header, r,y lines), then one sample per line.
 Writes spot,time_s,md,cv,severity_db,health,alarm to stdout, one line
-per spot (alarm is 1 or 0). Malformed lines are
-reported on stderr and skipped; exit status 1 if no line was a sample,
-2 for a bad command line or model file. With a t column, a gap in the
-stamps makes its spots invalid, and a stamp off the model's sample time
-stops the stream (exit status 1).";
+per spot (alarm is 1 or 0). Malformed lines are reported on stderr and
+skipped; exit status 1 if no line was a sample, 2 for a bad command line,
+model file or header. With a t column, a gap in the stamps makes its spots
+invalid, and a stamp off the model's sample time stops the stream (exit
+status 1).
+
+options (as hsa fit/assess):
+  --t NAME             time column (default t)
+  --r NAME             command column (default r)
+  --y NAME             measured position column (default y)
+  --units UNIT         unit of r and y: m, mm or um (default m)
+  --time-units UNIT    unit of t: s or ms (default s)
+  --jitter X           tolerated stamp jitter, sample times (default 0.05)";
 
 /// A note on stderr; a closed stderr is not an error.
 fn note(message: std::fmt::Arguments<'_>) {
     let _ = writeln!(std::io::stderr(), "stream: {message}");
+}
+
+/// The command line.
+struct Options {
+    model: String,
+    t: String,
+    r: String,
+    y: String,
+    length_unit: f64,
+    time_unit: f64,
+    jitter: f64,
+}
+
+impl Options {
+    fn parse(args: &[String]) -> Result<Self, String> {
+        let mut options = Options {
+            model: String::new(),
+            t: DEFAULT_NAMES.t.into(),
+            r: DEFAULT_NAMES.r.into(),
+            y: DEFAULT_NAMES.y.into(),
+            length_unit: 1.0,
+            time_unit: 1.0,
+            jitter: DEFAULT_JITTER,
+        };
+        let mut model = None;
+        let mut args = args.iter();
+        while let Some(arg) = args.next() {
+            let (flag, inline) = match arg.split_once('=') {
+                Some((flag, value)) if flag.starts_with("--") => (flag, Some(value.to_string())),
+                _ => (arg.as_str(), None),
+            };
+            if !flag.starts_with("--") {
+                if model.replace(arg.clone()).is_some() {
+                    return Err("one model file".into());
+                }
+                continue;
+            }
+            let value = match inline {
+                Some(value) => value,
+                None => args.next().ok_or(format!("{flag} needs a value"))?.clone(),
+            };
+            match flag {
+                "--t" => options.t = value,
+                "--r" => options.r = value,
+                "--y" => options.y = value,
+                "--units" => {
+                    options.length_unit = samples::length_unit(&value).map_err(|e| e.to_string())?
+                }
+                "--time-units" => {
+                    options.time_unit = samples::time_unit(&value).map_err(|e| e.to_string())?
+                }
+                "--jitter" => {
+                    options.jitter = value
+                        .parse()
+                        .map_err(|_| format!("--jitter {value:?} is not a number"))?
+                }
+                _ => return Err(format!("unknown option {flag}")),
+            }
+        }
+        options.model = model.ok_or("a model file")?;
+        Ok(options)
+    }
+
+    fn names(&self) -> ColumnNames<'_> {
+        ColumnNames {
+            t: &self.t,
+            r: &self.r,
+            y: &self.y,
+        }
+    }
 }
 
 fn main() -> ExitCode {
@@ -46,10 +127,14 @@ fn main() -> ExitCode {
         let _ = writeln!(std::io::stdout(), "{USAGE}");
         return ExitCode::SUCCESS;
     }
-    let [path] = args.as_slice() else {
-        let _ = writeln!(std::io::stderr(), "{USAGE}");
-        return ExitCode::from(2);
+    let options = match Options::parse(&args) {
+        Ok(options) => options,
+        Err(err) => {
+            let _ = writeln!(std::io::stderr(), "stream: {err}\n\n{USAGE}");
+            return ExitCode::from(2);
+        }
     };
+    let path = &options.model;
     let model = match Assessor::load(std::path::Path::new(path)) {
         Ok(model) => model,
         Err(err) => {
@@ -64,13 +149,19 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    let mut clock = match Clock::new(model.config.sample_time, options.jitter) {
+        Ok(clock) => clock,
+        Err(err) => {
+            note(format_args!("{err}"));
+            return ExitCode::from(2);
+        }
+    };
     let stdout = std::io::stdout();
     let mut out = BufWriter::new(stdout.lock());
     if writeln!(out, "spot,time_s,md,cv,severity_db,health,alarm").is_err() {
         return ExitCode::FAILURE;
     }
-    let mut columns = Columns::default();
-    let mut clock: Option<Clock> = None;
+    let mut columns = Columns::default().in_units(options.length_unit, options.time_unit);
     let (mut samples, mut malformed) = (0usize, 0usize);
     for (number, line) in std::io::stdin().lock().lines().enumerate() {
         let number = number + 1;
@@ -79,20 +170,18 @@ fn main() -> ExitCode {
             malformed += 1;
             continue;
         };
-        if number == 1
-            && let Some(header) = Columns::from_header(&line)
-        {
-            columns = header;
-            if columns.t.is_some() {
-                match Clock::new(model.config.sample_time, DEFAULT_JITTER) {
-                    Ok(started) => clock = Some(started),
-                    Err(err) => {
-                        note(format_args!("{path}: {err}"));
-                        return ExitCode::from(2);
-                    }
+        if number == 1 {
+            match Columns::from_header(&line, &options.names()) {
+                Ok(Some(header)) => {
+                    columns = header.in_units(options.length_unit, options.time_unit);
+                    continue;
+                }
+                Ok(None) => {}
+                Err(err) => {
+                    note(format_args!("line 1: {err}"));
+                    return ExitCode::from(2);
                 }
             }
-            continue;
         }
         let sample = match columns.parse(&line) {
             Ok(sample) => sample,
@@ -102,7 +191,7 @@ fn main() -> ExitCode {
                 continue;
             }
         };
-        if let (Some(clock), Some(t)) = (clock.as_mut(), sample.t) {
+        if let Some(t) = sample.t {
             match clock.tick(t) {
                 Ok(0) => {}
                 Ok(missing) => {
@@ -112,7 +201,7 @@ fn main() -> ExitCode {
                     ));
                     for _ in 0..missing {
                         if let Some(spot) = stream.push(f64::NAN, f64::NAN)
-                            && write_spot(&mut out, &spot).is_err()
+                            && write_spot(&mut out, &spot, clock.first()).is_err()
                         {
                             return ExitCode::FAILURE;
                         }
@@ -133,12 +222,19 @@ fn main() -> ExitCode {
         let Some(spot) = stream.push(sample.r, sample.y) else {
             continue;
         };
-        if write_spot(&mut out, &spot).is_err() {
+        if write_spot(&mut out, &spot, clock.first()).is_err() {
             return ExitCode::FAILURE;
         }
     }
     if out.flush().is_err() {
         return ExitCode::FAILURE;
+    }
+    if clock.jitter() > REPORTED_JITTER {
+        note(format_args!(
+            "the stamps jitter by up to {:.1} % of the sample time (accepted up to {} %, --jitter)",
+            100.0 * clock.jitter(),
+            100.0 * options.jitter
+        ));
     }
     if samples == 0 && malformed > 0 {
         note(format_args!("no line of the input was a sample"));
@@ -147,9 +243,13 @@ fn main() -> ExitCode {
     ExitCode::SUCCESS
 }
 
-/// One line of stdout for a spot (an invalid or degenerate one also a
-/// note on stderr).
-fn write_spot(out: &mut impl Write, spot: &Spot) -> std::io::Result<()> {
+/// One line of stdout for a spot, its time after the log's `first` stamp
+/// (an invalid, degenerate or standing one also a note on stderr).
+fn write_spot(out: &mut impl Write, spot: &Spot, first: Option<f64>) -> std::io::Result<()> {
+    let time = match first {
+        Some(first) if first != 0.0 => spot.time + first,
+        _ => spot.time,
+    };
     match spot.outcome {
         SpotOutcome::Assessed {
             md,
@@ -163,7 +263,7 @@ fn write_spot(out: &mut impl Write, spot: &Spot) -> std::io::Result<()> {
             writeln!(
                 out,
                 "{},{},{md},{cv},{severity},{health},{alarm}",
-                spot.index, spot.time
+                spot.index, time
             )
         }
         SpotOutcome::Invalid { bad_samples } => {
@@ -171,11 +271,18 @@ fn write_spot(out: &mut impl Write, spot: &Spot) -> std::io::Result<()> {
                 "spot {}: {bad_samples} non-finite samples",
                 spot.index
             ));
-            writeln!(out, "{},{},,,,,", spot.index, spot.time)
+            writeln!(out, "{},{},,,,,", spot.index, time)
         }
         SpotOutcome::Degenerate => {
             note(format_args!("spot {}: degenerate window", spot.index));
-            writeln!(out, "{},{},,,,,", spot.index, spot.time)
+            writeln!(out, "{},{},,,,,", spot.index, time)
+        }
+        SpotOutcome::Standing => {
+            note(format_args!(
+                "spot {}: the axis stands still, not assessed",
+                spot.index
+            ));
+            writeln!(out, "{},{},,,,,", spot.index, time)
         }
     }
 }

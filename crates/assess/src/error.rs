@@ -48,6 +48,9 @@ pub enum AssessError {
     /// The Mahalanobis space cannot be built.
     #[error("singular Mahalanobis space: {0}")]
     Singular(String),
+    /// A column of a log that cannot be found (or is there twice).
+    #[error("column {name:?}: {detail}")]
+    Column { name: String, detail: String },
     /// A model file that cannot be read or does not hold a valid model.
     #[error("invalid model file: {0}")]
     ModelFile(String),

@@ -9,6 +9,7 @@ use std::ops::Range;
 use crate::ar::BurgWorkspace;
 use crate::channels::{self, Channel};
 use crate::cycles::{Layout, Recording};
+use crate::envelope::Envelope;
 use crate::error::{AssessError, Result};
 use crate::health;
 use crate::matrix::{Matrix, zeros};
@@ -91,12 +92,16 @@ pub(crate) struct SpotFeatures {
 }
 
 impl SpotFeatures {
-    /// Spots with bad samples are invalid; a window where Burg breaks down,
-    /// or too short for an AR model after settling, is degenerate, or an
-    /// error if `strict`.
+    /// Spots with bad samples are invalid; a spot where the axis stands
+    /// still (by the model's `envelope`, if it has one) is standing; a
+    /// window where Burg breaks down, or too short for an AR model after
+    /// settling, is degenerate, or an error if `strict`.
+    #[allow(clippy::too_many_arguments)]
     pub fn compute(
         config: &AssessorConfig,
         channels: &[Channel],
+        envelope: Option<&Envelope>,
+        recording: &Recording<'_>,
         signals: &Signals,
         layout: &Layout,
         bad_samples: Vec<usize>,
@@ -120,6 +125,12 @@ impl SpotFeatures {
                 continue;
             }
             let window = layout.spots[i].0.clone();
+            if envelope.is_some_and(|e| {
+                e.standing_spot(&recording.r[window.clone()], &recording.y[window.clone()])
+            }) {
+                status[i] = SpotStatus::Standing;
+                continue;
+            }
             // the first spot of a cycle, or after an invalid one, settles
             let first = layout.starts_cycle(i) || bad_samples[i - 1] > 0;
             let settle = if first { config.settle_samples } else { 0 };
@@ -181,6 +192,23 @@ impl SpotFeatures {
             status,
             bad_samples,
         })
+    }
+
+    /// The features and health inputs of the assessed spots alone (what
+    /// the fit's spaces are made of).
+    #[cfg(feature = "train")]
+    pub fn assessed(&self) -> Result<(Matrix, Matrix)> {
+        let keep = |m: &Matrix| {
+            let rows: Vec<usize> = (0..m.rows())
+                .filter(|&i| self.status[i] == SpotStatus::Assessed)
+                .collect();
+            let data = rows
+                .iter()
+                .flat_map(|&i| m.row(i).iter().copied())
+                .collect();
+            Matrix::new(rows.len(), m.cols(), data)
+        };
+        Ok((keep(&self.features)?, keep(&self.health_inputs)?))
     }
 }
 

@@ -17,6 +17,7 @@ pub mod ar;
 pub mod channels;
 pub mod cv;
 pub mod cycles;
+pub mod envelope;
 pub mod error;
 mod features;
 pub mod health;

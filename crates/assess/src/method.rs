@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use crate::channels::{self, Channel};
 use crate::cv;
 use crate::cycles::{Layout, Recording};
+use crate::envelope::Envelope;
 use crate::error::{AssessError, Result, check_finite};
 #[cfg(feature = "train")]
 use crate::features::threshold_inputs;
@@ -43,6 +44,11 @@ pub struct Assessor {
     /// their features follow the paper's.
     #[serde(default)]
     pub channels: Vec<Channel>,
+    /// The ranges of r and y of the training run ([`crate::envelope`]):
+    /// a run in another unit is refused, a spot where the axis stands
+    /// still is not scored. `None` in a model file of version 1 or 2.
+    #[serde(default)]
+    pub envelope: Option<Envelope>,
 }
 
 /// The result of assessing one run.
@@ -128,6 +134,7 @@ impl AssessorConfig {
         recording.check()?;
         let (r, y) = (recording.r, recording.y);
         check_signals(r, y, self.output_scale)?;
+        let envelope = Envelope::of(r, y)?;
         if channel_names.len() != recording.aux.len() {
             return Err(AssessError::Shape {
                 what: "extra channels",
@@ -203,8 +210,27 @@ impl AssessorConfig {
             )?;
         }
         let bad_samples = vec![0; layout.spots.len()];
-        let spots = SpotFeatures::compute(self, &channels, &signals, &layout, bad_samples, true)?;
-        let features = &spots.features;
+        let spots = SpotFeatures::compute(
+            self,
+            &channels,
+            Some(&envelope),
+            recording,
+            &signals,
+            &layout,
+            bad_samples,
+            true,
+        )?;
+        // the spaces are fitted on the spots where the axis moves
+        let (features, health_inputs) = spots.assessed()?;
+        if features.rows() < features.cols() + 1 {
+            return Err(AssessError::TooShort {
+                what: "training run (spots where the axis moves, for the Mahalanobis space: \
+                       features + 1)",
+                needed: features.cols() + 1,
+                got: features.rows(),
+            });
+        }
+        let features = &features;
         let space = MahalanobisSpace::fit(features)?;
         let md = (0..features.rows())
             .map(|i| space.distance(features.row(i)))
@@ -218,9 +244,9 @@ impl AssessorConfig {
         // of features + 1 or + 2 spots (the fewest the paper's space
         // needs) fits the paper's method without a health calibration, as
         // a version-1 model file gives.
-        let health = if spots.health_inputs.rows() > spots.health_inputs.cols() + 1 {
+        let health = if health_inputs.rows() > health_inputs.cols() + 1 {
             Some(HealthModel::fit(
-                &spots.health_inputs,
+                &health_inputs,
                 self.order,
                 self.health_level,
                 self.false_alarm_rate,
@@ -237,6 +263,7 @@ impl AssessorConfig {
             shape,
             health,
             channels,
+            envelope: Some(envelope),
         };
         let training = assessor.finish(signals, spots, &layout, true)?;
         Ok(Fitted { assessor, training })
@@ -354,6 +381,9 @@ impl Assessor {
                 ),
             });
         }
+        if let Some(envelope) = &self.envelope {
+            envelope.check_units(r, y)?;
+        }
         let config = &self.config;
         let scale = config.output_scale;
         if strict {
@@ -416,6 +446,8 @@ impl Assessor {
         let spots = SpotFeatures::compute(
             config,
             &self.channels,
+            self.envelope.as_ref(),
+            recording,
             &signals,
             &layout,
             bad_samples,
@@ -551,6 +583,9 @@ impl Assessor {
         if let Some(health) = &self.health {
             health.validate(features + 1)?;
         }
+        if let Some(envelope) = &self.envelope {
+            envelope.validate()?;
+        }
         if !self.shape.is_finite() {
             return bad(format!("shape {} is not finite", self.shape));
         }
@@ -629,6 +664,7 @@ mod tests {
             serde_json::from_str(&fitted.assessor.to_json().unwrap()).unwrap();
         let file = document.as_object_mut().unwrap();
         let health = file.remove("health").unwrap();
+        assert!(file.remove("envelope").is_some());
         file["version"] = 1.into();
         let config = file["config"].as_object_mut().unwrap();
         for key in [
@@ -670,6 +706,7 @@ mod tests {
             serde_json::from_str(&fitted.assessor.to_json().unwrap()).unwrap();
         let file = document.as_object_mut().unwrap();
         file["version"] = 2.into();
+        assert!(file.remove("envelope").is_some());
         let config = file["config"].as_object_mut().unwrap();
         config.remove("whole_cycles").unwrap();
         config.remove("channel_goal").unwrap();

@@ -8,6 +8,7 @@ use std::path::Path;
 use serde::{Deserialize, Serialize};
 
 use crate::channels::Channel;
+use crate::envelope::Envelope;
 use crate::error::{AssessError, Result};
 use crate::health::HealthModel;
 use crate::method::{Assessor, AssessorConfig};
@@ -17,7 +18,8 @@ use crate::rbf::RbfNetwork;
 /// Identifies a model file.
 pub const FORMAT: &str = "hsa-assessor";
 /// The model-file version this build writes. Version 3 added the
-/// extra channels, cyclic spots and the alarm on the distance and on both
+/// extra channels, cyclic spots, the envelope of the training run and the
+/// alarm on the distance and on both
 /// sides of the severity; version 2 (the alarm on the upper severity limit
 /// alone) and version 1 (the paper's outputs without the health
 /// calibration) are read too, and written for a model that came from one.
@@ -37,6 +39,8 @@ struct Written<'a> {
     health: Option<&'a HealthModel>,
     #[serde(skip_serializing_if = "<[Channel]>::is_empty")]
     channels: &'a [Channel],
+    #[serde(skip_serializing_if = "Option::is_none")]
+    envelope: Option<&'a Envelope>,
 }
 
 /// The file as read: every field named, no other allowed.
@@ -56,6 +60,8 @@ struct Read {
     health: Option<HealthModel>,
     #[serde(default)]
     channels: Vec<Channel>,
+    #[serde(default)]
+    envelope: Option<Envelope>,
 }
 
 #[derive(Deserialize)]
@@ -77,6 +83,8 @@ impl Assessor {
             shape: self.shape,
             health: self.health.as_ref(),
             channels: &self.channels,
+            // the envelope came with version 3; older files go without
+            envelope: self.envelope.as_ref().filter(|_| self.file_version() == 3),
         })
         .map_err(|e| AssessError::ModelFile(e.to_string()))
     }
@@ -121,8 +129,11 @@ impl Assessor {
         let document: serde_json::Value = serde_json::from_str(text)
             .map_err(|e| AssessError::ModelFile(format!("not a JSON model file: {e}")))?;
         check_config(&document, version)?;
-        let file: Read =
-            serde_json::from_value(document).map_err(|e| AssessError::ModelFile(e.to_string()))?;
+        let file: Read = serde_path_to_error::deserialize(document).map_err(
+            |e: serde_path_to_error::Error<_>| {
+                AssessError::ModelFile(format!("`{}`: {}", e.path(), e.inner()))
+            },
+        )?;
         match (version, &file.health) {
             (1, Some(_)) => {
                 return Err(AssessError::ModelFile(
@@ -137,13 +148,15 @@ impl Assessor {
             _ => {}
         }
         let newer = !file.channels.is_empty()
+            || file.envelope.is_some()
             || file
                 .health
                 .as_ref()
                 .is_some_and(|h| h.distance_limit.is_some() || h.severity_low_limit.is_some());
         if version < 3 && newer {
             return Err(AssessError::ModelFile(format!(
-                "a version-{version} file has no channels and no distance or lower severity limit"
+                "a version-{version} file has no channels, no envelope and no distance or lower \
+                 severity limit"
             )));
         }
         if version == 3
@@ -164,6 +177,7 @@ impl Assessor {
             shape: file.shape,
             health: file.health,
             channels: file.channels,
+            envelope: file.envelope,
         };
         model.validate().map_err(|e| match e {
             AssessError::ModelFile(_) => e,

@@ -1,10 +1,125 @@
-//! Samples as CSV text lines, for streaming on an edge device (the `stream`
-//! example): a header names the columns (`r,y`, `t,r,y`, or any set that
-//! holds `r` and `y`, such as `hsa simulate --csv`'s `t,r,y,x,force,current`);
-//! each later line is one sample. No allocation per line.
+//! How a logged run is laid out as text: the one contract of `hsa.read_log`
+//! (and so `hsa fit` / `hsa assess`) and of the `stream` example. A header
+//! line names the columns, fields are separated by commas (or, in a header
+//! without a comma, by semicolons or tabs), the columns of t, r and y are
+//! found by name ([`find_column`]), r and y are in a length unit and t in a
+//! time unit ([`LENGTH_UNITS`], [`TIME_UNITS`]). [`Columns`] parses each
+//! later line as one sample with no allocation.
+
+use crate::error::{AssessError, Result};
+
+/// The default column names of the time stamps, the command and the
+/// measured position (`hsa simulate --csv` writes `t,r,y,...`).
+pub const DEFAULT_NAMES: ColumnNames<'static> = ColumnNames {
+    t: "t",
+    r: "r",
+    y: "y",
+};
+
+/// Units of r and y, in metres per unit.
+pub const LENGTH_UNITS: [(&str, f64); 3] = [("m", 1.0), ("mm", 1e-3), ("um", 1e-6)];
+
+/// Units of t, in seconds per unit.
+pub const TIME_UNITS: [(&str, f64); 2] = [("s", 1.0), ("ms", 1e-3)];
+
+/// Metres per unit of `name` (one of [`LENGTH_UNITS`]).
+pub fn length_unit(name: &str) -> Result<f64> {
+    unit(&LENGTH_UNITS, name, "units", "must be m, mm or um")
+}
+
+/// Seconds per unit of `name` (one of [`TIME_UNITS`]).
+pub fn time_unit(name: &str) -> Result<f64> {
+    unit(&TIME_UNITS, name, "time_units", "must be s or ms")
+}
+
+fn unit(
+    table: &[(&str, f64)],
+    name: &str,
+    setting: &'static str,
+    reason: &'static str,
+) -> Result<f64> {
+    table
+        .iter()
+        .find(|(unit, _)| *unit == name)
+        .map(|(_, scale)| *scale)
+        .ok_or_else(|| AssessError::InvalidSetting {
+            name: setting,
+            value: format!("{name:?}"),
+            reason,
+        })
+}
+
+/// The names of the t, r and y columns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ColumnNames<'a> {
+    pub t: &'a str,
+    pub r: &'a str,
+    pub y: &'a str,
+}
+
+/// The field separator of a header line: a comma, unless the header has
+/// none and a semicolon or a tab instead.
+pub fn delimiter(header: &str) -> char {
+    if !header.contains(',') {
+        for candidate in [';', '\t'] {
+            if header.contains(candidate) {
+                return candidate;
+            }
+        }
+    }
+    ','
+}
+
+/// The index of column `name` in `header` (names trimmed): the column of
+/// exactly that name, else the one column whose name differs only in case
+/// (`T,R,Y` for `t,r,y`). A name found in no column, in two, or (without
+/// an exact match) in two differing only in case is an error naming the
+/// columns there are.
+pub fn find_column<S: AsRef<str>>(header: &[S], name: &str) -> Result<usize> {
+    let names = || {
+        header
+            .iter()
+            .map(|h| h.as_ref().trim())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let matching = |same: &dyn Fn(&str) -> bool| {
+        header
+            .iter()
+            .enumerate()
+            .filter(|(_, h)| same(h.as_ref().trim()))
+            .map(|(i, _)| i)
+            .collect::<Vec<_>>()
+    };
+    let exact = matching(&|h| h == name);
+    let found = if exact.is_empty() {
+        matching(&|h| h.eq_ignore_ascii_case(name))
+    } else {
+        exact
+    };
+    match found.as_slice() {
+        [index] => Ok(*index),
+        [] => Err(AssessError::Column {
+            name: name.to_string(),
+            detail: format!(
+                "not in the header (columns: {}); name the columns with t=, r=, y= \
+                 (hsa fit/assess and the stream example: --t, --r, --y)",
+                names()
+            ),
+        }),
+        _ => Err(AssessError::Column {
+            name: name.to_string(),
+            detail: format!(
+                "appears more than once in the header (columns: {}): which one is meant is not \
+                 clear; rename the others",
+                names()
+            ),
+        }),
+    }
+}
 
 /// Where r, y (and t, if present) are in a line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Columns {
     /// Column of the command r.
     pub r: usize,
@@ -14,6 +129,12 @@ pub struct Columns {
     pub t: Option<usize>,
     /// Number of columns a line must have.
     pub count: usize,
+    /// The field separator.
+    pub delimiter: char,
+    /// Metres per unit of r and y.
+    pub length_unit: f64,
+    /// Seconds per unit of t.
+    pub time_unit: f64,
 }
 
 /// One parsed sample (SI).
@@ -39,49 +160,75 @@ pub enum LineError {
 }
 
 impl Default for Columns {
-    /// Headerless `r,y` lines.
+    /// Headerless `r,y` lines in SI.
     fn default() -> Self {
         Self {
             r: 0,
             y: 1,
             t: None,
             count: 2,
+            delimiter: ',',
+            length_unit: 1.0,
+            time_unit: 1.0,
         }
     }
 }
 
 impl Columns {
-    /// The columns named by a header line (names are trimmed and compared
-    /// without case); `None` if it does not name both `r` and `y` (then the
-    /// line is data, or malformed).
-    pub fn from_header(line: &str) -> Option<Self> {
-        let (mut r, mut y, mut t, mut count) = (None, None, None, 0);
-        for (i, name) in line.trim_end_matches(['\r', '\n']).split(',').enumerate() {
-            count += 1;
-            let name = name.trim();
-            if name.eq_ignore_ascii_case("r") {
-                r = r.or(Some(i));
-            } else if name.eq_ignore_ascii_case("y") {
-                y = y.or(Some(i));
-            } else if name.eq_ignore_ascii_case("t") {
-                t = t.or(Some(i));
-            }
+    /// The columns of a header line: r and y by name (an error if either
+    /// is not there, [`find_column`]), t by name if the header has it (with
+    /// a name other than the default `t`, it must); `Ok(None)` if every
+    /// field of the line is a number (no header: the line is data, `r,y`,
+    /// which only the default names allow).
+    pub fn from_header(line: &str, names: &ColumnNames<'_>) -> Result<Option<Self>> {
+        let line = line.trim_end_matches(['\r', '\n']);
+        let delimiter = delimiter(line);
+        let header: Vec<&str> = line.split(delimiter).collect();
+        if header.iter().all(|h| h.trim().parse::<f64>().is_ok()) {
+            return if *names == DEFAULT_NAMES {
+                Ok(None)
+            } else {
+                Err(AssessError::Column {
+                    name: names.r.to_string(),
+                    detail: "the first line is not a header naming the columns".into(),
+                })
+            };
         }
-        Some(Self {
-            r: r?,
-            y: y?,
+        let r = find_column(&header, names.r)?;
+        let y = find_column(&header, names.y)?;
+        let t = match find_column(&header, names.t) {
+            Ok(t) => Some(t),
+            Err(_) if names.t == DEFAULT_NAMES.t => None,
+            Err(err) => return Err(err),
+        };
+        Ok(Some(Self {
+            r,
+            y,
             t,
-            count,
-        })
+            count: header.len(),
+            delimiter,
+            ..Self::default()
+        }))
     }
 
-    /// One data line as a sample. Non-finite numbers ("nan", "inf") are
-    /// samples (the stream reports their spot invalid); text is an error.
+    /// The same columns read in `length_unit` m and `time_unit` s per
+    /// unit (`hsa.read_log`'s `units=`, `time_units=`).
+    pub fn in_units(self, length_unit: f64, time_unit: f64) -> Self {
+        Self {
+            length_unit,
+            time_unit,
+            ..self
+        }
+    }
+
+    /// One data line as a sample in SI. Non-finite numbers ("nan", "inf")
+    /// are samples (the stream reports their spot invalid); text is an
+    /// error.
     pub fn parse(&self, line: &str) -> Result<Sample, LineError> {
         let line = line.trim_end_matches(['\r', '\n']);
         let (mut r, mut y, mut t) = (f64::NAN, f64::NAN, None);
         let mut found = 0;
-        for (i, field) in line.split(',').enumerate() {
+        for (i, field) in line.split(self.delimiter).enumerate() {
             found += 1;
             if i >= self.count {
                 continue;
@@ -95,13 +242,13 @@ impl Columns {
                 .parse()
                 .map_err(|_| LineError::NotANumber { field: i + 1 })?;
             if i == self.r {
-                r = value;
+                r = value * self.length_unit;
             }
             if i == self.y {
-                y = value;
+                y = value * self.length_unit;
             }
             if Some(i) == self.t {
-                t = Some(value);
+                t = Some(value * self.time_unit);
             }
         }
         if found != self.count {
@@ -118,20 +265,66 @@ impl Columns {
 mod tests {
     use super::*;
 
+    fn header(line: &str) -> Option<Columns> {
+        Columns::from_header(line, &DEFAULT_NAMES).unwrap()
+    }
+
     #[test]
     fn headers_name_the_columns() {
-        assert_eq!(Columns::from_header("r,y"), Some(Columns::default()));
-        let sim = Columns::from_header("t,r,y,x,force,current\n").unwrap();
+        let plain = header("r,y").unwrap();
+        assert_eq!((plain.r, plain.y, plain.t, plain.count), (0, 1, None, 2));
+        let sim = header("t,r,y,x,force,current\n").unwrap();
         assert_eq!((sim.t, sim.r, sim.y, sim.count), (Some(0), 1, 2, 6));
-        let spaced = Columns::from_header(" T , R ,Y\r").unwrap();
+        let spaced = header(" T , R ,Y\r").unwrap();
         assert_eq!((spaced.t, spaced.r, spaced.y), (Some(0), 1, 2));
-        assert_eq!(Columns::from_header("0.1,0.2"), None);
-        assert_eq!(Columns::from_header("time,command"), None);
+        let tabs = header("t\tr\ty").unwrap();
+        assert_eq!((tabs.delimiter, tabs.y), ('\t', 2));
+        assert_eq!(header("t;r;y").unwrap().delimiter, ';');
+        assert_eq!(header("0.1,0.2"), None);
+        let err = Columns::from_header("time,command", &DEFAULT_NAMES).unwrap_err();
+        assert!(err.to_string().contains("columns: time, command"), "{err}");
+        let named = ColumnNames {
+            t: "time",
+            r: "cmd",
+            y: "pos",
+        };
+        let renamed = Columns::from_header("time,cmd,pos", &named)
+            .unwrap()
+            .unwrap();
+        assert_eq!((renamed.t, renamed.r, renamed.y), (Some(0), 1, 2));
+        // a named time column must be there; data without a header too
+        assert!(Columns::from_header("cmd,pos", &named).is_err());
+        assert!(Columns::from_header("0.1,0.2", &named).is_err());
+    }
+
+    #[test]
+    fn a_column_is_found_exactly_else_by_case() {
+        assert_eq!(find_column(&["t", "T", "r"], "T").unwrap(), 1);
+        assert_eq!(find_column(&[" Y "], "y").unwrap(), 0);
+        let twice = find_column(&["y", "r", "y"], "y").unwrap_err().to_string();
+        assert!(twice.contains("more than once"), "{twice}");
+        let cased = find_column(&["Y", "r", "yy", "y "], "Y").unwrap();
+        assert_eq!(cased, 0);
+        assert!(find_column(&["Y", "r"], "YY").is_err());
+        assert!(find_column(&["Pos", "POS"], "pos").is_err());
+    }
+
+    #[test]
+    fn units_have_names() {
+        assert_eq!(length_unit("mm").unwrap(), 1e-3);
+        assert_eq!(time_unit("ms").unwrap(), 1e-3);
+        assert!(
+            length_unit("inch")
+                .unwrap_err()
+                .to_string()
+                .contains("units")
+        );
+        assert!(time_unit("h").is_err());
     }
 
     #[test]
     fn lines_parse_or_say_why_not() {
-        let c = Columns::from_header("t,r,y").unwrap();
+        let c = header("t,r,y").unwrap();
         assert_eq!(
             c.parse("0.5,0.01,-0.02\r\n"),
             Ok(Sample {
@@ -153,5 +346,8 @@ mod tests {
             Err(LineError::NotANumber { field: 2 })
         );
         assert!(Columns::default().parse("").is_err());
+        let mm = header("t\tr\ty").unwrap().in_units(1e-3, 1e-3);
+        let s = mm.parse("20\t1\t-2").unwrap();
+        assert_eq!((s.t, s.r, s.y), (Some(20.0 * 1e-3), 1e-3, -2.0 * 1e-3));
     }
 }

@@ -6,7 +6,7 @@
 //! non-finite sample does) and the spots after it keep their times, and
 //! [`decimate`] brings a log to a model's slower sample time.
 
-use crate::error::{AssessError, Result};
+use crate::error::{AssessError, Result, readable};
 
 /// Missing samples between two time stamps.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -29,6 +29,9 @@ pub struct Sampling {
     pub gaps: Vec<Gap>,
     /// Samples once the gaps are filled.
     pub filled_len: usize,
+    /// The largest deviation of a step from a whole number of sample
+    /// times, in sample times (the logger's jitter, reported).
+    pub jitter: f64,
 }
 
 /// The most samples a filled log may have (a gap of 1e9 samples is a
@@ -76,10 +79,12 @@ impl Sampling {
         steps.clear();
         let mut gaps = Vec::new();
         let mut filled_len = 1usize;
+        let mut largest = 0.0f64;
         for (i, w) in t.windows(2).enumerate() {
             let steps_here = sample_times_in(w[1] - w[0], median, jitter, || {
                 format!("sample {} (t = {} s)", i + 1, w[1])
             })?;
+            largest = largest.max(off_grid(w[1] - w[0], median));
             filled_len = filled_len.saturating_add(steps_here);
             if filled_len > MAX_FILLED {
                 return Err(AssessError::TooLarge {
@@ -107,6 +112,7 @@ impl Sampling {
             sample_time,
             gaps,
             filled_len,
+            jitter: largest,
         })
     }
 
@@ -143,8 +149,37 @@ impl Sampling {
 }
 
 /// How far a stamp may be off its grid, in sample times, by default (the
-/// `stream` example's, as `hsa.read_log`'s).
-pub const DEFAULT_JITTER: f64 = 0.01;
+/// `stream` example's, as `hsa.read_log`'s): an ordinary logger's jitter
+/// of a few percent of the sample time is accepted (and reported).
+pub const DEFAULT_JITTER: f64 = 0.05;
+
+/// A logger's jitter above this many sample times is reported (by
+/// `hsa fit/assess` and the `stream` example), though accepted up to the
+/// tolerance.
+pub const REPORTED_JITTER: f64 = 0.01;
+
+/// What a step of stamps `ratio` sample times of a model's apart suggests:
+/// stamps in milliseconds read as seconds (`ratio` near 1000), or the
+/// other way round (near 1/1000); `None` for any other rate.
+pub fn rate_hint(ratio: f64) -> Option<&'static str> {
+    let near = |target: f64| (ratio / target - 1.0).abs() < 0.05;
+    if near(1000.0) {
+        Some("the stamps look like milliseconds: read them with time_units='ms' (--time-units ms)")
+    } else if near(1e-3) {
+        Some(
+            "the stamps look like seconds read as milliseconds: read them with time_units='s' (--time-units s)",
+        )
+    } else {
+        None
+    }
+}
+
+/// How far `step` is from a whole number (at least 1) of `sample_time`s,
+/// in sample times.
+fn off_grid(step: f64, sample_time: f64) -> f64 {
+    let ratio = step / sample_time;
+    (ratio - ratio.round().max(1.0)).abs()
+}
 
 fn check_jitter(jitter: f64) -> Result<()> {
     if jitter.is_finite() && (0.0..0.5).contains(&jitter) {
@@ -201,8 +236,10 @@ fn sample_times_in(
 #[derive(Debug, Clone, PartialEq)]
 pub struct Clock {
     sample_time: f64,
-    jitter: f64,
+    tolerance: f64,
     last: Option<f64>,
+    first: Option<f64>,
+    jitter: f64,
 }
 
 impl Clock {
@@ -213,9 +250,22 @@ impl Clock {
         check_jitter(jitter)?;
         Ok(Self {
             sample_time,
-            jitter,
+            tolerance: jitter,
             last: None,
+            first: None,
+            jitter: 0.0,
         })
+    }
+
+    /// The first stamp, once one was given.
+    pub fn first(&self) -> Option<f64> {
+        self.first
+    }
+
+    /// The largest deviation of a step from the grid so far, in sample
+    /// times (the logger's jitter).
+    pub fn jitter(&self) -> f64 {
+        self.jitter
     }
 
     /// Samples missing between the previous stamp and `t` (0 for the next
@@ -233,6 +283,7 @@ impl Clock {
         }
         let Some(last) = self.last else {
             self.last = Some(t);
+            self.first = Some(t);
             return Ok(0);
         };
         if t <= last {
@@ -247,7 +298,28 @@ impl Clock {
                 },
             });
         }
-        let steps = sample_times_in(t - last, self.sample_time, self.jitter, || self.position())?;
+        let steps = sample_times_in(t - last, self.sample_time, self.tolerance, || {
+            self.position()
+        })
+        .map_err(|err| self.with_hint(err, t - last))?;
+        if self.first == Some(last) && steps > 1 {
+            // a log does not start with a gap: its stamps are at another rate
+            let ratio = (t - last) / self.sample_time;
+            return Err(self.with_hint(
+                AssessError::OutOfRange {
+                    what: "time step",
+                    position: self.position(),
+                    value: t - last,
+                    reason: format!(
+                        "the first two stamps are {} sample times of {} s apart: the log is \
+                         sampled at another rate than the model's",
+                        readable(ratio),
+                        self.sample_time
+                    ),
+                },
+                t - last,
+            ));
+        }
         if steps >= MAX_FILLED {
             return Err(AssessError::TooLarge {
                 what: "gap",
@@ -258,8 +330,30 @@ impl Clock {
                 ),
             });
         }
+        self.jitter = self.jitter.max(off_grid(t - last, self.sample_time));
         self.last = Some(t);
         Ok(steps - 1)
+    }
+
+    /// `err` about a step of `step` s, with what the step's rate suggests.
+    fn with_hint(&self, err: AssessError, step: f64) -> AssessError {
+        match (err, rate_hint(step / self.sample_time)) {
+            (
+                AssessError::OutOfRange {
+                    what,
+                    position,
+                    value,
+                    reason,
+                },
+                Some(hint),
+            ) => AssessError::OutOfRange {
+                what,
+                position,
+                value,
+                reason: format!("{reason}; {hint}"),
+            },
+            (err, _) => err,
+        }
     }
 
     fn position(&self) -> String {

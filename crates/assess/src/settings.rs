@@ -48,7 +48,8 @@ pub struct AssessorConfig {
     pub settle_samples: usize,
     /// Health of the median training spot.
     pub health_level: f64,
-    /// Probability that a healthy spot is in alarm (an upper bound).
+    /// Probability that a healthy spot is in alarm (an upper bound), at
+    /// least [`MIN_FALSE_ALARM_RATE`].
     pub false_alarm_rate: f64,
     /// Confidence, over training runs, that the alarm limit keeps that rate.
     pub alarm_confidence: f64,
@@ -110,6 +111,9 @@ pub const MAX_LAGS: usize = 1000;
 pub const MAX_SAMPLE_TIME: f64 = 1e6;
 /// Largest `window` (samples per spot) and AR `order`.
 pub const MAX_WINDOW: usize = 1 << 20;
+/// The smallest `false_alarm_rate`: 1 - 1e-12 still has 4 significant
+/// digits in double precision, the normal quantile of the limit with it.
+pub const MIN_FALSE_ALARM_RATE: f64 = 1e-12;
 
 fn at_least_one(name: &'static str, value: usize) -> Result<()> {
     if value == 0 {
@@ -201,11 +205,13 @@ impl AssessorConfig {
                 return Err(AssessError::setting(name, value, "must be in (0, 1)"));
             }
         }
-        if !(self.false_alarm_rate > 0.0 && self.false_alarm_rate < 0.5) {
+        if !(self.false_alarm_rate >= MIN_FALSE_ALARM_RATE && self.false_alarm_rate < 0.5) {
             return Err(AssessError::setting(
                 "false_alarm_rate",
                 self.false_alarm_rate,
-                "must be in (0, 0.5)",
+                "must be in [1e-12, 0.5): a rarer alarm than once in 1e12 healthy spots is \
+                 beyond double precision for the normal quantile of its limit (and beyond \
+                 what any training run can show)",
             ));
         }
         not_negative("observer_goal", self.observer_goal)?;

@@ -14,15 +14,19 @@ pub enum SpotStatus {
     /// A window with zero energy or an exactly predictable one (Burg's
     /// recursion breaks down): no AR model, no value.
     Degenerate,
+    /// The command stood still and the position with it
+    /// ([`crate::envelope`]): nothing excites the axis, no value.
+    Standing,
 }
 
 impl SpotStatus {
-    /// "assessed", "invalid" or "degenerate".
+    /// "assessed", "invalid", "degenerate" or "standing".
     pub fn name(self) -> &'static str {
         match self {
             SpotStatus::Assessed => "assessed",
             SpotStatus::Invalid => "invalid",
             SpotStatus::Degenerate => "degenerate",
+            SpotStatus::Standing => "standing",
         }
     }
 }

@@ -10,10 +10,15 @@
 //! stop the stream. The spot that contains them
 //! is reported as [`SpotOutcome::Invalid`] with the number of bad samples,
 //! and the next spot starts clean: its first sample restarts the observer's
-//! lags as at the start of a run (values before it repeat it).
+//! lags as at the start of a run (values before it repeat it). A spot
+//! where the axis stands still is [`SpotOutcome::Standing`], as in the
+//! batch. The stream does not see a whole run, so it does not check the
+//! run's units against the model's envelope as the batch does
+//! ([`crate::envelope::Envelope::check_units`]).
 
 use crate::ar::BurgWorkspace;
 use crate::cv;
+use crate::envelope::{EMPTY, span, widen};
 use crate::error::{AssessError, Result};
 use crate::features::{health_input, spot_feature};
 use crate::method::Assessor;
@@ -38,6 +43,9 @@ pub enum SpotOutcome {
     /// A window with zero energy or an exactly predictable one (Burg's
     /// recursion breaks down): no AR model, no value.
     Degenerate,
+    /// The axis stood still over the spot ([`crate::envelope`]): nothing
+    /// to assess, no value.
+    Standing,
 }
 
 impl SpotOutcome {
@@ -47,6 +55,7 @@ impl SpotOutcome {
             SpotOutcome::Assessed { .. } => SpotStatus::Assessed,
             SpotOutcome::Invalid { .. } => SpotStatus::Invalid,
             SpotOutcome::Degenerate => SpotStatus::Degenerate,
+            SpotOutcome::Standing => SpotStatus::Standing,
         }
     }
 }
@@ -85,6 +94,9 @@ pub struct Stream {
     position: usize,
     bad_samples: usize,
     spot: usize,
+    /// [min, max] of the spot's clean r and y, for the envelope.
+    r_range: [f64; 2],
+    y_range: [f64; 2],
     /// The networks' largest centre coordinates (their input scale).
     largest_centers: [f64; 2],
 }
@@ -122,6 +134,8 @@ impl Stream {
             position: 0,
             bad_samples: 0,
             spot: 0,
+            r_range: EMPTY,
+            y_range: EMPTY,
             largest_centers: [
                 model.observer.largest_center(),
                 model.threshold.largest_center(),
@@ -142,6 +156,8 @@ impl Stream {
         if r.is_finite() && (y * self.model.config.output_scale).is_finite() {
             if self.bad_samples == 0 {
                 self.step(r, y);
+                widen(&mut self.r_range, r);
+                widen(&mut self.y_range, y);
             }
         } else {
             self.bad_samples += 1;
@@ -155,6 +171,12 @@ impl Stream {
             SpotOutcome::Invalid {
                 bad_samples: self.bad_samples,
             }
+        } else if self
+            .model
+            .envelope
+            .is_some_and(|e| e.standing(span(self.r_range), span(self.y_range)))
+        {
+            SpotOutcome::Standing
         } else {
             match self.features() {
                 Ok(()) => match self.model.space.distance(&self.feature) {
@@ -174,6 +196,8 @@ impl Stream {
         self.spot += 1;
         self.position = 0;
         self.bad_samples = 0;
+        self.r_range = EMPTY;
+        self.y_range = EMPTY;
         Some(spot)
     }
 

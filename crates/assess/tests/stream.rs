@@ -146,3 +146,56 @@ fn null_first_weight(text: &str) -> String {
     let end = data + text[data..].find([',', ']']).unwrap();
     format!("{}null{}", &text[..data], &text[end..])
 }
+
+#[test]
+fn a_standing_axis_is_not_scored_in_batch_or_stream() {
+    let run = simulate(Scenario::Normal, 11);
+    let (mut r, mut y) = (run.r.clone(), run.y.clone());
+    // spots 30..40: the command holds and the position only wobbles by
+    // 10 micrometres
+    let window = model().config.window;
+    let hold = 30 * window..40 * window;
+    let (hold_r, hold_y) = (r[hold.start], y[hold.start]);
+    for k in hold {
+        r[k] = hold_r;
+        y[k] = hold_y + 1e-5 * ((k % 7) as f64 - 3.0) / 3.0;
+    }
+    let batch = model().assess(&r, &y).unwrap();
+    let standing: Vec<usize> = (0..batch.status.len())
+        .filter(|&k| batch.status[k] == hsa_assess::SpotStatus::Standing)
+        .collect();
+    assert_eq!(standing, (30..40).collect::<Vec<_>>());
+    assert!(standing.iter().all(|&k| batch.md[k].is_nan()));
+    let mut stream = model().stream().unwrap();
+    let spots: Vec<_> = r
+        .iter()
+        .zip(&y)
+        .filter_map(|(r, y)| stream.push(*r, *y))
+        .collect();
+    for (k, spot) in spots.iter().enumerate() {
+        let expected = if standing.contains(&k) {
+            SpotOutcome::Standing
+        } else {
+            assessed(&batch, k)
+        };
+        assert_eq!(spot.outcome, expected, "spot {k}");
+    }
+}
+
+#[test]
+fn a_run_in_another_unit_is_refused() {
+    let run = simulate(Scenario::Normal, 12);
+    let mm: Vec<Vec<f64>> = [&run.r, &run.y]
+        .iter()
+        .map(|v| v.iter().map(|x| x * 1e3).collect())
+        .collect();
+    let err = model().assess(&mm[0], &mm[1]).unwrap_err().to_string();
+    assert!(
+        err.contains("--units") && err.contains("command r"),
+        "{err}"
+    );
+    // a model read back from its file keeps its envelope
+    let back = Assessor::from_json(&model().to_json().unwrap()).unwrap();
+    assert_eq!(back.envelope, model().envelope);
+    assert!(back.assess(&mm[0], &mm[1]).is_err());
+}

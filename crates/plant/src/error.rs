@@ -19,24 +19,28 @@ pub enum PlantError {
     /// The integration produced a non-finite state.
     #[error(
         "the integration went non-finite ({state}) at t = {time} s; \
-         try a smaller step than dt = {dt} s"
+         try a smaller step than dt = {dt} s{suspect}"
     )]
     NonFinite {
         time: f64,
         dt: f64,
         state: &'static str,
+        /// The parameters far from the paper's, as a hint ("" if none).
+        suspect: String,
     },
     /// The integration left the physical range (a state far beyond what
     /// the parameters allow): the step is too large for the dynamics.
     #[error(
         "the integration diverged ({state} = {value:e}, far outside the physical range) \
-         at t = {time} s; try a smaller step than dt = {dt} s"
+         at t = {time} s; try a smaller step than dt = {dt} s{suspect}"
     )]
     Diverged {
         time: f64,
         dt: f64,
         state: &'static str,
         value: f64,
+        /// The parameters far from the paper's, as a hint ("" if none).
+        suspect: String,
     },
     /// The progress monitor asked the run to stop.
     #[error("simulation cancelled at t = {time} s")]

@@ -85,6 +85,10 @@ pub struct PlantParams {
     pub force_sensor_gain: f64,
 }
 
+/// How far (a factor either way) a parameter may be from the paper's
+/// before a diverging run names it.
+pub const FAR_FROM_DEFAULT: f64 = 1e3;
+
 impl Default for PlantParams {
     fn default() -> Self {
         Self {
@@ -172,6 +176,26 @@ impl PlantParams {
             ("sensor_offset", self.sensor_offset, Any),
             ("force_sensor_gain", self.force_sensor_gain, Any),
         ]
+    }
+
+    /// The parameters more than [`FAR_FROM_DEFAULT`] times larger or
+    /// smaller than the paper's (a hint when a run diverges), as
+    /// "name = value (ratio x the paper's)" joined, or `None`.
+    pub fn far_from_default(&self) -> Option<String> {
+        let paper = Self::default();
+        let far: Vec<String> = self
+            .fields()
+            .iter()
+            .zip(paper.fields())
+            .filter_map(|((name, value, _), (_, usual, _))| {
+                let ratio = value / usual;
+                (usual != 0.0
+                    && ratio.is_finite()
+                    && !(1.0 / FAR_FROM_DEFAULT..=FAR_FROM_DEFAULT).contains(&ratio.abs()))
+                .then(|| format!("{name} = {value:e} ({ratio:.1e} times the paper's)"))
+            })
+            .collect();
+        (!far.is_empty()).then(|| far.join(", "))
     }
 
     /// Checks every field: finite, in range, and the geometry consistent.

@@ -371,13 +371,53 @@ impl SimulationConfig {
     }
 }
 
-/// An error if the state is non-finite or outside the physical range.
-fn check_state(state: &State, range: &PhysicalRange, time: f64, dt: f64) -> Result<()> {
+/// A given initial state must be one the plant can be in: the piston
+/// within its stroke, the spool within its travel, the pressures and
+/// velocities within the physical range.
+fn check_initial_state(state: &State, p: &PlantParams) -> Result<()> {
+    if state.x.abs() > p.stroke_limit {
+        return Err(PlantError::invalid(
+            "initial_state.x",
+            state.x,
+            "must be within the stroke (|x| <= stroke_limit)",
+        ));
+    }
+    if state.xs.abs() > 1.0 {
+        return Err(PlantError::invalid(
+            "initial_state.xs",
+            state.xs,
+            "must be within the spool's travel [-1, 1]",
+        ));
+    }
+    if let Some((name, value)) = PhysicalRange::of(p).violated_by(state) {
+        return Err(PlantError::invalid(
+            format!("initial_state.{name}"),
+            value,
+            "is outside the physical range (100 times the supply pressure, 1000 m/s)",
+        ));
+    }
+    Ok(())
+}
+
+/// An error if the state is non-finite or outside the physical range,
+/// naming the parameters of `plant` far from the paper's as suspects.
+fn check_state(
+    state: &State,
+    range: &PhysicalRange,
+    plant: &Plant,
+    time: f64,
+    dt: f64,
+) -> Result<()> {
+    let suspect = || match plant.params().far_from_default() {
+        Some(names) => format!(", or check {names}"),
+        None => String::new(),
+    };
     if let Some(name) = state.first_non_finite() {
         return Err(PlantError::NonFinite {
             time,
             dt,
             state: name,
+            suspect: suspect(),
         });
     }
     if let Some((name, value)) = range.violated_by(state) {
@@ -386,6 +426,7 @@ fn check_state(state: &State, range: &PhysicalRange, time: f64, dt: f64) -> Resu
             dt,
             state: name,
             value,
+            suspect: suspect(),
         });
     }
     Ok(())
@@ -532,6 +573,9 @@ impl Simulation {
         faults.sort_by(|a, b| a.time.total_cmp(&b.time));
         let mut params = self.params.clone();
         let mut plant = Plant::new(params.clone())?;
+        if let Some(initial) = &cfg.initial_state {
+            check_initial_state(initial, plant.params())?;
+        }
         let mut schedule = Vec::with_capacity(faults.len());
         for fault in faults {
             if !(fault.time.is_finite() && fault.time >= 0.0) {
@@ -635,7 +679,7 @@ impl Simulation {
                 state = plant.step(&state, time, dt, self.command.at(time));
                 step += 1;
                 if within % STEPS_PER_BEAT == 0 {
-                    check_state(&state, &range, step as f64 * dt, dt)?;
+                    check_state(&state, &range, &plant, step as f64 * dt, dt)?;
                     if monitor(progress).is_break() {
                         return Err(PlantError::Cancelled { time });
                     }
@@ -643,7 +687,7 @@ impl Simulation {
             }
             // a diverging state stays non-finite or out of range: checking
             // once per sample (and beat) finds it, at that sample's time
-            check_state(&state, &range, step as f64 * dt, dt)?;
+            check_state(&state, &range, &plant, step as f64 * dt, dt)?;
         }
         run.final_state = state;
         Ok(run)
@@ -746,6 +790,47 @@ mod tests {
                 / 10.0)
                 .sqrt();
         assert!(rms > 5e-5 && rms < 5e-4, "{rms}");
+    }
+
+    #[test]
+    fn an_initial_state_outside_the_stroke_is_an_error() {
+        let mut sim = short(1.0);
+        let rest = State::at_rest(&sim.params);
+        sim.config.initial_state = Some(State { x: 0.2, ..rest });
+        let err = sim.run().unwrap_err().to_string();
+        assert!(
+            err.contains("initial_state.x") && err.contains("stroke"),
+            "{err}"
+        );
+        sim.config.initial_state = Some(State { xs: 1.5, ..rest });
+        assert!(
+            sim.run()
+                .unwrap_err()
+                .to_string()
+                .contains("initial_state.xs")
+        );
+        sim.config.initial_state = Some(State { pa: 1e12, ..rest });
+        assert!(
+            sim.run()
+                .unwrap_err()
+                .to_string()
+                .contains("initial_state.pa")
+        );
+        sim.config.initial_state = Some(State { x: 0.1, ..rest });
+        assert!(sim.run().is_ok());
+    }
+
+    #[test]
+    fn divergence_names_a_parameter_far_from_the_papers() {
+        let mut sim = short(1.0);
+        sim.params.force_sensor_gain = 1e308;
+        let err = sim.run().unwrap_err().to_string();
+        assert!(err.contains("force_sensor_gain = 1e308"), "{err}");
+        // at the paper's parameters a too-large step names none
+        let mut sim = short(1.0);
+        sim.config.dt = 1e-2;
+        let err = sim.run().unwrap_err().to_string();
+        assert!(!err.contains("or check"), "{err}");
     }
 
     #[test]

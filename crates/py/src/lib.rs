@@ -7,6 +7,7 @@ mod convert;
 mod errors;
 mod method;
 mod plant;
+mod samples;
 mod sampling;
 mod settings;
 mod stream;
@@ -71,5 +72,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<stream::PySpot>()?;
     m.add_function(wrap_pyfunction!(sampling::fill_gaps, m)?)?;
     m.add_function(wrap_pyfunction!(sampling::decimate, m)?)?;
+    m.add_function(wrap_pyfunction!(samples::find_column, m)?)?;
+    m.add_function(wrap_pyfunction!(samples::delimiter, m)?)?;
+    m.add_function(wrap_pyfunction!(samples::rate_hint, m)?)?;
+    samples::add_constants(m)?;
     Ok(())
 }

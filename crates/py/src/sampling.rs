@@ -10,7 +10,8 @@ use crate::errors::{assess_error, guard};
 
 /// The sample time (s) and gaps of time stamps `t`, and `t` and each of
 /// `signals` with the gaps filled (regular stamps; NaN samples). Returns a
-/// dict: sample_time, gaps (a list of (index, after_s, missing)), t,
+/// dict: sample_time, jitter (the largest deviation of a step from the
+/// grid, in sample times), gaps (a list of (index, after_s, missing)), t,
 /// signals.
 #[pyfunction]
 #[pyo3(signature = (t, signals, jitter))]
@@ -38,6 +39,7 @@ pub fn fill_gaps<'py>(
     })?;
     let out = PyDict::new(py);
     out.set_item("sample_time", found.sample_time)?;
+    out.set_item("jitter", found.jitter)?;
     let gaps: Vec<(usize, f64, usize)> = found
         .gaps
         .iter()

@@ -43,7 +43,9 @@ impl PySpot {
             SpotOutcome::Invalid { bad_samples } => {
                 (nan, nan, nan, none_health, none_alarm, bad_samples)
             }
-            SpotOutcome::Degenerate => (nan, nan, nan, none_health, none_alarm, 0),
+            SpotOutcome::Degenerate | SpotOutcome::Standing => {
+                (nan, nan, nan, none_health, none_alarm, 0)
+            }
         };
         Self {
             index: spot.index,
