@@ -62,12 +62,12 @@ def test_plotting_without_matplotlib_names_the_extra(without):
 def test_the_figures_of_reproduce_are_skipped_with_one_line(without, tmp_path, monkeypatch):
     # the figure writers of hsa reproduce without matplotlib; the run itself
     # is replaced by one the figures never get to read
-    from hsa import experiment
+    from hsa.experiment import reproduction as experiment
 
     without("matplotlib")
     monkeypatch.setattr(experiment, "_run_pair", lambda i, noise: None)
     monkeypatch.setattr(experiment, "_write_csv", lambda result, path: path.write_text("csv"))
-    monkeypatch.setattr(experiment, "_report", lambda result, noise: "report")
+    monkeypatch.setattr(experiment, "markdown_report", lambda result, noise: "report")
     with pytest.warns(UserWarning) as caught:
         result = experiment.reproduce(tmp_path, progress=False)
     assert result.notes == ["fig6.png not written: install hsa[plot]",
