@@ -213,7 +213,6 @@ SIMULATE_DIVERGES = [
     ("bulk_modulus=1e300", dict(duration=1.0, params=dict(bulk_modulus=1e300))),
     ("amplifier_gain=1e300", dict(duration=1.0, params=dict(amplifier_gain=1e300))),
     ("sensor_offset=1e308", dict(duration=1.0, params=dict(sensor_offset=1e308))),
-    ("initial pressures 1e300", dict(duration=1.0, initial_state=[0, 0, 1e300, 1e300, 0, 0])),
 ]
 
 
@@ -223,6 +222,16 @@ def test_simulate_divergence_is_an_integration_error(kwargs):
     if "params" in kwargs:
         kwargs["params"] = hsa.PlantParams(**kwargs["params"])
     expect(IntegrationError, lambda: hsa.simulate(**kwargs), "t =")
+
+
+@pytest.mark.parametrize(
+    "state, name",
+    [([0, 0, 1e300, 1e300, 0, 0], "initial_state.pa"), ([0.2, 0, 1e7, 1e7, 0, 0], "initial_state.x"),
+     ([0, 0, 1e7, 1e7, 1.5, 0], "initial_state.xs")],
+    ids=["pressures 1e300", "x beyond the stroke", "spool beyond its travel"],
+)
+def test_simulate_an_initial_state_the_plant_cannot_be_in_is_a_parameter_error(state, name):
+    expect(ParameterError, lambda: hsa.simulate(duration=1.0, initial_state=state), name)
 
 
 @pytest.mark.parametrize("time_", [1e300, 1e15], ids=["1e300", "1e15"])

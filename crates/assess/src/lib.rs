@@ -11,7 +11,9 @@
 //!
 //! A fit gives the same model, bit for bit, on every machine, at every
 //! vector level ([`simd`]) and thread count: see [`math`], [`linalg`] and
-//! the RBF kernel's notes.
+//! the RBF kernel's notes. The dense decompositions are nalgebra's (no
+//! run-time CPU dispatch); the features `nalgebra` and `faer` give the
+//! crate's matrices as those libraries' views (`interop`).
 
 pub mod ar;
 pub mod channels;
@@ -21,6 +23,8 @@ pub mod envelope;
 pub mod error;
 mod features;
 pub mod health;
+#[cfg(any(feature = "nalgebra", feature = "faer"))]
+pub mod interop;
 #[cfg(feature = "train")]
 pub mod linalg;
 /// Elementary functions with the same bits everywhere ([`hsa_math`]).

@@ -7,7 +7,7 @@
 //! - [`Qr`]: Householder QR of a tall matrix built column by column, for
 //!   the RBF output layer (spec `method.md` section 1 step 4);
 //! - [`min_norm_solve`]: the minimum-norm least-squares solution from the QR
-//!   factor by a one-sided Jacobi SVD of R, singular values below
+//!   factor by nalgebra's SVD of R, singular values below
 //!   `eps * max(Q, n) * s_max` dropped (numpy's `lstsq` default);
 
 use crate::error::{AssessError, Result};
@@ -123,10 +123,22 @@ impl Qr {
 
 /// Minimum-norm least-squares solutions of A x = b for each right-hand side
 /// of `qr` (A = QR), singular values of A at or below
-/// `eps * max(Q, n) * s_max` treated as zero.
+/// `eps * max(Q, n) * s_max` treated as zero. The SVD of R is nalgebra's
+/// (Golub-Kahan bidiagonalisation and implicit QR: plain loops, no
+/// run-time CPU dispatch, so the same bits on every machine).
 pub fn min_norm_solve(qr: &Qr) -> Result<Vec<Vec<f64>>> {
     let (n, r, heads) = qr.triangle();
-    let (u, s, v) = jacobi_svd(n, r)?;
+    let svd = nalgebra::DMatrix::from_row_slice(n, n, &r)
+        .try_svd(true, true, f64::EPSILON, 0)
+        .ok_or_else(|| {
+            AssessError::Numerical("the SVD of the RBF output layer did not converge".into())
+        })?;
+    let (Some(u), Some(v_t)) = (&svd.u, &svd.v_t) else {
+        return Err(AssessError::Numerical(
+            "the SVD of the RBF output layer gave no singular vectors".into(),
+        ));
+    };
+    let s = &svd.singular_values;
     let s_max = s.iter().copied().fold(0.0, f64::max);
     let cutoff = f64::EPSILON * qr.rows.max(n) as f64 * s_max;
     Ok(heads
@@ -137,108 +149,14 @@ pub fn min_norm_solve(qr: &Qr) -> Result<Vec<Vec<f64>>> {
                 if s[j] <= cutoff {
                     continue;
                 }
-                let coefficient = (0..n.min(c.len()))
-                    .map(|i| u[i * n + j] * c[i])
-                    .sum::<f64>()
-                    / s[j];
+                let coefficient = (0..n.min(c.len())).map(|i| u[(i, j)] * c[i]).sum::<f64>() / s[j];
                 for (row, xi) in x.iter_mut().enumerate() {
-                    *xi += v[row * n + j] * coefficient;
+                    *xi += v_t[(j, row)] * coefficient;
                 }
             }
             x
         })
         .collect())
-}
-
-/// One-sided Jacobi SVD of a square n x n matrix `a` (row-major):
-/// `a = U diag(s) V'`, U and V row-major n x n. Cyclic sweeps in a fixed
-/// order until every column pair is orthogonal to working precision. The
-/// work is done on columns (each contiguous): a rotation is two vector
-/// updates, and a pair's three dot products run in one pass, each summed
-/// in row order.
-fn jacobi_svd(n: usize, a: Vec<f64>) -> Result<(Vec<f64>, Vec<f64>, Vec<f64>)> {
-    // column j of a and of v
-    let mut a: Vec<Vec<f64>> = (0..n)
-        .map(|j| (0..n).map(|i| a[i * n + j]).collect())
-        .collect();
-    let mut v: Vec<Vec<f64>> = (0..n)
-        .map(|j| (0..n).map(|i| if i == j { 1.0 } else { 0.0 }).collect())
-        .collect();
-    // A pair counts as orthogonal when |a_p'a_q| <= n eps |a_p||a_q|; a
-    // column below eps of the largest is numerically zero (its singular
-    // value falls under the solver's cutoff anyway) and is not rotated.
-    let tol = f64::EPSILON * n.max(2) as f64;
-    let mut converged = n < 2;
-    for _sweep in 0..100 {
-        if converged {
-            break;
-        }
-        let largest = a.iter().map(|c| dots(c, c).0).fold(0.0, f64::max);
-        let negligible = largest * f64::EPSILON * f64::EPSILON;
-        let mut rotated = false;
-        for p in 0..n - 1 {
-            for q in p + 1..n {
-                let (alpha, beta, gamma) = dots(&a[p], &a[q]);
-                if alpha <= negligible
-                    || beta <= negligible
-                    || gamma.abs() <= tol * (alpha * beta).sqrt()
-                {
-                    continue;
-                }
-                rotated = true;
-                let zeta = (beta - alpha) / (2.0 * gamma);
-                let t = if zeta == 0.0 {
-                    1.0
-                } else {
-                    zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt())
-                };
-                let c = 1.0 / (1.0 + t * t).sqrt();
-                let s = c * t;
-                for m in [&mut a, &mut v] {
-                    let (left, right) = m.split_at_mut(q);
-                    for (x, y) in left[p].iter_mut().zip(right[0].iter_mut()) {
-                        (*x, *y) = (c * *x - s * *y, s * *x + c * *y);
-                    }
-                }
-            }
-        }
-        converged = !rotated;
-    }
-    if !converged {
-        return Err(AssessError::Numerical(
-            "the Jacobi SVD of the RBF output layer did not converge".into(),
-        ));
-    }
-    let mut s = vec![0.0; n];
-    let mut u = vec![0.0; n * n];
-    for (j, column) in a.iter().enumerate() {
-        let norm = dots(column, column).0.sqrt();
-        s[j] = norm;
-        if norm > 0.0 {
-            for (i, x) in column.iter().enumerate() {
-                u[i * n + j] = x / norm;
-            }
-        }
-    }
-    let mut v_rows = vec![0.0; n * n];
-    for (j, column) in v.iter().enumerate() {
-        for (i, x) in column.iter().enumerate() {
-            v_rows[i * n + j] = *x;
-        }
-    }
-    Ok((u, s, v_rows))
-}
-
-/// (x'x, y'y, x'y), each a plain sum in index order (as `Iterator::sum`,
-/// from -0), in one pass: three independent chains.
-fn dots(x: &[f64], y: &[f64]) -> (f64, f64, f64) {
-    let (mut xx, mut yy, mut xy) = (-0.0, -0.0, -0.0);
-    for (a, b) in x.iter().zip(y) {
-        xx += a * a;
-        yy += b * b;
-        xy += a * b;
-    }
-    (xx, yy, xy)
 }
 
 #[cfg(test)]

@@ -282,56 +282,24 @@ fn norm_1(k: usize, m: &[f64]) -> f64 {
 }
 
 /// The inverse of a symmetric positive definite k x k matrix (row-major)
-/// by Cholesky, `None` if it is not positive definite.
+/// by nalgebra's Cholesky factorisation (no run-time CPU dispatch: the same
+/// bits on every machine), made exactly symmetric; `None` if it is not
+/// positive definite.
 pub fn inverse_spd(k: usize, c: &[f64]) -> Option<Vec<f64>> {
-    // C = L L'
-    let mut l = vec![0.0; k * k];
-    for j in 0..k {
-        let mut diagonal = c[j * k + j];
-        for m in 0..j {
-            diagonal -= l[j * k + m] * l[j * k + m];
-        }
-        if diagonal <= 0.0 || !diagonal.is_finite() {
-            return None;
-        }
-        let ljj = diagonal.sqrt();
-        l[j * k + j] = ljj;
-        for i in j + 1..k {
-            let mut value = c[i * k + j];
-            for m in 0..j {
-                value -= l[i * k + m] * l[j * k + m];
-            }
-            l[i * k + j] = value / ljj;
-        }
+    if c.len() != k * k || c.iter().any(|v| !v.is_finite()) {
+        return None;
     }
-    // C^-1 = L'^-1 L^-1, column by column: solve L y = e_c, then L' x = y
-    let mut inverse = vec![0.0; k * k];
-    for col in 0..k {
-        let mut y = vec![0.0; k];
-        for i in 0..k {
-            let mut value = if i == col { 1.0 } else { 0.0 };
-            for m in 0..i {
-                value -= l[i * k + m] * y[m];
-            }
-            y[i] = value / l[i * k + i];
-        }
-        for i in (0..k).rev() {
-            let mut value = y[i];
-            for m in i + 1..k {
-                value -= l[m * k + i] * inverse[m * k + col];
-            }
-            inverse[i * k + col] = value / l[i * k + i];
-        }
-    }
+    let inverse = nalgebra::DMatrix::from_row_slice(k, k, c)
+        .cholesky()?
+        .inverse();
     // symmetric by construction up to rounding: make it exactly so
+    let mut out = vec![0.0; k * k];
     for a in 0..k {
-        for b in a + 1..k {
-            let mean = 0.5 * (inverse[a * k + b] + inverse[b * k + a]);
-            inverse[a * k + b] = mean;
-            inverse[b * k + a] = mean;
+        for b in 0..k {
+            out[a * k + b] = 0.5 * (inverse[(a, b)] + inverse[(b, a)]);
         }
     }
-    Some(inverse)
+    Some(out)
 }
 
 #[cfg(all(test, feature = "train"))]

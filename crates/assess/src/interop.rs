@@ -1,0 +1,102 @@
+//! Matrices at the Rust boundary for embedders that hold their data in
+//! nalgebra or faer (features `nalgebra`, `faer`).
+//!
+//! [`Matrix`] (regressors, per-spot features, contributions) is row-major
+//! and contiguous; `as_nalgebra` and `as_faer` give it as a view of the
+//! other library's type without a copy. Distances and confidence values
+//! are `Vec<f64>`: `nalgebra::DVectorView::from_slice(&a.md, a.md.len())`
+//! and `faer::ColRef::from_slice(&a.md)` view them as they are.
+//! `from_nalgebra` and `from_faer` take any layout and make the one copy
+//! the method needs (its kernels read contiguous rows).
+//!
+//! Only the views are faer's: the fit and the assessment never run faer's
+//! kernels, which pick their vector width, and with it the order of their
+//! sums, at run time (docs/method.md, "The same model on every machine").
+
+#[cfg(any(feature = "nalgebra", feature = "faer"))]
+use crate::error::Result;
+use crate::matrix::Matrix;
+
+#[cfg(feature = "nalgebra")]
+impl Matrix {
+    /// This matrix as a nalgebra view (row-major strides), no copy.
+    pub fn as_nalgebra(
+        &self,
+    ) -> nalgebra::MatrixView<'_, f64, nalgebra::Dyn, nalgebra::Dyn, nalgebra::Dyn, nalgebra::U1>
+    {
+        let (rows, cols) = (self.rows(), self.cols());
+        nalgebra::MatrixView::from_slice_with_strides_generic(
+            self.as_slice(),
+            nalgebra::Dyn(rows),
+            nalgebra::Dyn(cols),
+            nalgebra::Dyn(cols.max(1)),
+            nalgebra::U1,
+        )
+    }
+
+    /// A matrix with the entries of a nalgebra matrix or view of any
+    /// layout (one copy, into rows).
+    pub fn from_nalgebra<S>(
+        m: &nalgebra::Matrix<f64, nalgebra::Dyn, nalgebra::Dyn, S>,
+    ) -> Result<Self>
+    where
+        S: nalgebra::RawStorage<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    {
+        let (rows, cols) = m.shape();
+        let data = (0..rows)
+            .flat_map(|i| (0..cols).map(move |j| m[(i, j)]))
+            .collect();
+        Matrix::new(rows, cols, data)
+    }
+}
+
+#[cfg(feature = "faer")]
+impl Matrix {
+    /// This matrix as a faer view, no copy.
+    pub fn as_faer(&self) -> faer::MatRef<'_, f64> {
+        faer::MatRef::from_row_major_slice(self.as_slice(), self.rows(), self.cols())
+    }
+
+    /// A matrix with the entries of a faer view of any layout (one copy,
+    /// into rows).
+    pub fn from_faer(m: faer::MatRef<'_, f64>) -> Result<Self> {
+        let (rows, cols) = (m.nrows(), m.ncols());
+        let data = (0..rows)
+            .flat_map(|i| (0..cols).map(move |j| m[(i, j)]))
+            .collect();
+        Matrix::new(rows, cols, data)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[allow(unused_imports)]
+    use super::*;
+
+    #[cfg(feature = "nalgebra")]
+    #[test]
+    fn nalgebra_views_share_the_data_and_copies_keep_the_entries() {
+        let m = Matrix::new(2, 3, vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]).unwrap();
+        let view = m.as_nalgebra();
+        assert_eq!((view.nrows(), view.ncols()), (2, 3));
+        assert_eq!(view[(1, 0)], 4.0);
+        assert!(std::ptr::eq(&view[(0, 0)], &m.as_slice()[0]));
+        // column-major owned matrix back into rows
+        let owned = nalgebra::DMatrix::from_row_slice(2, 3, m.as_slice());
+        assert_eq!(Matrix::from_nalgebra(&owned).unwrap(), m);
+        assert_eq!(Matrix::from_nalgebra(&view).unwrap(), m);
+    }
+
+    #[cfg(feature = "faer")]
+    #[test]
+    fn faer_views_share_the_data_and_copies_keep_the_entries() {
+        let m = Matrix::new(2, 3, vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]).unwrap();
+        let view = m.as_faer();
+        assert_eq!((view.nrows(), view.ncols()), (2, 3));
+        assert_eq!(view[(1, 2)], 6.0);
+        assert!(std::ptr::eq(&view[(0, 0)], &m.as_slice()[0]));
+        assert_eq!(Matrix::from_faer(view.transpose().transpose()).unwrap(), m);
+        let transposed = Matrix::from_faer(view.transpose()).unwrap();
+        assert_eq!(transposed.row(0), &[1.0, 4.0]);
+    }
+}
