@@ -6,8 +6,15 @@
 //! other library's type without a copy. Distances and confidence values
 //! are `Vec<f64>`: `nalgebra::DVectorView::from_slice(&a.md, a.md.len())`
 //! and `faer::ColRef::from_slice(&a.md)` view them as they are.
-//! `from_nalgebra` and `from_faer` take any layout and make the one copy
-//! the method needs (its kernels read contiguous rows).
+//! The other way, without a copy, the fit entry points
+//! (`RbfConfig::fit`, `MahalanobisSpace::fit`, `RbfNetwork::predict`) take
+//! a [`MatrixRef`]: [`MatrixRef::from_nalgebra_columns`] reads a nalgebra
+//! `DMatrix` holding one column per row (its column-major memory is our
+//! row-major matrix, transposed). `from_nalgebra` and `from_faer` take any
+//! other layout and make the one copy the method needs (its kernels read
+//! contiguous rows). A faer matrix is always taken with that copy: faer
+//! offers no safe view of a whole matrix as one slice (its owned `Mat`
+//! pads its columns), and the crate has no `unsafe` code.
 //!
 //! Only the views are faer's: the fit and the assessment never run faer's
 //! kernels, which pick their vector width, and with it the order of their
@@ -16,6 +23,8 @@
 #[cfg(any(feature = "nalgebra", feature = "faer"))]
 use crate::error::Result;
 use crate::matrix::Matrix;
+#[cfg(feature = "nalgebra")]
+use crate::matrix::MatrixRef;
 
 #[cfg(feature = "nalgebra")]
 impl Matrix {
@@ -47,6 +56,17 @@ impl Matrix {
             .flat_map(|i| (0..cols).map(move |j| m[(i, j)]))
             .collect();
         Matrix::new(rows, cols, data)
+    }
+}
+
+#[cfg(feature = "nalgebra")]
+impl<'a> MatrixRef<'a> {
+    /// A `cols x rows` nalgebra matrix, one column per row of ours (a
+    /// spot's features, a sample's regressors), as our `rows x cols`
+    /// matrix: the same memory, no copy.
+    pub fn from_nalgebra_columns(m: &'a nalgebra::DMatrix<f64>) -> Result<Self> {
+        let (cols, rows) = m.shape();
+        MatrixRef::new(rows, cols, m.as_slice())
     }
 }
 
@@ -85,6 +105,27 @@ mod tests {
         let owned = nalgebra::DMatrix::from_row_slice(2, 3, m.as_slice());
         assert_eq!(Matrix::from_nalgebra(&owned).unwrap(), m);
         assert_eq!(Matrix::from_nalgebra(&view).unwrap(), m);
+    }
+
+    #[cfg(all(feature = "nalgebra", feature = "train"))]
+    #[test]
+    fn a_space_fitted_on_nalgebra_columns_is_the_space_of_the_same_rows() {
+        use crate::mts::MahalanobisSpace;
+        let rows: Vec<f64> = (0..40)
+            .flat_map(|i| {
+                let t = i as f64;
+                [t.sin(), (1.3 * t).cos(), 0.1 * t - (0.7 * t).sin()]
+            })
+            .collect();
+        let ours = Matrix::new(40, 3, rows.clone()).unwrap();
+        // one column per spot: the same numbers in the same order
+        let columns = nalgebra::DMatrix::from_column_slice(3, 40, &rows);
+        let view = MatrixRef::from_nalgebra_columns(&columns).unwrap();
+        assert!(std::ptr::eq(view.as_slice(), columns.as_slice()));
+        assert_eq!(view.row(7), ours.row(7));
+        let a = MahalanobisSpace::fit(view).unwrap();
+        let b = MahalanobisSpace::fit(&ours).unwrap();
+        assert_eq!(a, b);
     }
 
     #[cfg(feature = "faer")]

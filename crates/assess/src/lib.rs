@@ -46,7 +46,7 @@ mod test_data;
 
 pub use cycles::Recording;
 pub use error::{AssessError, Result};
-pub use matrix::Matrix;
+pub use matrix::{Matrix, MatrixRef};
 pub use method::{Assessment, Assessor, AssessorConfig, Fitted};
 pub use rbf::{GoalMetric, RbfConfig, RbfNetwork, StopReason};
 pub use spot::SpotStatus;

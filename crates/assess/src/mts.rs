@@ -6,6 +6,8 @@ use serde::{Deserialize, Serialize};
 use crate::error::{AssessError, Result};
 use crate::math::unit_scale;
 use crate::matrix::Matrix;
+#[cfg(feature = "train")]
+use crate::matrix::MatrixRef;
 
 /// Mean, sample standard deviation and inverse correlation of the features
 /// of the reference (normal) spots.
@@ -28,7 +30,8 @@ impl MahalanobisSpace {
     /// near 1 (exact), so that the space of features 1e-300 or 1e300 in size
     /// is the space of the same features at size 1, scaled.
     #[cfg(feature = "train")]
-    pub fn fit(features: &Matrix) -> Result<Self> {
+    pub fn fit<'a>(features: impl Into<MatrixRef<'a>>) -> Result<Self> {
+        let features = features.into();
         let (n, k) = (features.rows(), features.cols());
         if k == 0 {
             return Err(AssessError::Shape {

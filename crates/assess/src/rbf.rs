@@ -15,7 +15,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{AssessError, Result};
-use crate::matrix::Matrix;
+use crate::matrix::{Matrix, MatrixRef};
 
 /// What the training goal is compared with.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -300,7 +300,8 @@ impl RbfNetwork {
     }
 
     /// The network on every row of `x` (Q x R), giving Q x S.
-    pub fn predict(&self, x: &Matrix) -> Result<Matrix> {
+    pub fn predict<'a>(&self, x: impl Into<MatrixRef<'a>>) -> Result<Matrix> {
+        let x = x.into();
         if x.cols() != self.n_inputs() {
             return Err(AssessError::Shape {
                 what: "RBF prediction",
@@ -443,8 +444,10 @@ mod tests {
         let nets: Vec<RbfNetwork> = Level::available()
             .into_iter()
             .map(|level| {
-                cfg.fit_at(&x, &t, level, &mut |_| std::ops::ControlFlow::Continue(()))
-                    .unwrap()
+                cfg.fit_at(x.view(), t.view(), level, &mut |_| {
+                    std::ops::ControlFlow::Continue(())
+                })
+                .unwrap()
             })
             .collect();
         assert!(nets[0].n_neurons() > 10, "{}", nets[0].n_neurons());

@@ -45,7 +45,7 @@ use crate::math::{
     EXP_FUSED_ERROR, Lanewise, exp_fused_in_range, exp_fused_nonpositive_in, exp_in_range,
     exp_nonpositive_in,
 };
-use crate::matrix::{Matrix, zeros};
+use crate::matrix::{MatrixRef, zeros};
 use crate::simd::{self, BATCH, Batch, Level};
 use pulp::Simd;
 
@@ -516,7 +516,7 @@ impl Kernel {
     /// (about Q^2 / 2 numbers) fits in `cache_bytes`, its entries are
     /// computed now and kept; the monitor is called between batches.
     pub fn new(
-        x: &Matrix,
+        x: MatrixRef<'_>,
         width: f64,
         level: Level,
         cache_bytes: usize,
@@ -1050,6 +1050,7 @@ fn too_large(what: &'static str, rows: usize) -> AssessError {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::matrix::Matrix;
 
     fn inputs(q: usize, r: usize) -> Matrix {
         let data = (0..q * r)
@@ -1075,7 +1076,7 @@ mod tests {
         let (q, width) = (603, 0.7);
         let x = inputs(q, 3);
         for cache in [0, usize::MAX] {
-            let kernel = Kernel::new(&x, width, Level::Baseline, cache, &mut go).unwrap();
+            let kernel = Kernel::new(x.view(), width, Level::Baseline, cache, &mut go).unwrap();
             assert_eq!(kernel.is_cached(), cache > 0);
             let mut v = vec![0.0; kernel.padded_rows()];
             for (i, vi) in v.iter_mut().take(q).enumerate() {
@@ -1109,7 +1110,7 @@ mod tests {
             (1e200, Form::General),
         ] {
             for level in Level::available() {
-                let kernel = Kernel::new(&x, width, level, 0, &mut go).unwrap();
+                let kernel = Kernel::new(x.view(), width, level, 0, &mut go).unwrap();
                 assert_eq!(kernel.form, form, "width {width}");
                 let mut column = vec![0.0; kernel.padded_rows()];
                 for j in [0, 7, 299] {
@@ -1145,7 +1146,7 @@ mod tests {
             let mut results = Vec::new();
             for level in Level::available() {
                 for cache in [0, usize::MAX] {
-                    let kernel = Kernel::new(&x, 0.4, level, cache, &mut go).unwrap();
+                    let kernel = Kernel::new(x.view(), 0.4, level, cache, &mut go).unwrap();
                     let v: Vec<f64> = (0..kernel.padded_rows())
                         .map(|i| if i < 700 { (i as f64).cos() } else { 0.0 })
                         .collect();
@@ -1189,7 +1190,7 @@ mod tests {
             let x = Matrix::new(700, r, shifted).unwrap();
             let mut bits = Vec::new();
             for level in Level::available() {
-                let kernel = Kernel::new(&x, width, level, 0, &mut go).unwrap();
+                let kernel = Kernel::new(x.view(), width, level, 0, &mut go).unwrap();
                 assert_eq!((kernel.form, kernel.gram.is_some()), (form, gram));
                 let bound = kernel.ranking_error();
                 let padded = kernel.padded_rows();
@@ -1230,7 +1231,7 @@ mod tests {
                     worst > 0.0,
                     "{r} inputs: the exact entries, not the ranking ones"
                 );
-                let cached = Kernel::new(&x, width, level, usize::MAX, &mut go).unwrap();
+                let cached = Kernel::new(x.view(), width, level, usize::MAX, &mut go).unwrap();
                 let exact = product(&kernel, Accuracy::Exact);
                 let from_cache = product(&cached, Accuracy::Ranking);
                 assert_eq!((cached.ranking_error(), &from_cache), (0.0, &exact));
@@ -1245,7 +1246,7 @@ mod tests {
     #[test]
     fn the_monitor_can_cancel() {
         let x = inputs(5000, 2);
-        let kernel = Kernel::new(&x, 0.4, Level::active(), 0, &mut go).unwrap();
+        let kernel = Kernel::new(x.view(), 0.4, Level::active(), 0, &mut go).unwrap();
         let v = vec![0.0; kernel.padded_rows()];
         let mut beats = 0;
         let err = kernel

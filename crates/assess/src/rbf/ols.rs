@@ -16,7 +16,7 @@ use super::kernel::{Accuracy, Kernel};
 use super::{GoalMetric, MAX_TIES, RbfConfig, RbfNetwork, StopReason};
 use crate::error::{AssessError, Result};
 use crate::linalg::{self, Qr, dot};
-use crate::matrix::{Matrix, zeros};
+use crate::matrix::{Matrix, MatrixRef, zeros};
 use crate::simd::Level;
 
 /// newrb's findLargeColumn score of one candidate: sum over outputs of the
@@ -363,27 +363,31 @@ fn target_scale(column: &[f64]) -> f64 {
 
 impl RbfConfig {
     /// Trains a network on inputs `x` (Q x R) and targets `t` (Q x S).
-    pub fn fit(&self, x: &Matrix, t: &Matrix) -> Result<RbfNetwork> {
+    pub fn fit<'a>(
+        &self,
+        x: impl Into<MatrixRef<'a>>,
+        t: impl Into<MatrixRef<'a>>,
+    ) -> Result<RbfNetwork> {
         self.fit_with(x, t, &mut |_| ControlFlow::Continue(()))
     }
 
     /// [`Self::fit`], calling `monitor` with the neuron count after every
     /// pick and in between (at least every few milliseconds of work); a
     /// `Break` stops training with [`AssessError::Cancelled`].
-    pub fn fit_with(
+    pub fn fit_with<'a>(
         &self,
-        x: &Matrix,
-        t: &Matrix,
+        x: impl Into<MatrixRef<'a>>,
+        t: impl Into<MatrixRef<'a>>,
         monitor: &mut dyn FnMut(usize) -> ControlFlow<()>,
     ) -> Result<RbfNetwork> {
-        self.fit_at(x, t, Level::active(), monitor)
+        self.fit_at(x.into(), t.into(), Level::active(), monitor)
     }
 
     /// [`Self::fit_with`] with the kernels compiled for `level`.
     pub(crate) fn fit_at(
         &self,
-        x: &Matrix,
-        t: &Matrix,
+        x: MatrixRef<'_>,
+        t: MatrixRef<'_>,
         level: Level,
         monitor: &mut dyn FnMut(usize) -> ControlFlow<()>,
     ) -> Result<RbfNetwork> {
@@ -653,7 +657,7 @@ mod tests {
         ] {
             let width = std::f64::consts::LN_2.sqrt() / spread;
             for cache in [0, usize::MAX] {
-                let kernel = Kernel::new(&x, width, Level::active(), cache, &mut go).unwrap();
+                let kernel = Kernel::new(x.view(), width, Level::active(), cache, &mut go).unwrap();
                 let mut s = selection(&kernel, &t, 1e-12);
                 let mut column = vec![0.0; kernel.padded_rows()];
                 let mut worst = 0.0f64;
@@ -705,7 +709,7 @@ mod tests {
         ];
         for (name, (x, t), spread, rank_tol, picks) in cases {
             let width = std::f64::consts::LN_2.sqrt() / spread;
-            let kernel = Kernel::new(&x, width, Level::active(), 0, &mut go).unwrap();
+            let kernel = Kernel::new(x.view(), width, Level::active(), 0, &mut go).unwrap();
             let want = exhaustive(&kernel, &t, rank_tol, picks);
             assert!(want.len() >= 20, "{name}: {} picks", want.len());
             assert_eq!(shortlisted(&kernel, &t, rank_tol, picks), want, "{name}");

@@ -9,21 +9,21 @@ use pulp::Simd;
 
 use super::{RbfNetwork, gaussian_in, input_scale};
 use crate::math::Lanewise;
-use crate::matrix::Matrix;
+use crate::matrix::MatrixRef;
 use crate::simd::{self, BATCH, Batch, Level};
 
 impl RbfNetwork {
     /// Writes the outputs of every row of `x` (R columns) into `out`
     /// (rows x S, row-major).
-    pub(crate) fn predict_rows(&self, x: &Matrix, out: &mut [f64]) {
+    pub(crate) fn predict_rows(&self, x: MatrixRef<'_>, out: &mut [f64]) {
         self.predict_rows_at(Level::active(), x, out)
     }
 
     /// [`Self::predict_rows`] compiled for `level`.
-    fn predict_rows_at(&self, level: Level, x: &Matrix, out: &mut [f64]) {
+    fn predict_rows_at(&self, level: Level, x: MatrixRef<'_>, out: &mut [f64]) {
         struct Rows<'a> {
             net: &'a RbfNetwork,
-            x: &'a Matrix,
+            x: MatrixRef<'a>,
             out: &'a mut [f64],
         }
         impl pulp::WithSimd for Rows<'_> {
@@ -37,7 +37,7 @@ impl RbfNetwork {
     }
 
     #[inline(always)]
-    fn predict_batches<S: Simd>(&self, simd: S, x: &Matrix, out: &mut [f64]) {
+    fn predict_batches<S: Simd>(&self, simd: S, x: MatrixRef<'_>, out: &mut [f64]) {
         let batch = Batch(simd);
         let (inputs, outputs) = (self.n_inputs(), self.n_outputs());
         let largest_center = self.largest_center();
@@ -87,6 +87,7 @@ impl RbfNetwork {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::matrix::Matrix;
 
     /// A network whose rows of `x` span many input scales.
     fn network(width: f64) -> RbfNetwork {
@@ -125,7 +126,7 @@ mod tests {
             }
             for level in Level::available() {
                 let mut out = vec![0.0; rows * 2];
-                net.predict_rows_at(level, &x, &mut out);
+                net.predict_rows_at(level, x.view(), &mut out);
                 let same = out
                     .iter()
                     .zip(&want)
