@@ -246,10 +246,7 @@ fn main() -> ExitCode {
 /// One line of stdout for a spot, its time after the log's `first` stamp
 /// (an invalid, degenerate or standing one also a note on stderr).
 fn write_spot(out: &mut impl Write, spot: &Spot, first: Option<f64>) -> std::io::Result<()> {
-    let time = match first {
-        Some(first) if first != 0.0 => spot.time + first,
-        _ => spot.time,
-    };
+    let time = spot.time + first.unwrap_or(0.0);
     match spot.outcome {
         SpotOutcome::Assessed {
             md,

@@ -26,6 +26,16 @@ use crate::matrix::Matrix;
 #[cfg(feature = "nalgebra")]
 use crate::matrix::MatrixRef;
 
+/// A `rows x cols` matrix of the entries `entry(i, j)`, copied row by row.
+#[cfg(any(feature = "nalgebra", feature = "faer"))]
+fn copied(rows: usize, cols: usize, entry: impl Fn(usize, usize) -> f64) -> Result<Matrix> {
+    let data = (0..rows)
+        .flat_map(|i| (0..cols).map(move |j| (i, j)))
+        .map(|(i, j)| entry(i, j))
+        .collect();
+    Matrix::new(rows, cols, data)
+}
+
 #[cfg(feature = "nalgebra")]
 impl Matrix {
     /// This matrix as a nalgebra view (row-major strides), no copy.
@@ -52,10 +62,7 @@ impl Matrix {
         S: nalgebra::RawStorage<f64, nalgebra::Dyn, nalgebra::Dyn>,
     {
         let (rows, cols) = m.shape();
-        let data = (0..rows)
-            .flat_map(|i| (0..cols).map(move |j| m[(i, j)]))
-            .collect();
-        Matrix::new(rows, cols, data)
+        copied(rows, cols, |i, j| m[(i, j)])
     }
 }
 
@@ -80,11 +87,7 @@ impl Matrix {
     /// A matrix with the entries of a faer view of any layout (one copy,
     /// into rows).
     pub fn from_faer(m: faer::MatRef<'_, f64>) -> Result<Self> {
-        let (rows, cols) = (m.nrows(), m.ncols());
-        let data = (0..rows)
-            .flat_map(|i| (0..cols).map(move |j| m[(i, j)]))
-            .collect();
-        Matrix::new(rows, cols, data)
+        copied(m.nrows(), m.ncols(), |i, j| m[(i, j)])
     }
 }
 

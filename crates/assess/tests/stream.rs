@@ -5,7 +5,7 @@
 
 use std::sync::OnceLock;
 
-use hsa_assess::{Assessment, Assessor, AssessorConfig, SpotOutcome};
+use hsa_assess::{Assessment, Assessor, AssessorConfig, Spot, SpotOutcome};
 use hsa_plant::{Run, Scenario, Simulation};
 
 fn simulate(scenario: Scenario, seed: u64) -> Run {
@@ -26,6 +26,15 @@ fn model() -> &'static Assessor {
     })
 }
 
+/// The spots of a fresh stream over `r`, `y`.
+fn streamed(r: &[f64], y: &[f64]) -> Vec<Spot> {
+    let mut stream = model().stream().unwrap();
+    r.iter()
+        .zip(y)
+        .filter_map(|(r, y)| stream.push(*r, *y))
+        .collect()
+}
+
 /// The batch's spot `k` as the stream reports it.
 fn assessed(batch: &Assessment, k: usize) -> SpotOutcome {
     SpotOutcome::Assessed {
@@ -42,13 +51,7 @@ fn stream_equals_batch_on_every_scenario() {
     for (i, scenario) in Scenario::ALL.into_iter().enumerate() {
         let run = simulate(scenario, 2 + i as u64);
         let batch = model().assess(&run.r, &run.y).unwrap();
-        let mut stream = model().stream().unwrap();
-        let spots: Vec<_> = run
-            .r
-            .iter()
-            .zip(&run.y)
-            .filter_map(|(r, y)| stream.push(*r, *y))
-            .collect();
+        let spots = streamed(&run.r, &run.y);
         assert_eq!(spots.len(), 120, "{}", scenario.name());
         for (k, spot) in spots.iter().enumerate() {
             assert_eq!(spot.index, k);
@@ -69,12 +72,7 @@ fn bad_samples_invalidate_their_spot_only() {
     let (mut r, y) = (run.r.clone(), run.y.clone());
     r[1010] = f64::NAN;
     r[1020] = f64::INFINITY;
-    let mut stream = model().stream().unwrap();
-    let spots: Vec<_> = r
-        .iter()
-        .zip(&y)
-        .filter_map(|(r, y)| stream.push(*r, *y))
-        .collect();
+    let spots = streamed(&r, &y);
     assert_eq!(spots.len(), 120);
     assert_eq!(spots[20].outcome, SpotOutcome::Invalid { bad_samples: 2 });
     // the spots before are untouched, and the next one starts clean: as a
@@ -166,12 +164,7 @@ fn a_standing_axis_is_not_scored_in_batch_or_stream() {
         .collect();
     assert_eq!(standing, (30..40).collect::<Vec<_>>());
     assert!(standing.iter().all(|&k| batch.md[k].is_nan()));
-    let mut stream = model().stream().unwrap();
-    let spots: Vec<_> = r
-        .iter()
-        .zip(&y)
-        .filter_map(|(r, y)| stream.push(*r, *y))
-        .collect();
+    let spots = streamed(&r, &y);
     for (k, spot) in spots.iter().enumerate() {
         let expected = if standing.contains(&k) {
             SpotOutcome::Standing

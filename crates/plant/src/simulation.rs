@@ -796,26 +796,18 @@ mod tests {
     fn an_initial_state_outside_the_stroke_is_an_error() {
         let mut sim = short(1.0);
         let rest = State::at_rest(&sim.params);
-        sim.config.initial_state = Some(State { x: 0.2, ..rest });
-        let err = sim.run().unwrap_err().to_string();
-        assert!(
-            err.contains("initial_state.x") && err.contains("stroke"),
-            "{err}"
-        );
-        sim.config.initial_state = Some(State { xs: 1.5, ..rest });
-        assert!(
-            sim.run()
-                .unwrap_err()
-                .to_string()
-                .contains("initial_state.xs")
-        );
-        sim.config.initial_state = Some(State { pa: 1e12, ..rest });
-        assert!(
-            sim.run()
-                .unwrap_err()
-                .to_string()
-                .contains("initial_state.pa")
-        );
+        for (state, words) in [
+            (State { x: 0.2, ..rest }, ["initial_state.x", "stroke"]),
+            (State { xs: 1.5, ..rest }, ["initial_state.xs", "travel"]),
+            (
+                State { pa: 1e12, ..rest },
+                ["initial_state.pa", "physical range"],
+            ),
+        ] {
+            sim.config.initial_state = Some(state);
+            let err = sim.run().unwrap_err().to_string();
+            assert!(words.iter().all(|w| err.contains(w)), "{err}");
+        }
         sim.config.initial_state = Some(State { x: 0.1, ..rest });
         assert!(sim.run().is_ok());
     }
