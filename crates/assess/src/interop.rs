@@ -10,11 +10,18 @@
 //! (`RbfConfig::fit`, `MahalanobisSpace::fit`, `RbfNetwork::predict`) take
 //! a [`MatrixRef`]: [`MatrixRef::from_nalgebra_columns`] reads a nalgebra
 //! `DMatrix` holding one column per row (its column-major memory is our
-//! row-major matrix, transposed). `from_nalgebra` and `from_faer` take any
-//! other layout and make the one copy the method needs (its kernels read
-//! contiguous rows). A faer matrix is always taken with that copy: faer
-//! offers no safe view of a whole matrix as one slice (its owned `Mat`
-//! pads its columns), and the crate has no `unsafe` code.
+//! row-major matrix, transposed); [`MatrixRef::from_faer`] reads a faer
+//! view whose rows are contiguous and follow each other (row stride =
+//! columns, column stride = 1), such as `MatRef::from_row_major_slice`
+//! or the transpose of a `from_column_major_slice` view. `Matrix::from_nalgebra`
+//! and `Matrix::from_faer` take any other layout (a faer `Mat` pads its
+//! columns) and make the one copy the method needs (its kernels read
+//! contiguous rows).
+//!
+//! faer has no safe call that gives a whole matrix as one slice, so
+//! `MatrixRef::from_faer` holds the crate's one `unsafe` block: it checks
+//! the strides first, and the slice it makes covers exactly the elements
+//! the view already borrows.
 //!
 //! Only the views are faer's: the fit and the assessment never run faer's
 //! kernels, which pick their vector width, and with it the order of their
@@ -23,7 +30,7 @@
 #[cfg(any(feature = "nalgebra", feature = "faer"))]
 use crate::error::Result;
 use crate::matrix::Matrix;
-#[cfg(feature = "nalgebra")]
+#[cfg(any(feature = "nalgebra", feature = "faer"))]
 use crate::matrix::MatrixRef;
 
 /// A `rows x cols` matrix of the entries `entry(i, j)`, copied row by row.
@@ -91,6 +98,42 @@ impl Matrix {
     }
 }
 
+#[cfg(feature = "faer")]
+impl<'a> MatrixRef<'a> {
+    /// A faer view as our matrix on the same memory, no copy, when its rows
+    /// are contiguous and follow each other; any other layout is a
+    /// [`AssessError::Shape`](crate::AssessError::Shape) that says to use
+    /// `Matrix::from_faer` (one copy).
+    pub fn from_faer(m: faer::MatRef<'a, f64>) -> Result<Self> {
+        let (rows, cols) = (m.nrows(), m.ncols());
+        let contiguous = (rows <= 1 || m.row_stride() == cols as isize)
+            && (cols <= 1 || m.col_stride() == 1);
+        if !contiguous {
+            return Err(crate::AssessError::Shape {
+                what: "faer view",
+                detail: format!(
+                    "{rows} x {cols} with strides ({}, {}) is not one row after another \
+                     (row stride {cols}, column stride 1); Matrix::from_faer copies any layout",
+                    m.row_stride(),
+                    m.col_stride()
+                ),
+            });
+        }
+        if rows == 0 || cols == 0 {
+            return MatrixRef::new(rows, cols, &[]);
+        }
+        // SAFETY: `m` borrows, for 'a, the elements at offsets
+        // i * row_stride + j * col_stride from `m.as_ptr()`, i < rows,
+        // j < cols. With the strides checked above these offsets are exactly
+        // 0..rows * cols (element (i, j) at i * cols + j), so the slice covers
+        // initialised f64s that `m` already borrows immutably for 'a, and
+        // `rows * cols` elements fit in memory because they are allocated.
+        #[allow(unsafe_code)]
+        let data = unsafe { std::slice::from_raw_parts(m.as_ptr(), rows * cols) };
+        MatrixRef::new(rows, cols, data)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     #[allow(unused_imports)]
@@ -142,5 +185,50 @@ mod tests {
         assert_eq!(Matrix::from_faer(view.transpose().transpose()).unwrap(), m);
         let transposed = Matrix::from_faer(view.transpose()).unwrap();
         assert_eq!(transposed.row(0), &[1.0, 4.0]);
+    }
+
+    #[cfg(feature = "faer")]
+    #[test]
+    fn faer_rows_after_rows_are_read_in_place_and_other_layouts_refused() {
+        let data = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+        let rows = faer::MatRef::from_row_major_slice(&data, 2, 3);
+        let ours = MatrixRef::from_faer(rows).unwrap();
+        assert!(std::ptr::eq(ours.as_slice(), &data[..]));
+        assert_eq!(ours.row(1), &[4.0, 5.0, 6.0]);
+        // one column per row of ours, transposed: the same memory again
+        let columns = faer::MatRef::from_column_major_slice(&data, 3, 2);
+        let ours = MatrixRef::from_faer(columns.transpose()).unwrap();
+        assert!(std::ptr::eq(ours.as_slice(), &data[..]));
+        assert_eq!(ours.row(0), &[1.0, 2.0, 3.0]);
+        // a column-major 2 x 3 view, a sub-matrix, a reversed view: refused
+        let column_major = faer::MatRef::from_column_major_slice(&data, 2, 3);
+        assert!(MatrixRef::from_faer(column_major).is_err());
+        assert!(MatrixRef::from_faer(rows.subcols(1, 2)).is_err());
+        assert!(MatrixRef::from_faer(rows.reverse_rows()).is_err());
+        // one row or one column: any stride of the other axis is fine
+        let row = MatrixRef::from_faer(rows.subrows(1, 1)).unwrap();
+        assert_eq!(row.as_slice(), &[4.0, 5.0, 6.0]);
+        let column = MatrixRef::from_faer(column_major.subcols(1, 1)).unwrap();
+        assert!(std::ptr::eq(column.as_slice(), &data[2..4]));
+        // a column whose entries are not neighbours is refused
+        assert!(MatrixRef::from_faer(column_major.transpose().subcols(0, 1)).is_err());
+        let empty = MatrixRef::from_faer(rows.subrows(0, 0)).unwrap();
+        assert_eq!((empty.rows(), empty.cols()), (0, 3));
+    }
+
+    #[cfg(all(feature = "faer", feature = "train"))]
+    #[test]
+    fn a_space_fitted_on_a_faer_view_is_the_space_of_the_same_rows() {
+        use crate::mts::MahalanobisSpace;
+        let rows: Vec<f64> = (0..40)
+            .flat_map(|i| {
+                let t = i as f64;
+                [t.cos(), (0.9 * t).sin(), 0.05 * t + (0.3 * t).cos()]
+            })
+            .collect();
+        let ours = Matrix::new(40, 3, rows.clone()).unwrap();
+        let view = faer::MatRef::from_row_major_slice(&rows, 40, 3);
+        let a = MahalanobisSpace::fit(MatrixRef::from_faer(view).unwrap()).unwrap();
+        assert_eq!(a, MahalanobisSpace::fit(&ours).unwrap());
     }
 }
