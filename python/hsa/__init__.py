@@ -19,6 +19,7 @@ from hsa._core import (
     DataError,
     Fault,
     FileError,
+    Forecast,
     HsaError,
     IntegrationError,
     ParameterError,
@@ -31,6 +32,7 @@ from hsa._core import (
     aic_order,
     burg,
     calibrate_shape,
+    forecast,
     monotonicity,
     reflection_coefficients,
     simd_level,
@@ -50,6 +52,7 @@ from hsa._estimators import (
 )
 from hsa.logs import Cycle, Gap, Log, UnitsWarning, read_log, resample
 from hsa.fleet import Fleet
+from hsa.history import History
 from hsa.experiment import reproduce
 
 __all__ = [
@@ -61,7 +64,9 @@ __all__ = [
     "Fault",
     "FileError",
     "Fleet",
+    "Forecast",
     "Gap",
+    "History",
     "HsaError",
     "IntegrationError",
     "Log",
@@ -83,6 +88,7 @@ __all__ = [
     "burg",
     "calibrate_shape",
     "confidence_value",
+    "forecast",
     "monotonicity",
     "read_log",
     "reflection_coefficients",

@@ -342,6 +342,39 @@ class Spot:
     status: Literal["assessed", "invalid", "degenerate", "standing"]
     bad_samples: int
 
+class Forecast:
+    """When an axis reaches a limit (docs/prognosis.md)."""
+
+    @property
+    def time(self) -> float | None: ...
+    @property
+    def low(self) -> float | None: ...
+    @property
+    def high(self) -> float | None: ...
+    @property
+    def remaining(self) -> float | None: ...
+    @property
+    def confidence(self) -> float: ...
+    @property
+    def rate(self) -> float: ...
+    @property
+    def rate_se(self) -> float: ...
+    @property
+    def runs(self) -> int: ...
+    @property
+    def last(self) -> float: ...
+    @property
+    def model(self) -> str: ...
+
+def forecast(
+    times: ArrayLike,
+    values: ArrayLike,
+    *,
+    limit: float,
+    on: Literal["health", "severity"] = "health",
+    confidence: float | None = None,
+) -> Forecast: ...
+
 class Stream:
     """Sample-by-sample assessment with a fitted model (bounded memory)."""
 

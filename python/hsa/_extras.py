@@ -24,7 +24,7 @@ class MissingExtraError(_core.HsaError, ImportError):
 
 
 # the extra that installs each optional package
-EXTRAS = {"matplotlib": "plot", "tqdm": "progress", "pandas": "pandas", "dask": "dask", "dask.dataframe": "dask"}
+EXTRAS = {"matplotlib": "plot", "tqdm": "progress", "pandas": "pandas", "dask": "dask", "dask.dataframe": "dask", "sqlalchemy": "history"}
 
 
 def require(package: str, what: str) -> ModuleType:

@@ -251,9 +251,15 @@ def _assess(args: argparse.Namespace) -> int:
         check_figure_path(args.plot)
     if args.report:
         pyplot()  # the report's figure: a missing extra is found before any work
+    if (args.history is None) != (args.axis is None):
+        raise hsa.ParameterError("--history and --axis go together: the file to record into and the axis's name")
+    history = hsa.History(args.history) if args.history else None
     assessor = hsa.Assessor.load(args.model)
     log = _read(args, assessor.channels_)
     result = assessor.assess(log)
+    if history is not None:
+        at = args.at if args.at is not None else (log if log.epoch else None)
+        history.record(args.axis, result, at=at)
     if args.output:
         _write_results(result, args.output)
     if args.plot:
@@ -276,7 +282,74 @@ def _assess(args: argparse.Namespace) -> int:
         for option in ("output", "plot", "report"):
             if getattr(args, option):
                 print(f"wrote {getattr(args, option)}")
+        if history is not None:
+            print(f"recorded axis {args.axis!r} in {args.history}")
     return _status(args, result.alarm is not None and bool(result.alarm.any()))
+
+
+def _when(seconds: float | None) -> str:
+    """A forecast's time to the minute, UTC."""
+    if seconds is None:
+        return "-"
+    import datetime
+
+    return datetime.datetime.fromtimestamp(seconds, datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+
+
+def _trend(args: argparse.Namespace) -> int:
+    if args.plot:
+        check_figure_path(args.plot)
+    history = hsa.History(args.history)
+    if args.axis is None:
+        if args.plot:
+            raise hsa.ParameterError("--plot draws one axis: name it (hsa trend DB AXIS --plot PNG)")
+        rows = []
+        for axis in history.axes():
+            trend = history.trend(axis)
+            forecast = _forecast(history, axis, args)
+            rows.append((axis, len(trend), float(trend.health_median.iloc[-1]), forecast))
+        # the soonest first; an axis without a forecast time last
+        rows.sort(key=lambda r: _soonest(r[3]))
+        print(f"{'axis':<12} {'runs':>5} {'health':>7}  reaches {args.on} {_limit(args):g} at")
+        for axis, runs, health, forecast in rows:
+            print(f"{axis:<12} {runs:>5} {health:>7.3f}  {_forecast_text(forecast)}")
+        return 0
+    trend = history.trend(args.axis)
+    print(trend.drop(columns=["at"]).to_string(index=False))
+    forecast = _forecast(history, args.axis, args)
+    print(f"forecast ({args.on}): {_forecast_text(forecast)}")
+    if args.plot:
+        from hsa.history import trend_figure
+
+        trend_figure(trend, forecast, on=args.on, limit=_limit(args), title=args.axis, path=args.plot)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def _soonest(forecast: "hsa.Forecast | None") -> float:
+    return forecast.time if forecast is not None and forecast.time is not None else float("inf")
+
+
+def _limit(args: argparse.Namespace) -> float:
+    return args.limit if args.limit is not None else hsa.history.DEFAULT_LIMIT
+
+
+def _forecast(history: "hsa.History", axis: str, args: argparse.Namespace) -> "hsa.Forecast | None":
+    """The axis's forecast, None while it has too few runs for one."""
+    try:
+        return history.forecast(axis, limit=args.limit, on=args.on, confidence=args.confidence)
+    except hsa.DataError:
+        return None
+
+
+def _forecast_text(forecast: "hsa.Forecast | None") -> str:
+    if forecast is None:
+        return "too few runs for a forecast"
+    if forecast.time is None:
+        return "not heading there"
+    return (f"{_when(forecast.time)} ({forecast.confidence:.0%}: {_when(forecast.low)} to "
+            f"{_when(forecast.high) if forecast.high is not None else 'open'}; "
+            f"{forecast.remaining / 86400:.1f} days after the last run)")
 
 
 def _write_results(result: "hsa.Assessment", path: str) -> None:
@@ -356,6 +429,19 @@ def main(argv: list[str] | None = None) -> int:
                         help=f"exit status {ALARM_STATUS} when a spot is in alarm (0: none; 2: an error), "
                         "for monitoring scripts")
     assess.set_defaults(func=_assess)
+
+    assess.add_argument("--history", metavar="DB", help="record the run in this history (SQLite file or SQLAlchemy URL)")
+    assess.add_argument("--axis", help="the axis's name in the history")
+    assess.add_argument("--at", help="the run's time, ISO 8601 (default: the log's first date-time stamp, else now)")
+
+    trend = sub.add_parser("trend", help="an axis's recorded runs and the forecast of when it reaches a limit")
+    trend.add_argument("history", help="history file (SQLite) or SQLAlchemy URL")
+    trend.add_argument("axis", nargs="?", help="the axis (default: every axis, the soonest first)")
+    trend.add_argument("--on", choices=("health", "severity"), default="health", help="the index to forecast")
+    trend.add_argument("--limit", type=float, help="the limit (default health 0.35; a severity limit in dB)")
+    trend.add_argument("--confidence", type=float, default=0.9, help="the interval's probability (default 0.9)")
+    trend.add_argument("--plot", metavar="PNG", help="write the trend, the forecast and the limit (needs hsa[plot])")
+    trend.set_defaults(func=_trend)
 
     info = sub.add_parser("info", help="describe a model file")
     info.add_argument("model")

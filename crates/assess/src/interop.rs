@@ -106,8 +106,8 @@ impl<'a> MatrixRef<'a> {
     /// `Matrix::from_faer` (one copy).
     pub fn from_faer(m: faer::MatRef<'a, f64>) -> Result<Self> {
         let (rows, cols) = (m.nrows(), m.ncols());
-        let contiguous = (rows <= 1 || m.row_stride() == cols as isize)
-            && (cols <= 1 || m.col_stride() == 1);
+        let contiguous =
+            (rows <= 1 || m.row_stride() == cols as isize) && (cols <= 1 || m.col_stride() == 1);
         if !contiguous {
             return Err(crate::AssessError::Shape {
                 what: "faer view",

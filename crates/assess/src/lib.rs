@@ -3,7 +3,8 @@
 //! ([`rbf`]), Burg AR models ([`ar`]), the Mahalanobis space ([`mts`]) and
 //! the confidence value ([`cv`]), the whole method ([`method`]) and its
 //! sample-by-sample form ([`stream`]); beyond the paper, severity, health
-//! and alarms ([`health`]) and the time base of logged data ([`sampling`]).
+//! and alarms ([`health`]), the time base of logged data ([`sampling`]) and
+//! the forecast of when a degrading axis reaches a limit ([`prognosis`]).
 //!
 //! The default feature `train` brings the training code (pulp for the
 //! vector kernels, rayon). Without it the crate loads model files,
@@ -33,6 +34,7 @@ pub mod matrix;
 pub mod method;
 pub mod model_file;
 pub mod mts;
+pub mod prognosis;
 pub mod rbf;
 pub mod samples;
 pub mod sampling;

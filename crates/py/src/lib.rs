@@ -7,6 +7,7 @@ mod convert;
 mod errors;
 mod method;
 mod plant;
+mod prognosis;
 mod samples;
 mod sampling;
 mod settings;
@@ -75,6 +76,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(samples::find_column, m)?)?;
     m.add_function(wrap_pyfunction!(samples::delimiter, m)?)?;
     m.add_function(wrap_pyfunction!(samples::rate_hint, m)?)?;
+    m.add_class::<prognosis::PyForecast>()?;
+    m.add_function(wrap_pyfunction!(prognosis::forecast, m)?)?;
     samples::add_constants(m)?;
     Ok(())
 }

@@ -1,0 +1,96 @@
+"""A leak that grows every day, recorded in a history, and the forecast of
+when its median health reaches 0.35, made each day from the runs so far.
+
+The model is fitted on a healthy run; then one short run a day (60 s) with
+the piston's clearance rising steadily from 0.2 mm (0.005 mm a day). The
+truth is the first day whose median health is at or below the limit. From
+the middle of the life on, each day's forecast is scored by the alpha-lambda
+rule (alpha = 0.3, at least one day: the runs' spacing) and by whether its
+interval holds the true day.
+
+    python examples/prognosis.py [--plot prognosis.png] [--days 60]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+
+import numpy as np
+
+import hsa
+
+DAY = 86400.0
+START = 1.8e9  # the first run's time, epoch s
+
+
+def growing_leak(days: int, rate_mm: float = 0.005, seed: int = 5000) -> tuple[hsa.History, np.ndarray]:
+    """A history of one axis with one 60 s run a day, the clearance rising
+    from 0.2 mm by ``rate_mm`` a day, and the median health of each day."""
+    train = hsa.simulate("normal", duration=600, noise_std=1e-5, seed=1)
+    model = hsa.Assessor().fit(train.r, train.y)
+    specs = [dict(duration=60, noise_std=1e-5, seed=seed + d,
+                  params=hsa.PlantParams(clearance=(0.2 + rate_mm * d) * 1e-3)) for d in range(days)]
+    runs = hsa.simulate_many(specs)
+    history = hsa.History(os.path.join(tempfile.mkdtemp(), "leak.db"))
+    assessments = [model.assess(run.r, run.y) for run in runs]
+    history.record_many([("leak", a, START + d * DAY) for d, a in enumerate(assessments)])
+    return history, np.array([np.median(a.health) for a in assessments])
+
+
+def score(history: hsa.History, health: np.ndarray, alpha: float = 0.3, limit: float = 0.35) -> dict:
+    """Each day's forecast from the middle of life on, against the truth."""
+    true_day = int(np.argmax(health <= limit))
+    trend = history.trend("leak")
+    rows = []
+    for day in range(true_day // 2, true_day):
+        f = hsa.forecast(trend["at"].to_numpy()[: day + 1], trend["health_median"].to_numpy()[: day + 1],
+                               limit=limit)
+        remaining = true_day - day
+        predicted = None if f.time is None else (f.time - START) / DAY - day
+        hit = predicted is not None and abs(predicted - remaining) <= max(alpha * remaining, 1.0)
+        inside = f.low is not None and (f.low - START) / DAY <= true_day and (
+            f.high is None or true_day <= (f.high - START) / DAY)
+        rows.append((day, remaining, predicted, hit, inside))
+    return {"true_day": true_day, "rows": rows,
+            "accuracy": float(np.mean([r[3] for r in rows])), "coverage": float(np.mean([r[4] for r in rows]))}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--days", type=int, default=60)
+    parser.add_argument("--plot", metavar="PNG")
+    args = parser.parse_args()
+    history, health = growing_leak(args.days)
+    result = score(history, health)
+    print(f"median health reaches 0.35 on day {result['true_day']}")
+    print(f"{'day':>4} {'true RUL':>8} {'forecast':>8}  within 30 %  interval holds")
+    for day, remaining, predicted, hit, inside in result["rows"]:
+        shown = "-" if predicted is None else f"{predicted:.1f}"
+        print(f"{day:>4} {remaining:>8} {shown:>8}  {'yes' if hit else 'no':>11}  {'yes' if inside else 'no':>14}")
+    print(f"alpha-lambda accuracy (alpha 0.3) from mid-life: {result['accuracy']:.2f}; "
+          f"90 % interval holds the truth on {result['coverage']:.2f} of the days")
+    if args.plot:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, ax = plt.subplots(figsize=(7, 4))
+        rows = result["rows"]
+        ax.plot([r[0] for r in rows], [r[1] for r in rows], "k-", label="true remaining life")
+        ax.fill_between([r[0] for r in rows], [0.7 * r[1] for r in rows], [1.3 * r[1] for r in rows],
+                        color="k", alpha=0.1, label="alpha = 0.3")
+        ax.plot([r[0] for r in rows], [np.nan if r[2] is None else r[2] for r in rows], "o", color="tab:red",
+                ms=4, label="forecast")
+        ax.set_xlabel("day")
+        ax.set_ylabel("remaining days to health 0.35")
+        ax.legend()
+        fig.tight_layout()
+        fig.savefig(args.plot, dpi=100)
+        print(f"wrote {args.plot}")
+
+
+if __name__ == "__main__":
+    main()

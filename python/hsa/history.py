@@ -1,0 +1,428 @@
+"""The history of an axis: every assessment kept, its trend, and when it
+must be serviced (docs/prognosis.md).
+
+``History("plant.db")`` is an SQLite file; ``History("postgresql://...")``
+any SQLAlchemy URL, such as a PostgreSQL server shared by many gateways.
+The schema (version ``SCHEMA_VERSION``, upgraded in place by
+``MIGRATIONS``) is plain SQL that any client reads:
+
+- ``hsa_schema(version)``: one row;
+- ``axes(id, name)``: one row per axis, ``name`` unique;
+- ``runs(id, axis_id, at, recorded_at, spots, assessed, health_median,
+  health_min, severity_median, alarms, diagnosis)``: one row per recorded
+  run, ``at`` and ``recorded_at`` in epoch seconds (UTC);
+- ``spots(run_id, spot, cycle, time_s, status, md, cv, severity_db, health,
+  alarm)``: the run's spots, as ``Assessment.to_frame()`` has them.
+
+A run is recorded in one transaction: whole or not at all. The forecast
+itself is computed in Rust (``hsa._core.forecast``), where an edge
+device has it too.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import datetime
+import os
+import time
+from typing import Any, Callable
+
+import numpy as np
+
+from hsa import _core, _extras
+from hsa._paths import save_figure
+from hsa.assessment import Assessment
+
+SCHEMA_VERSION = 1
+# health: a distance 1.86 times the half-health distance (docs/prognosis.md)
+DEFAULT_LIMIT = 0.35
+
+
+def _tables(sqlalchemy: Any) -> Any:
+    """The schema of version 1 as SQLAlchemy tables."""
+    sa = sqlalchemy
+    meta = sa.MetaData()
+    sa.Table("hsa_schema", meta, sa.Column("version", sa.Integer, nullable=False))
+    sa.Table(
+        "axes", meta,
+        sa.Column("id", sa.Integer, primary_key=True, autoincrement=True),
+        sa.Column("name", sa.Text, nullable=False, unique=True),
+    )
+    sa.Table(
+        "runs", meta,
+        sa.Column("id", sa.Integer, primary_key=True, autoincrement=True),
+        sa.Column("axis_id", sa.Integer, sa.ForeignKey("axes.id"), nullable=False),
+        sa.Column("at", sa.Float, nullable=False),
+        sa.Column("recorded_at", sa.Float, nullable=False),
+        sa.Column("spots", sa.Integer, nullable=False),
+        sa.Column("assessed", sa.Integer, nullable=False),
+        sa.Column("health_median", sa.Float),
+        sa.Column("health_min", sa.Float),
+        sa.Column("severity_median", sa.Float),
+        sa.Column("alarms", sa.Integer),
+        sa.Column("diagnosis", sa.Text),
+        sa.Index("runs_axis_at", "axis_id", "at"),
+    )
+    sa.Table(
+        "spots", meta,
+        sa.Column("run_id", sa.Integer, sa.ForeignKey("runs.id"), primary_key=True),
+        sa.Column("spot", sa.Integer, primary_key=True),
+        sa.Column("cycle", sa.Integer),
+        sa.Column("time_s", sa.Float),
+        sa.Column("status", sa.Text, nullable=False),
+        sa.Column("md", sa.Float),
+        sa.Column("cv", sa.Float),
+        sa.Column("severity_db", sa.Float),
+        sa.Column("health", sa.Float),
+        sa.Column("alarm", sa.Boolean),
+    )
+    return meta
+
+
+def _create_v1(connection: Any, sqlalchemy: Any) -> None:
+    _tables(sqlalchemy).create_all(connection)
+
+
+# version -> the step that brings a history of the version before to it
+MIGRATIONS: dict[int, Callable[[Any, Any], None]] = {1: _create_v1}
+
+
+def _epoch(at: Any) -> float:
+    """Epoch seconds of ``at``: a datetime (naive = UTC), numpy datetime64,
+    or a number of seconds."""
+    if isinstance(at, datetime.datetime):
+        if at.tzinfo is None:
+            at = at.replace(tzinfo=datetime.timezone.utc)
+        return at.timestamp()
+    if isinstance(at, np.datetime64):
+        return float(at.astype("datetime64[ns]").astype(np.int64)) / 1e9
+    if isinstance(at, str):
+        try:
+            return _epoch(datetime.datetime.fromisoformat(at.replace("Z", "+00:00")))
+        except ValueError:
+            raise _core.ParameterError(f"at = {at!r} is not an ISO-8601 date-time") from None
+    try:
+        value = float(at)
+    except (TypeError, ValueError):
+        raise _core.ParameterError(f"at must be a datetime or epoch seconds, not {type(at).__name__}") from None
+    if not np.isfinite(value):
+        raise _core.ParameterError(f"at = {value} is not a time")
+    return value
+
+
+# a spot row's columns, in the order of the insert
+_SPOT_FIELDS = ("run_id", "spot", "cycle", "time_s", "status", "md", "cv", "severity_db", "health", "alarm")
+
+
+def _sql_values(column: Any, n: int) -> list:
+    """A spot column as Python values, NaN as NULL (``None`` for a column
+    the assessment does not have, such as health of a version-1 model)."""
+    if column is None:
+        return [None] * n
+    values = np.asarray(column).tolist()
+    return [None if v != v else v for v in values]  # v != v: NaN
+
+
+class History:
+    """Every recorded assessment of every axis, in an SQL database.
+
+    Parameters
+    ----------
+    target : str or os.PathLike
+        A file path (SQLite, created if missing) or an SQLAlchemy URL
+        (``postgresql://user@/db?host=/run/postgresql``).
+    """
+
+    def __init__(self, target: Any) -> None:
+        sa = _extras.require("sqlalchemy", "hsa.History")
+        self._sa = sa
+        target = os.fspath(target)
+        self.url = target if "://" in target else f"sqlite:///{os.path.abspath(target)}"
+        sqlite = self.url.startswith("sqlite")
+
+        def engine(begin: str) -> Any:
+            try:
+                made = sa.create_engine(
+                    self.url,
+                    # SQLite: wait for another writer instead of failing at once
+                    connect_args={"timeout": 60} if sqlite else {},
+                )
+            except Exception as error:  # an unknown dialect, a bad URL, no driver
+                raise _core.ParameterError(f"cannot open history {target!r}: {error}") from None
+            if sqlite:
+                sa.event.listen(made, "connect", _sqlite_pragmas)
+                sa.event.listen(made, "begin", lambda connection: connection.exec_driver_sql(begin))
+            return made
+
+        # SQLite: a write takes the file's write lock when it begins (BEGIN
+        # IMMEDIATE), so two writers queue instead of deadlocking; reads
+        # take none (WAL: they see the last commit)
+        self._writer = engine("BEGIN IMMEDIATE")
+        self._reader = engine("BEGIN") if sqlite else self._writer
+        self._meta = _tables(sa)
+        self._axis_ids: dict[str, int] = {}
+        # the driver's own placeholders (sqlite3: qmark; psycopg: format)
+        style = self._writer.dialect.paramstyle
+        marks = ", ".join(
+            "?" if style == "qmark" else f":{i + 1}" if style == "numeric" else "%s"
+            for i in range(len(_SPOT_FIELDS))
+        )
+        self._insert_spots = f"INSERT INTO spots ({', '.join(_SPOT_FIELDS)}) VALUES ({marks})"
+        self._migrate()
+
+    def __repr__(self) -> str:
+        return f"History({self.url!r})"
+
+    def _table(self, name: str) -> Any:
+        return self._meta.tables[name]
+
+    def _migrate(self) -> None:
+        sa = self._sa
+        with self._connect(write=True) as connection:
+            inspector = sa.inspect(connection)
+            version = 0
+            if inspector.has_table("hsa_schema"):
+                row = connection.execute(sa.select(self._table("hsa_schema").c.version)).first()
+                version = row[0] if row else 0
+            elif inspector.get_table_names():
+                raise _core.FileError(f"{self.url} holds tables but no hsa_schema: not an hsa history")
+            if version > SCHEMA_VERSION:
+                raise _core.FileError(
+                    f"{self.url} is a history of schema version {version}; this hsa reads up to "
+                    f"{SCHEMA_VERSION}: upgrade hsa"
+                )
+            for step in range(version + 1, SCHEMA_VERSION + 1):
+                MIGRATIONS[step](connection, sa)
+            if version < SCHEMA_VERSION:
+                schema = self._table("hsa_schema")
+                connection.execute(schema.delete())
+                connection.execute(schema.insert().values(version=SCHEMA_VERSION))
+
+    @contextlib.contextmanager
+    def _connect(self, write: bool = False) -> Any:
+        """A connection in a transaction, committed on leaving without an
+        error and rolled back otherwise; a database error is a FileError."""
+        try:
+            with (self._writer if write else self._reader).begin() as connection:
+                yield connection
+        except self._sa.exc.SQLAlchemyError as error:
+            reason = getattr(error, "orig", None) or error
+            raise _core.FileError(f"history {self.url}: {reason}") from None
+
+    @property
+    def schema_version(self) -> int:
+        with self._connect() as connection:
+            return int(connection.execute(self._sa.select(self._table("hsa_schema").c.version)).scalar_one())
+
+    def record(self, axis: str, assessment: Assessment, at: Any = None, diagnosis: str | None = None) -> int:
+        """Records one run of ``axis``: its spots and their outputs, at the
+        time ``at`` (a datetime, naive = UTC; an ISO-8601 text; epoch
+        seconds; or the hsa.Log it was assessed from, whose first stamp is
+        used when it holds date-times; default: now). The run is written in
+        one transaction, whole or not at all. Returns the run's id."""
+        return self.record_many([(axis, assessment, at, diagnosis)])[0]
+
+    def record_many(self, runs: Any) -> list[int]:
+        """Records many runs, each ``(axis, assessment)``, ``(axis,
+        assessment, at)`` or ``(axis, assessment, at, diagnosis)`` as in
+        ``record``, in one transaction: all of them or none. Returns their
+        ids. (One transaction per batch, not per run: the fast way to
+        record a fleet's day.)"""
+        prepared = [_prepared(*_unpacked(item)) for item in runs]
+        sa = self._sa
+        axes, table = self._table("axes"), self._table("runs")
+        ids, known = [], {}
+        with self._connect(write=True) as connection:
+            for axis, run, rows in prepared:
+                # an axis's id never changes once written: known ones are kept
+                axis_id = known.get(axis) or self._axis_ids.get(axis)
+                if axis_id is None:
+                    axis_id = connection.execute(sa.select(axes.c.id).where(axes.c.name == axis)).scalar()
+                if axis_id is None:
+                    axis_id = connection.execute(axes.insert(), {"name": axis}).inserted_primary_key[0]
+                known[axis] = axis_id
+                run_id = connection.execute(table.insert(), dict(run, axis_id=axis_id)).inserted_primary_key[0]
+                if rows[0]:
+                    # the driver's executemany: a run's spots in one call
+                    connection.exec_driver_sql(self._insert_spots, list(zip([run_id] * len(rows[0]), *rows)))
+                ids.append(int(run_id))
+        self._axis_ids.update(known)
+        return ids
+
+    def axes(self) -> list[str]:
+        """The recorded axes, by name."""
+        axes = self._table("axes")
+        with self._connect() as connection:
+            return [r[0] for r in connection.execute(self._sa.select(axes.c.name).order_by(axes.c.name))]
+
+    def trend(self, axis: str) -> Any:
+        """One row per recorded run of ``axis``, in time order, as a pandas
+        DataFrame: run, at (epoch s), time (UTC date-time), spots, assessed,
+        health_median, health_min, severity_median, alarms, diagnosis."""
+        pandas = _extras.require("pandas", "History.trend()")
+        rows = self._runs(axis)
+        frame = pandas.DataFrame(rows, columns=_TREND_COLUMNS)
+        frame.insert(2, "time", pandas.to_datetime(frame["at"], unit="s", utc=True))
+        return frame
+
+    def spots(self, axis: str) -> Any:
+        """Every recorded spot of ``axis`` with its run's id and time, as a
+        pandas DataFrame."""
+        pandas = _extras.require("pandas", "History.spots()")
+        sa = self._sa
+        axes, runs, spots = self._table("axes"), self._table("runs"), self._table("spots")
+        query = (
+            sa.select(runs.c.id.label("run"), runs.c.at, *[c for c in spots.c if c.name != "run_id"])
+            .join(axes, axes.c.id == runs.c.axis_id)
+            .join(spots, spots.c.run_id == runs.c.id)
+            .where(axes.c.name == axis)
+            .order_by(runs.c.at, runs.c.id, spots.c.spot)
+        )
+        with self._connect() as connection:
+            self._axis_id(connection, axis)
+            result = connection.execute(query)
+            return pandas.DataFrame(result.fetchall(), columns=list(result.keys()))
+
+    def forecast(self, axis: str, limit: float | None = None, on: str = "health", confidence: float = 0.9) -> Any:
+        """When ``axis`` reaches ``limit`` (default: health 0.35; a severity
+        limit in dB must be given), from the medians of its recorded runs:
+        an ``hsa.Forecast`` (docs/prognosis.md)."""
+        if on not in ("health", "severity"):
+            raise _core.ParameterError(f'on must be "health" or "severity", not {on!r}')
+        if limit is None:
+            if on == "severity":
+                raise _core.ParameterError("a severity forecast needs its limit in dB (limit=...)")
+            limit = DEFAULT_LIMIT
+        column = 5 if on == "health" else 7
+        rows = [r for r in self._runs(axis) if r[column] is not None]
+        times = np.array([r[1] for r in rows], dtype=float)
+        values = np.array([r[column] for r in rows], dtype=float)
+        # runs recorded at one time (rows come in time order) are one point
+        times, start = np.unique(times, return_index=True)
+        values = np.array([np.median(part) for part in np.split(values, start[1:])])
+        return _core.forecast(times, values, limit=limit, on=on, confidence=confidence)
+
+    def _axis_id(self, connection: Any, axis: str) -> int:
+        axes = self._table("axes")
+        found = connection.execute(self._sa.select(axes.c.id).where(axes.c.name == axis)).scalar()
+        if found is None:
+            names = connection.execute(self._sa.select(axes.c.name).order_by(axes.c.name)).scalars()
+            known = ", ".join(names) or "none"
+            raise _core.ParameterError(f"no axis {axis!r} in {self.url} (recorded: {known})")
+        return int(found)
+
+    def _runs(self, axis: str) -> list[tuple]:
+        runs = self._table("runs")
+        with self._connect() as connection:
+            axis_id = self._axis_id(connection, axis)
+            query = (
+                self._sa.select(*[runs.c[n] for n in _RUN_FIELDS])
+                .where(runs.c.axis_id == axis_id)
+                .order_by(runs.c.at, runs.c.id)
+            )
+            return [tuple(r) for r in connection.execute(query)]
+
+
+_RUN_FIELDS = ("id", "at", "spots", "assessed", "alarms", "health_median", "health_min", "severity_median", "diagnosis")
+_TREND_COLUMNS = ["run", "at", "spots", "assessed", "alarms", "health_median", "health_min", "severity_median", "diagnosis"]
+
+
+def _unpacked(item: Any) -> tuple:
+    if not isinstance(item, (tuple, list)) or not 2 <= len(item) <= 4:
+        raise _core.ParameterError("each run is (axis, assessment[, at[, diagnosis]])")
+    axis, assessment, at, diagnosis = (*item, None, None)[:4]
+    return axis, assessment, at, diagnosis
+
+
+def _prepared(axis: Any, assessment: Any, at: Any, diagnosis: Any) -> tuple[str, dict, list[list]]:
+    """A run's row of ``runs`` and its spots' columns, checked."""
+    if not isinstance(axis, str) or not axis:
+        raise _core.ParameterError(f"an axis is a non-empty name, not {axis!r}")
+    if not isinstance(assessment, Assessment):
+        raise _core.ParameterError(f"a run is an hsa.Assessment, not {type(assessment).__name__}")
+    if diagnosis is not None and not isinstance(diagnosis, str):
+        raise _core.ParameterError(f"diagnosis is a label (str), not {type(diagnosis).__name__}")
+    spots = assessment.spot_columns()
+    assessed = spots["status"] == "assessed"
+    health = spots["health"][assessed] if spots["health"] is not None else np.array([])
+    severity = spots["severity_db"][assessed]
+    health = health[np.isfinite(health)]
+    severity = severity[np.isfinite(severity)]
+    alarm = spots["alarm"]
+    run = {
+        "at": _run_time(at),
+        "recorded_at": time.time(),
+        "spots": len(assessment),
+        "assessed": int(assessed.sum()),
+        "health_median": float(np.median(health)) if len(health) else None,
+        "health_min": float(health.min()) if len(health) else None,
+        "severity_median": float(np.median(severity)) if len(severity) else None,
+        "alarms": int(np.sum(alarm)) if alarm is not None else None,
+        "diagnosis": diagnosis,
+    }
+    n = len(assessment)
+    return axis, run, [_sql_values(spots.get(name), n) for name in _SPOT_FIELDS[1:]]
+
+
+def _run_time(at: Any) -> float:
+    from hsa.logs import Log
+
+    if at is None:
+        return time.time()
+    if isinstance(at, Log):
+        if not at.epoch:
+            raise _core.ParameterError(
+                "the log's stamps are not date-times: give the run's time with at=..."
+            )
+        return float(at.t[0])
+    return _epoch(at)
+
+
+def _sqlite_pragmas(dbapi_connection: Any, _record: Any) -> None:
+    """WAL: readers never block the writer, and a commit survives a killed
+    process; NORMAL sync is safe in WAL mode."""
+    # the driver's own transaction handling off: SQLAlchemy's "begin" event
+    # issues BEGIN IMMEDIATE
+    dbapi_connection.isolation_level = None
+    cursor = dbapi_connection.cursor()
+    cursor.execute("PRAGMA journal_mode=WAL")
+    cursor.execute("PRAGMA synchronous=NORMAL")
+    cursor.execute("PRAGMA foreign_keys=ON")
+    cursor.close()
+
+
+def trend_figure(trend: Any, forecast: Any, on: str, limit: float, title: str = "", path: Any = None) -> Any:
+    """A figure of an axis's recorded runs (``History.trend``): the median
+    (and lowest) health or the median severity per run, the limit, and
+    the forecast's time with its interval. Returns the matplotlib Figure,
+    written to ``path`` too if given. Needs matplotlib (``hsa[plot]``)."""
+    if path is not None:
+        _extras.check_figure_path(path)
+    plt = _extras.pyplot()
+    pandas = _extras.require("pandas", "trend_figure")
+    fig, ax = plt.subplots(figsize=(9, 4))
+    when = pandas.to_datetime(trend["at"], unit="s", utc=True)
+    if on == "health":
+        ax.plot(when, trend["health_median"], "o-", ms=3, lw=1, color="tab:green", label="median health")
+        ax.plot(when, trend["health_min"], ".", ms=3, color="tab:olive", label="lowest health")
+        ax.set_ylim(0, 1.02)
+        ax.set_ylabel("health")
+    else:
+        ax.plot(when, trend["severity_median"], "o-", ms=3, lw=1, color="tab:purple", label="median severity")
+        ax.set_ylabel("severity, dB")
+    ax.axhline(limit, color="tab:red", lw=1, ls="--", label=f"limit {limit:g}")
+    if forecast is not None and forecast.time is not None:
+        at = pandas.to_datetime(forecast.time, unit="s", utc=True)
+        ax.axvline(at, color="tab:red", lw=1, label="forecast")
+        if forecast.low is not None:
+            high = forecast.high if forecast.high is not None else forecast.time + (forecast.time - forecast.low)
+            ax.axvspan(pandas.to_datetime(forecast.low, unit="s", utc=True),
+                       pandas.to_datetime(high, unit="s", utc=True), color="tab:red", alpha=0.1,
+                       label=f"{forecast.confidence:.0%} interval" + ("" if forecast.high is not None else " (open)"))
+    ax.set_title(title)
+    ax.legend(loc="best", fontsize=8)
+    fig.autofmt_xdate()
+    fig.tight_layout()
+    if path is not None:
+        save_figure(fig, path, dpi=100)
+    return fig
