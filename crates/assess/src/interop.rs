@@ -139,6 +139,17 @@ mod tests {
     #[allow(unused_imports)]
     use super::*;
 
+    /// 40 spots of 3 features, row after row, for fitting a space.
+    #[cfg(feature = "train")]
+    fn spots() -> Vec<f64> {
+        (0..40)
+            .flat_map(|i| {
+                let t = i as f64;
+                [t.sin(), (1.3 * t).cos(), 0.1 * t - (0.7 * t).sin()]
+            })
+            .collect()
+    }
+
     #[cfg(feature = "nalgebra")]
     #[test]
     fn nalgebra_views_share_the_data_and_copies_keep_the_entries() {
@@ -157,12 +168,7 @@ mod tests {
     #[test]
     fn a_space_fitted_on_nalgebra_columns_is_the_space_of_the_same_rows() {
         use crate::mts::MahalanobisSpace;
-        let rows: Vec<f64> = (0..40)
-            .flat_map(|i| {
-                let t = i as f64;
-                [t.sin(), (1.3 * t).cos(), 0.1 * t - (0.7 * t).sin()]
-            })
-            .collect();
+        let rows = spots();
         let ours = Matrix::new(40, 3, rows.clone()).unwrap();
         // one column per spot: the same numbers in the same order
         let columns = nalgebra::DMatrix::from_column_slice(3, 40, &rows);
@@ -220,12 +226,7 @@ mod tests {
     #[test]
     fn a_space_fitted_on_a_faer_view_is_the_space_of_the_same_rows() {
         use crate::mts::MahalanobisSpace;
-        let rows: Vec<f64> = (0..40)
-            .flat_map(|i| {
-                let t = i as f64;
-                [t.cos(), (0.9 * t).sin(), 0.05 * t + (0.3 * t).cos()]
-            })
-            .collect();
+        let rows = spots();
         let ours = Matrix::new(40, 3, rows.clone()).unwrap();
         let view = faer::MatRef::from_row_major_slice(&rows, 40, 3);
         let a = MahalanobisSpace::fit(MatrixRef::from_faer(view).unwrap()).unwrap();
