@@ -64,12 +64,12 @@ except ImportError:  # the plant row then reports "numba not installed"
 
 
 REPO = os.environ.get("HSA_REPO") or os.path.join(os.path.dirname(__file__), "..")
-ROWS = ("plant", "rbf", "observer", "big", "many", "channels")
+ROWS = ("plant", "rbf", "observer", "big", "many", "channels", "history")
 
 FULL = dict(plant_duration=600.0, rbf_rows=6000, rbf_neurons=50, observer_duration=600.0,
-            big_rows=40000, big_neurons=50, many_duration=600.0)
+            big_rows=40000, big_neurons=50, many_duration=600.0, history_runs=10000, history_axes=1000)
 QUICK = dict(plant_duration=30.0, rbf_rows=800, rbf_neurons=20, observer_duration=100.0,
-             big_rows=3000, big_neurons=20, many_duration=20.0)
+             big_rows=3000, big_neurons=20, many_duration=20.0, history_runs=300, history_axes=30)
 
 
 # ---------------------------------------------------------------------------
@@ -508,8 +508,50 @@ def row_channels(size, repeat, quick):
     ]
 
 
+def row_history(size, repeat, quick):
+    """Recording runs of 120 spots into a fresh SQLite history (one call per
+    run, and in batches of 100), and a forecast for each of many axes of 10
+    runs each (the query and the forecast)."""
+    import tempfile
+
+    run = hsa.simulate("normal", duration=600.0, noise_std=2e-4, seed=1)
+    spots = hsa.Assessor().fit(run.r, run.y).assess(run.r, run.y)
+    runs, axes = size["history_runs"], size["history_axes"]
+    with tempfile.TemporaryDirectory() as folder:
+        one = hsa.History(os.path.join(folder, "one.db"))
+        start = time.perf_counter()
+        for i in range(runs):
+            one.record(f"A{i % 100}", spots, at=1.8e9 + i * 86400.0)
+        single = time.perf_counter() - start
+        batched = hsa.History(os.path.join(folder, "batch.db"))
+        start = time.perf_counter()
+        for first in range(0, runs, 100):
+            batched.record_many([(f"A{i % 100}", spots, 1.8e9 + i * 86400.0) for i in range(first, min(first + 100, runs))])
+        batch = time.perf_counter() - start
+        fleet = hsa.History(os.path.join(folder, "fleet.db"))
+        health = 1 / (1 + np.exp(-2 + 0.1 * np.arange(10)))
+        fleet.record_many([(f"B{a}", spots, 1.8e9 + d * 86400.0) for a in range(axes) for d in range(10)])
+        start = time.perf_counter()
+        for a in range(axes):
+            fleet.forecast(f"B{a}")
+        forecasts = time.perf_counter() - start
+        start = time.perf_counter()
+        for _ in range(axes):
+            hsa.forecast(np.arange(10.0), health, limit=0.35)
+        alone = time.perf_counter() - start
+    print(f"history: {runs} runs of {len(spots)} spots, one record call each {fmt_s(single)}, "
+          f"record_many of 100 {fmt_s(batch)}; {axes} forecasts {fmt_s(forecasts)} "
+          f"(hsa.forecast alone {fmt_s(alone)})")
+    return [
+        (f"record {runs} runs of {len(spots)} spots into SQLite, one call each", fmt_s(single),
+         f"record_many of 100: {fmt_s(batch)}", ratio(single, batch), "< 10 s (10 000 runs)"),
+        (f"forecast for each of {axes} axes (10 runs each)", fmt_s(forecasts), f"hsa.forecast alone {fmt_s(alone)}",
+         ratio(forecasts, alone), "< 1 s (1000 axes)"),
+    ]
+
+
 ROW_FUNCTIONS = dict(plant=row_plant, rbf=row_rbf, observer=row_observer, big=row_big, many=row_many,
-                     channels=row_channels)
+                     channels=row_channels, history=row_history)
 
 
 def main():

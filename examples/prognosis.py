@@ -8,7 +8,7 @@ the middle of the life on, each day's forecast is scored by the alpha-lambda
 rule (alpha = 0.3, at least one day: the runs' spacing) and by whether its
 interval holds the true day.
 
-    python examples/prognosis.py [--plot prognosis.png] [--days 60]
+    python examples/prognosis.py [--plot prognosis.png] [--days 60] [--rate 0.005] [--seed 1]
 """
 
 from __future__ import annotations
@@ -25,12 +25,14 @@ DAY = 86400.0
 START = 1.8e9  # the first run's time, epoch s
 
 
-def growing_leak(days: int, rate_mm: float = 0.005, seed: int = 5000) -> tuple[hsa.History, np.ndarray]:
+def growing_leak(days: int, rate_mm: float = 0.005, seed: int = 1) -> tuple[hsa.History, np.ndarray]:
     """A history of one axis with one 60 s run a day, the clearance rising
-    from 0.2 mm by ``rate_mm`` a day, and the median health of each day."""
-    train = hsa.simulate("normal", duration=600, noise_std=1e-5, seed=1)
+    from 0.2 mm by ``rate_mm`` a day, and the median health of each day
+    (the model fitted on a healthy run of ``seed``, the days' noise seeded
+    from it)."""
+    train = hsa.simulate("normal", duration=600, noise_std=1e-5, seed=seed)
     model = hsa.Assessor().fit(train.r, train.y)
-    specs = [dict(duration=60, noise_std=1e-5, seed=seed + d,
+    specs = [dict(duration=60, noise_std=1e-5, seed=1000 * seed + d,
                   params=hsa.PlantParams(clearance=(0.2 + rate_mm * d) * 1e-3)) for d in range(days)]
     runs = hsa.simulate_many(specs)
     history = hsa.History(os.path.join(tempfile.mkdtemp(), "leak.db"))
@@ -59,10 +61,12 @@ def score(history: hsa.History, health: np.ndarray, alpha: float = 0.3, limit: f
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--days", type=int, default=60)
+    parser.add_argument("--days", type=int, default=60, help="days simulated (past the limit)")
+    parser.add_argument("--rate", type=float, default=0.005, help="clearance growth, mm a day")
+    parser.add_argument("--seed", type=int, default=1, help="the healthy training run's seed")
     parser.add_argument("--plot", metavar="PNG")
     args = parser.parse_args()
-    history, health = growing_leak(args.days)
+    history, health = growing_leak(args.days, args.rate, args.seed)
     result = score(history, health)
     print(f"median health reaches 0.35 on day {result['true_day']}")
     print(f"{'day':>4} {'true RUL':>8} {'forecast':>8}  within 30 %  interval holds")

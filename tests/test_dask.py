@@ -76,3 +76,24 @@ def test_the_fleet_example_runs_quick():
     assert done.returncode == 0, done.stderr[-3000:]
     assert "same result as in process: True" in done.stdout
     assert "maintenance list:" in done.stdout and "0 healthy listed" in done.stdout
+
+
+def test_the_workers_record_into_a_postgresql_history(cluster, fleet, today):
+    from postgres import Server
+
+    server = Server()
+    try:
+        url = server.new_database()
+        ddf = dd.from_pandas(today, npartitions=4)
+        with distributed.get_task_stream(cluster) as stream:
+            result = hsa.dask.assess(ddf, fleet, history=url, at="2026-12-21T08:00:00Z").compute()
+        assert len({task["worker"] for task in stream.data}) == 2
+        history = hsa.History(url)
+        assert sorted(history.axes()) == sorted(str(a) for a in range(AXES))
+        for axis, rows in result.groupby("axis"):
+            trend = history.trend(str(axis))
+            assert list(trend["at"]) == [1797840000.0]
+            assert trend.spots.iloc[0] == len(rows)
+            assert trend.alarms.iloc[0] == int(rows.alarm.sum())
+    finally:
+        server.stop()

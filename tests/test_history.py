@@ -6,16 +6,33 @@ import sqlite3
 import subprocess
 import sys
 import textwrap
-import time
 
 import numpy as np
 import pytest
 
 import hsa
 from hsa import cli
+from postgres import Server
 from reference import prognosis as ref
 
 DAY = 86400.0
+
+
+@pytest.fixture(scope="module")
+def server():
+    """Debian's PostgreSQL, started for these tests on a Unix socket."""
+    started = Server()
+    yield started
+    started.stop()
+
+
+@pytest.fixture(params=["sqlite", "postgresql"])
+def target(request, tmp_path):
+    """A new, empty history's target: an SQLite file, or a database on the
+    PostgreSQL server; the same tests run against both."""
+    if request.param == "sqlite":
+        return str(tmp_path / "history.db")
+    return request.getfixturevalue("server").new_database()
 
 
 @pytest.fixture(scope="module")
@@ -39,13 +56,14 @@ def test_the_forecast_is_the_reference_on_noisy_histories():
         z = -2 + rng.uniform(0.005, 0.05) * days + rng.normal(0, rng.uniform(0.01, 0.3), n)
         health = 1 / (1 + np.exp(z))
         ours = hsa.forecast(days, health, limit=0.35)
-        time_, low, high = ref.forecast(days, health, 0.35)
+        time_, low, high, power = ref.forecast(days, health, 0.35)
         if time_ is None:
             assert ours.time is None
             continue
         span = days[-1] - days[0]
         assert ours.time == pytest.approx(time_, abs=1e-7 * span)
         assert ours.remaining == pytest.approx(time_ - days[-1], abs=1e-7 * span)
+        assert ours.power == pytest.approx(power, abs=1e-9)
         for mine, theirs in ((ours.low, low), (ours.high, high)):
             assert (mine is None) == (theirs is None), (case, ours, low, high)
             if theirs is not None:
@@ -55,25 +73,31 @@ def test_the_forecast_is_the_reference_on_noisy_histories():
 
 
 def test_the_interval_holds_the_trends_crossing_at_its_stated_rate():
-    # histories drawn from the model itself: the true line's crossing of
-    # the limit lies in the 80 % interval for 80 % of them (binomial, 500
-    # draws: 0.80 +- 0.045 at three standard errors)
+    # histories drawn from the model itself, its power from its prior (the
+    # grid on [0, 1]): the true line's crossing of the limit lies in the
+    # 80 % interval for 80 % of them (binomial, 500 draws: 0.80 +- 0.054 at
+    # three standard errors). At one end of the grid alone (a purely
+    # exponential or linear axis) the rate is lower, 0.6-0.7: docs/prognosis.md.
     rng = np.random.default_rng(11)
     days = np.arange(12, dtype=float)
-    truth = (np.log(0.65 / 0.35) + 2) / 0.08
     inside = 0
     for _ in range(500):
-        z = -2 + 0.08 * days + rng.normal(0, 0.15, len(days))
-        f = hsa.forecast(days, 1 / (1 + np.exp(z)), limit=0.35, confidence=0.8)
+        power = rng.choice(ref.POWERS)
+        start, end = ref.box_cox(np.log(0.3), power), ref.box_cox(np.log(1.5), power)
+        slope = (end - start) / days[-1]
+        y = start + slope * days + rng.normal(0, 0.1 * (end - start) / 1.6, len(days))
+        log_s = np.log1p(power * y) / power if power > 0 else y
+        truth = (ref.box_cox(np.log(0.65 / 0.35), power) - start) / slope
+        f = hsa.forecast(days, 1 / (1 + np.exp(log_s)), limit=0.35, confidence=0.8)
         low = f.low if f.low is not None else -np.inf
         high = f.high if f.high is not None else np.inf
         inside += f.time is not None and low <= truth <= high
-    assert 0.755 <= inside / 500 <= 0.845
+    assert 0.746 <= inside / 500 <= 0.854
 
 
 def test_a_severity_forecast_crosses_its_limit_in_db():
     f = hsa.forecast([0, DAY, 2 * DAY, 3 * DAY], [-9.0, -7.1, -4.9, -3.0], limit=3.0, on="severity")
-    time_, low, high = ref.forecast([0, 1, 2, 3], [-9.0, -7.1, -4.9, -3.0], 3.0, on="severity")
+    time_, low, high, _ = ref.forecast([0, 1, 2, 3], [-9.0, -7.1, -4.9, -3.0], 3.0, on="severity")
     assert f.time == pytest.approx(time_ * DAY, rel=1e-9)
     assert f.low < f.time < f.high
 
@@ -95,9 +119,9 @@ def test_bad_histories_are_clear_errors(times, values, kwargs, error):
         hsa.forecast(times, values, **{"limit": 0.35, **kwargs})
 
 
-def test_a_recorded_run_is_its_assessment(tmp_path, model_and_runs):
+def test_a_recorded_run_is_its_assessment(target, model_and_runs):
     _, runs = model_and_runs
-    history = hsa.History(tmp_path / "plant.db")
+    history = hsa.History(target)
     assert history.schema_version == hsa.history.SCHEMA_VERSION
     for day, run in enumerate(runs):
         history.record("A7", run, at=1.8e9 + day * DAY)
@@ -119,16 +143,27 @@ def test_a_recorded_run_is_its_assessment(tmp_path, model_and_runs):
     ours = hsa.forecast(trend["at"].to_numpy(), trend["health_median"].to_numpy(), limit=0.35)
     assert f.time == ours.time
     # any SQL client reads it
-    with sqlite3.connect(tmp_path / "plant.db") as plain:
-        assert plain.execute("select count(*) from runs").fetchone() == (len(runs),)
-        assert plain.execute("select version from hsa_schema").fetchone() == (hsa.history.SCHEMA_VERSION,)
+    assert _sql(target, "select count(*) from runs") == [(len(runs),)]
+    assert _sql(target, "select version from hsa_schema") == [(hsa.history.SCHEMA_VERSION,)]
 
 
-def test_times_are_read_as_date_times_and_bad_ones_refused(tmp_path, model_and_runs):
+def _sql(target, query):
+    """Rows of a plain SQL query, by the database's own client library."""
+    if "://" not in target:
+        with sqlite3.connect(target) as plain:
+            return plain.execute(query).fetchall()
+    import psycopg
+
+    name, host = target.split("/", 3)[3].split("?host=")
+    with psycopg.connect(dbname=name, host=host, user="hsa") as plain:
+        return plain.execute(query).fetchall()
+
+
+def test_times_are_read_as_date_times_and_bad_ones_refused(target, model_and_runs):
     import datetime
 
     _, runs = model_and_runs
-    history = hsa.History(tmp_path / "h.db")
+    history = hsa.History(target)
     history.record("A", runs[0], at=datetime.datetime(2026, 12, 1, 8, 0))  # naive: UTC
     history.record("A", runs[0], at="2026-12-02T08:00:00+01:00")
     assert list(history.trend("A")["at"]) == [1796112000.0, 1796194800.0]
@@ -141,9 +176,9 @@ def test_times_are_read_as_date_times_and_bad_ones_refused(tmp_path, model_and_r
         history.forecast("A", on="severity")
 
 
-def test_a_batch_is_recorded_whole_or_not_at_all(tmp_path, model_and_runs):
+def test_a_batch_is_recorded_whole_or_not_at_all(target, model_and_runs):
     _, runs = model_and_runs
-    history = hsa.History(tmp_path / "h.db")
+    history = hsa.History(target)
     with pytest.raises(hsa.ParameterError):
         history.record_many([("A", runs[0], 1.0), ("B", runs[1], 2.0), ("C", "not a run", 3.0)])
     assert history.axes() == []
@@ -175,6 +210,7 @@ RECORDER = textwrap.dedent(
     print("ready", flush=True)
     for i in range(int(sys.argv[3])):
         history.record_many([(sys.argv[2], run, float(i))] * int(sys.argv[4]))
+        print("recorded", i, flush=True)
     """
 )
 
@@ -186,29 +222,27 @@ def _recorder(path, axis, batches, per_batch):
     )
 
 
-def test_two_processes_recording_at_once_lose_nothing(tmp_path):
-    path = tmp_path / "shared.db"
-    hsa.History(path)
-    writers = [_recorder(path, axis, 40, 1) for axis in ("A", "B")]
+def test_two_processes_recording_at_once_lose_nothing(target):
+    hsa.History(target)
+    writers = [_recorder(target, axis, 40, 1) for axis in ("A", "B")]
     for w in writers:
         assert w.wait(timeout=300) == 0
-    with sqlite3.connect(path) as plain:
-        per_axis = dict(plain.execute("select a.name, count(*) from runs r join axes a on a.id = r.axis_id group by a.name"))
-        assert per_axis == {"A": 40, "B": 40}
-        spots = plain.execute("select count(*) from spots").fetchone()[0]
-        assert spots == 80 * 12
+    per_axis = _sql(target, "select a.name, count(*) from runs r join axes a on a.id = r.axis_id group by a.name")
+    assert dict(per_axis) == {"A": 40, "B": 40}
+    assert _sql(target, "select count(*) from spots") == [(80 * 12,)]
 
 
-def test_a_process_killed_while_recording_leaves_no_partial_run(tmp_path):
-    path = tmp_path / "killed.db"
-    writer = _recorder(path, "A", 10_000, 20)
+def test_a_process_killed_while_recording_leaves_no_partial_run(target):
+    writer = _recorder(target, "A", 10_000, 20)
     assert writer.stdout.readline().strip() == "ready"
-    time.sleep(1.0)  # let it record a few batches, then kill it in the middle of one
+    # three batches committed, then killed in the middle of a later one
+    for batch in range(3):
+        assert writer.stdout.readline().strip() == f"recorded {batch}"
     writer.send_signal(signal.SIGKILL)
     writer.wait(timeout=30)
-    history = hsa.History(path)
+    history = hsa.History(target)
     trend = history.trend("A")
-    assert len(trend) > 0 and len(trend) % 20 == 0  # whole batches only
+    assert len(trend) >= 60 and len(trend) % 20 == 0  # whole batches only
     assert (trend.spots == 12).all()
     assert len(history.spots("A")) == 12 * len(trend)
 
@@ -234,5 +268,54 @@ def test_the_cli_records_runs_and_shows_the_trend(tmp_path, capsys):
     assert "2026-12-04 08:00:00+00:00" in out and "forecast (health): 2026-12-" in out
     assert cli.main(["trend", db]) == 0
     assert capsys.readouterr().out.splitlines()[1].startswith("A7")
+    # the report of a recorded run has the axis's trend and its forecast
+    report = tmp_path / "report.html"
+    assert cli.main(["assess", str(tmp_path / "m.json"), str(tmp_path / "day3.csv"), "--quiet", "--history", db,
+                     "--axis", "A7", "--at", "2026-12-05T08:00:00Z", "--report", str(report)]) == 0
+    page = report.read_text()
+    assert "<h2>Trend</h2>" in page and "5 recorded runs of axis A7" in page and 'id="trend"' in page
+    assert hsa.History(db).forecast("A7").time is not None
+    assert "reaches 0.35: 2026-12-" in page
     assert cli.main(["assess", str(tmp_path / "m.json"), str(tmp_path / "day0.csv"), "--history", db]) == 2
     assert "--history and --axis go together" in capsys.readouterr().err
+    assert cli.main(["assess", str(tmp_path / "m.json"), str(tmp_path / "day0.csv"), "--at", "2026-12-05"]) == 2
+    assert "--at is the time of the run recorded with --history" in capsys.readouterr().err
+
+
+def test_a_fleet_records_every_axis_run_in_one_go(target):
+    import pandas as pd
+
+    train = hsa.simulate("normal", duration=150, noise_std=1e-5, seed=3)
+    leak = hsa.simulate(None, duration=30, noise_std=1e-5, seed=4, params=hsa.PlantParams(clearance=3e-4))
+
+    def frame(runs):
+        return pd.concat([pd.DataFrame({"axis": axis, "t": run.t, "r": run.r, "y": run.y})
+                          for axis, run in runs.items()], ignore_index=True)
+
+    fleet = hsa.Fleet().fit(frame({1: train, 2: train}))
+    table = fleet.assess(frame({1: train, 2: leak}), history=target, at="2026-12-21T08:00:00Z")
+    history = hsa.History(target)
+    assert history.axes() == ["1", "2"]
+    for axis in (1, 2):
+        rows = table[table.axis == axis]
+        trend = history.trend(str(axis))
+        assert list(trend["at"]) == [1797840000.0]
+        assert trend.spots.iloc[0] == len(rows)
+        assert trend.health_median.iloc[0] == float(np.median(rows.health))
+
+
+def test_a_url_without_its_driver_names_the_extra(monkeypatch):
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_psycopg(name, *args, **kwargs):
+        if name.split(".")[0] == "psycopg":
+            raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_psycopg)
+    with pytest.raises(hsa.MissingExtraError, match=r"hsa\[postgresql\]"):
+        hsa.History("postgresql+psycopg://hsa@/nowhere?host=/nonexistent")
+    with pytest.raises(hsa.ParameterError, match="cannot open history"):
+        hsa.History("nosuchdialect://x")

@@ -13,6 +13,7 @@ import numpy as np
 
 import hsa
 from hsa import _core
+from hsa.history import forecast_text, trend_figure
 from hsa._extras import check_figure_path, pyplot
 from hsa._paths import writable_folder, write_file
 from hsa.assessment import SPOT_COLUMNS
@@ -224,7 +225,9 @@ def _assess_fleet(args: argparse.Namespace) -> int:
     if args.plot or args.report:
         raise hsa.ParameterError("--plot and --report take a single model's file, not a fleet's")
     fleet = hsa.Fleet.load(args.model)
-    table = fleet.assess(_frame(args))
+    if args.axis is not None:
+        raise hsa.ParameterError(f"a fleet records each run under its {fleet.by} value: leave out --axis")
+    table = fleet.assess(_frame(args), history=args.history, at=args.at)
     if args.output:
         write_file(args.output, table.to_csv(index=False))
     if not args.quiet:
@@ -234,6 +237,8 @@ def _assess_fleet(args: argparse.Namespace) -> int:
                   f"{int(rows.alarm.sum())} in alarm")
         if args.output:
             print(f"wrote {args.output}")
+        if args.history:
+            print(f"recorded {table[fleet.by].nunique()} runs in {args.history}")
     return _status(args, bool(table.alarm.any()))
 
 
@@ -245,6 +250,8 @@ def _status(args: argparse.Namespace, alarmed: bool) -> int:
 
 def _assess(args: argparse.Namespace) -> int:
     _check_outputs(args, {**_logs(args), "the model file": args.model})
+    if args.at is not None and args.history is None:
+        raise hsa.ParameterError("--at is the time of the run recorded with --history")
     if _is_fleet_file(args.model):
         return _assess_fleet(args)
     if args.plot:
@@ -268,7 +275,7 @@ def _assess(args: argparse.Namespace) -> int:
         from hsa.report import write_report
 
         title = f"hsa: {', '.join(map(os.path.basename, args.log))}"
-        write_report(args.report, result, title=title, log=log, model=assessor)
+        write_report(args.report, result, title=title, log=log, model=assessor, history=history, axis=args.axis)
     if not args.quiet:
         print(repr(result))
         if result.tail_samples:
@@ -287,15 +294,6 @@ def _assess(args: argparse.Namespace) -> int:
     return _status(args, result.alarm is not None and bool(result.alarm.any()))
 
 
-def _when(seconds: float | None) -> str:
-    """A forecast's time to the minute, UTC."""
-    if seconds is None:
-        return "-"
-    import datetime
-
-    return datetime.datetime.fromtimestamp(seconds, datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-
-
 def _trend(args: argparse.Namespace) -> int:
     if args.plot:
         check_figure_path(args.plot)
@@ -312,15 +310,13 @@ def _trend(args: argparse.Namespace) -> int:
         rows.sort(key=lambda r: _soonest(r[3]))
         print(f"{'axis':<12} {'runs':>5} {'health':>7}  reaches {args.on} {_limit(args):g} at")
         for axis, runs, health, forecast in rows:
-            print(f"{axis:<12} {runs:>5} {health:>7.3f}  {_forecast_text(forecast)}")
+            print(f"{axis:<12} {runs:>5} {health:>7.3f}  {forecast_text(forecast)}")
         return 0
     trend = history.trend(args.axis)
     print(trend.drop(columns=["at"]).to_string(index=False))
     forecast = _forecast(history, args.axis, args)
-    print(f"forecast ({args.on}): {_forecast_text(forecast)}")
+    print(f"forecast ({args.on}): {forecast_text(forecast)}")
     if args.plot:
-        from hsa.history import trend_figure
-
         trend_figure(trend, forecast, on=args.on, limit=_limit(args), title=args.axis, path=args.plot)
         print(f"wrote {args.plot}")
     return 0
@@ -340,16 +336,6 @@ def _forecast(history: "hsa.History", axis: str, args: argparse.Namespace) -> "h
         return history.forecast(axis, limit=args.limit, on=args.on, confidence=args.confidence)
     except hsa.DataError:
         return None
-
-
-def _forecast_text(forecast: "hsa.Forecast | None") -> str:
-    if forecast is None:
-        return "too few runs for a forecast"
-    if forecast.time is None:
-        return "not heading there"
-    return (f"{_when(forecast.time)} ({forecast.confidence:.0%}: {_when(forecast.low)} to "
-            f"{_when(forecast.high) if forecast.high is not None else 'open'}; "
-            f"{forecast.remaining / 86400:.1f} days after the last run)")
 
 
 def _write_results(result: "hsa.Assessment", path: str) -> None:

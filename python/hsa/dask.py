@@ -27,18 +27,28 @@ def _dask() -> Any:
     return _extras.require("dask", "hsa.dask")
 
 
-def assess(ddf: Any, fleet: Fleet, *, unknown: str = "error") -> Any:
+def assess(ddf: Any, fleet: Fleet, *, unknown: str = "error", history: str | None = None, at: Any = None) -> Any:
     """``Fleet.assess`` on a Dask DataFrame: a Dask DataFrame of one row
     per axis and spot (the columns of ``Fleet.assess``), lazily; compute it
     with ``.compute()`` or ``client.compute(...)``. ``unknown`` as for
     ``Fleet.assess``.
+
+    ``history``: the URL of a history the workers record their axes' runs
+    into as they assess them (``Fleet.assess(..., history=)``, one
+    transaction per partition), such as a PostgreSQL server all of them
+    reach; ``at`` as there. A partition that Dask computes again (after a
+    lost worker) records its runs again.
     """
     dask = _dask()
     fleet._models()  # NotFittedError before any work
+    if history is not None:
+        from hsa.history import History
+
+        History(history)  # a bad target fails here, before any work
     shuffled = _by_axis(ddf, fleet.by)
     model = dask.delayed(fleet, pure=True)
     meta = empty_result(fleet.by, ddf[fleet.by].dtype)
-    return shuffled.map_partitions(_assess_partition, model, fleet.by, unknown, meta=meta)
+    return shuffled.map_partitions(_assess_partition, model, fleet.by, unknown, history, at, meta=meta)
 
 
 def fit(ddf: Any, fleet: Fleet | None = None, *, client: Any = None) -> Fleet:
@@ -72,10 +82,10 @@ def _by_axis(ddf: Any, by: str) -> Any:
     return ddf.shuffle(on=by, shuffle_method="tasks")
 
 
-def _assess_partition(rows: Any, fleet: Fleet, by: str, unknown: str) -> Any:
+def _assess_partition(rows: Any, fleet: Fleet, by: str, unknown: str, history: str | None, at: Any) -> Any:
     if len(rows) == 0:
         return empty_result(by, rows[by].dtype)
-    table = fleet.assess(rows, unknown=unknown)
+    table = fleet.assess(rows, unknown=unknown, history=history, at=at)
     return table.astype({by: rows[by].dtype})
 
 

@@ -104,14 +104,23 @@ class Fleet:
 
     # -- assessing ---------------------------------------------------------
 
-    def assess(self, frame: Any, unknown: str = "error") -> Any:
+    def assess(self, frame: Any, unknown: str = "error", history: Any = None, at: Any = None) -> Any:
         """One row per axis and spot of ``frame`` (pandas DataFrame):
         ``axis, spot, time_s, status, md, cv, severity_db, health, alarm,
         bad_samples``; axes in sorted order, spots in time order.
 
         ``unknown``: ``"error"`` (default) raises ``DataError`` naming the
         axes of the frame without a model; ``"skip"`` leaves them out and
-        lists them in the result's ``attrs["unknown_axes"]``."""
+        lists them in the result's ``attrs["unknown_axes"]``.
+
+        ``history``: an ``hsa.History`` (or its file or URL) that records
+        every axis's run, in one transaction, under the axis's name as text,
+        at ``at`` (as ``History.record``; default: each axis's first
+        date-time stamp, else now)."""
+        from hsa.history import History
+
+        if history is not None and not isinstance(history, History):
+            history = History(history)
         models = self._models()
         if unknown not in ("error", "skip"):
             raise _core.ParameterError(f"unknown must be 'error' or 'skip', got {unknown!r}")
@@ -124,12 +133,18 @@ class Fleet:
                 + " (fit them, or assess with unknown='skip')"
             )
 
-        def assess_one(item: tuple[Any, Any]) -> tuple[Any, Any]:
-            axis, rows = item
-            return axis, _for_axis(axis, lambda: models[axis].assess(self._log(rows)), self.by)
+        def assess_log(axis: Any, rows: Any) -> tuple[Any, Any]:
+            log = self._log(rows)
+            return models[axis].assess(log), at if at is not None else (float(log.t[0]) if log.epoch else None)
 
-        results = self._map(assess_one, [(a, rows) for a, rows in groups if a in models])
-        table = result_frame(results, self.by)
+        def assess_one(item: tuple[Any, Any]) -> tuple[Any, Any, Any]:
+            axis, rows = item
+            return (axis, *_for_axis(axis, lambda: assess_log(axis, rows), self.by))
+
+        assessed = self._map(assess_one, [(a, rows) for a, rows in groups if a in models])
+        if history is not None:
+            history.record_many([(str(axis), result, when) for axis, result, when in assessed])
+        table = result_frame([(axis, result) for axis, result, _ in assessed], self.by)
         table.attrs["unknown_axes"] = missing
         return table
 

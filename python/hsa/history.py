@@ -22,7 +22,6 @@ device has it too.
 from __future__ import annotations
 
 import contextlib
-import datetime
 import os
 import time
 from typing import Any, Callable
@@ -89,25 +88,16 @@ MIGRATIONS: dict[int, Callable[[Any, Any], None]] = {1: _create_v1}
 
 def _epoch(at: Any) -> float:
     """Epoch seconds of ``at``: a datetime (naive = UTC), numpy datetime64,
-    or a number of seconds."""
-    if isinstance(at, datetime.datetime):
-        if at.tzinfo is None:
-            at = at.replace(tzinfo=datetime.timezone.utc)
-        return at.timestamp()
-    if isinstance(at, np.datetime64):
-        return float(at.astype("datetime64[ns]").astype(np.int64)) / 1e9
-    if isinstance(at, str):
-        try:
-            return _epoch(datetime.datetime.fromisoformat(at.replace("Z", "+00:00")))
-        except ValueError:
-            raise _core.ParameterError(f"at = {at!r} is not an ISO-8601 date-time") from None
+    ISO-8601 text or a number of seconds, read as a log's time stamps are."""
+    from hsa.logs import _seconds
+
     try:
-        value = float(at)
-    except (TypeError, ValueError):
-        raise _core.ParameterError(f"at must be a datetime or epoch seconds, not {type(at).__name__}") from None
-    if not np.isfinite(value):
-        raise _core.ParameterError(f"at = {value} is not a time")
-    return value
+        (seconds,), _ = _seconds(np.asarray([at]), "at", "the run's time")
+    except (_core.DataError, ValueError, TypeError):
+        raise _core.ParameterError(f"at = {at!r} is neither a date-time nor a number of epoch seconds") from None
+    if not np.isfinite(seconds):
+        raise _core.ParameterError(f"at = {at!r} is not a time")
+    return float(seconds)
 
 
 # a spot row's columns, in the order of the insert
@@ -147,7 +137,12 @@ class History:
                     # SQLite: wait for another writer instead of failing at once
                     connect_args={"timeout": 60} if sqlite else {},
                 )
-            except Exception as error:  # an unknown dialect, a bad URL, no driver
+            except ImportError as error:  # the URL's driver is not installed
+                raise _extras.MissingExtraError(
+                    f"history {target!r} needs its database driver ({error.name}): for PostgreSQL "
+                    "pip install 'hsa[postgresql]'"
+                ) from None
+            except Exception as error:  # an unknown dialect, a bad URL
                 raise _core.ParameterError(f"cannot open history {target!r}: {error}") from None
             if sqlite:
                 sa.event.listen(made, "connect", _sqlite_pragmas)
@@ -426,3 +421,23 @@ def trend_figure(trend: Any, forecast: Any, on: str, limit: float, title: str = 
     if path is not None:
         save_figure(fig, path, dpi=100)
     return fig
+
+
+def _when(seconds: float | None) -> str:
+    """A forecast's time to the minute, UTC."""
+    if seconds is None:
+        return "-"
+    import datetime
+
+    return datetime.datetime.fromtimestamp(seconds, datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+
+
+def forecast_text(forecast: Any) -> str:
+    """A Forecast in words (None: too few runs for one)."""
+    if forecast is None:
+        return "too few runs for a forecast"
+    if forecast.time is None:
+        return "not heading there"
+    high = _when(forecast.high) if forecast.high is not None else "open"
+    return (f"{_when(forecast.time)} ({forecast.confidence:.0%}: {_when(forecast.low)} to {high}; "
+            f"{forecast.remaining / 86400:.1f} days after the last run)")

@@ -35,27 +35,47 @@ def write_report(
     title: str = "hsa assessment",
     log: Any = None,
     model: Any = None,
+    history: Any = None,
+    axis: str | None = None,
 ) -> None:
     """Writes the HTML page of ``assessment`` to ``path``.
 
     ``log`` (a ``hsa.Log``) adds its source, sample time and gaps; ``model``
-    (a fitted ``hsa.Assessor``) its alarm limit and training summary.
+    (a fitted ``hsa.Assessor``) its alarm limit and training summary;
+    ``history`` (an ``hsa.History``) and ``axis`` a "Trend" section: the
+    axis's recorded runs, the forecast of when its health reaches 0.35.
     Raises ``hsa.MissingExtraError`` without matplotlib.
     """
-    figure = _figure_png(assessment, title)
-    page = _page(assessment, title, figure, log, model)
-    write_file(path, page)
+    figure = _png(assessment.plot(title=title))
+    trend = _trend_section(history, axis) if history is not None and axis is not None else ""
+    write_file(path, _page(assessment, title, figure, log, model, trend))
 
 
-def _figure_png(assessment: Assessment, title: str) -> str:
-    fig = assessment.plot(title=title)
+def _trend_section(history: Any, axis: str) -> str:
+    from hsa import _core
+    from hsa.history import DEFAULT_LIMIT, forecast_text, trend_figure
+
+    trend = history.trend(axis)
+    try:
+        forecast = history.forecast(axis)
+    except _core.DataError:  # fewer runs than a forecast needs
+        forecast = None
+    figure = _png(trend_figure(trend, forecast, on="health", limit=DEFAULT_LIMIT, title=axis))
+    e = html.escape
+    return (f"<h2>Trend</h2>\n<p>{len(trend)} recorded runs of axis {e(axis)}; median health reaches "
+            f"{DEFAULT_LIMIT:g}: {e(forecast_text(forecast))}.</p>\n"
+            f'<img id="trend" alt="median health per recorded run, the limit and the forecast" '
+            f'src="data:image/png;base64,{figure}">\n')
+
+
+def _png(fig: Any) -> str:
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png", dpi=100)
     _extras.pyplot().close(fig)
     return base64.b64encode(buffer.getvalue()).decode("ascii")
 
 
-def _page(a: Assessment, title: str, figure: str, log: Any, model: Any) -> str:
+def _page(a: Assessment, title: str, figure: str, log: Any, model: Any, trend: str = "") -> str:
     e = html.escape
     epoch = log is not None and log.epoch
 
@@ -105,6 +125,7 @@ def _page(a: Assessment, title: str, figure: str, log: Any, model: Any) -> str:
         verdict=e(verdict),
         summary=summary,
         figure=figure,
+        trend=trend,
         worst=_worst_table(a, epoch),
         explanation=_EXPLANATION,
     )
@@ -185,7 +206,7 @@ img {{ max-width: 100%; }}
 {summary}
 </table>
 <img id="figure" alt="CV, health and severity per spot" src="data:image/png;base64,{figure}">
-<h2>Spots to look at</h2>
+{trend}<h2>Spots to look at</h2>
 {worst}
 <h2>What the numbers mean</h2>
 {explanation}

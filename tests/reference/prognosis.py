@@ -1,9 +1,11 @@
 """The forecast of docs/prognosis.md, written from that page in NumPy and
 SciPy (least squares by numpy.polyfit, Student's t from scipy.stats, the
-interval's ends by scipy.optimize.brentq)."""
+quantiles by scipy.optimize.brentq)."""
 
 import numpy as np
 from scipy import optimize, stats
+
+POWERS = np.linspace(0, 1, 21)
 
 
 def log_signal(values, on):
@@ -14,36 +16,53 @@ def log_signal(values, on):
     return values * np.log(10) / 10
 
 
+def box_cox(log_s, power):
+    return log_s if power == 0 else np.expm1(power * log_s) / power
+
+
 def forecast(times, values, limit, on="health", confidence=0.9):
-    """(time, low, high) of the trend's crossing of ``limit``; None where
-    the page says so."""
+    """(time, low, high, mean power) of the forecast; None where the page
+    says so."""
     t = np.asarray(times, dtype=float)
-    z = log_signal(values, on)
-    level = float(log_signal([limit], on)[0])
+    log_s = log_signal(values, on)
+    log_limit = float(log_signal([limit], on)[0])
     n = len(t)
-    slope, intercept = np.polyfit(t, z, 1)
-    if slope <= 0:
-        return None, None, None
-    s2 = np.sum((z - (intercept + slope * t)) ** 2) / (n - 2)
     tm = t.mean()
     sxx = np.sum((t - tm) ** 2)
     dist = stats.t(df=n - 2)
+    parts, evidence = [], []
+    for power in POWERS:
+        y = box_cox(log_s, power)
+        slope, intercept = np.polyfit(t, y, 1)
+        rss = max(np.sum((y - (intercept + slope * t)) ** 2), np.finfo(float).tiny)
+        level = box_cox(log_limit, power)
+        centre = intercept + slope * tm - level
+        stationary = tm + slope * sxx / (n * centre)
+        lo = stationary if centre < 0 else -np.inf
+        hi = stationary if centre > 0 else np.inf
+        parts.append((intercept, slope, rss / (n - 2), level, lo, hi))
+        evidence.append(-0.5 * (n - 2) * np.log(rss) + (power - 1) * log_s.sum())
+    w = np.exp(np.array(evidence) - max(evidence))
+    w /= w.sum()
 
     def crossed(at):
-        se = np.sqrt(s2 * (1 / n + (at - tm) ** 2 / sxx))
-        return dist.cdf((intercept + slope * at - level) / se)
+        total = 0.0
+        for wi, (a, b, s2, level, lo, hi) in zip(w, parts):
+            x = min(max(at, lo), hi)
+            se = np.sqrt(s2 * (1 / n + (x - tm) ** 2 / sxx))
+            total += wi * dist.cdf((a + b * x - level) / se)
+        return total
 
-    median = (level - intercept) / slope
-    tail = (1 - confidence) / 2
     span = t[-1] - t[0]
-    # g's one stationary point (the page): the searches stay on its sides
-    centre = intercept + slope * tm - level
-    stationary = tm + slope * sxx / (n * centre)
-    start = max(stationary, t[0] - 1e3 * span) if centre < 0 else t[0] - 1e3 * span
-    end = min(stationary, t[-1] + 1e3 * span) if centre > 0 else t[-1] + 1e3 * span
-    low = high = None
-    if crossed(start) <= tail:
-        low = optimize.brentq(lambda a: crossed(a) - tail, start, median, xtol=1e-12 * span)
-    if crossed(end) >= 1 - tail:
-        high = optimize.brentq(lambda a: crossed(a) - (1 - tail), median, end, xtol=1e-12 * span)
-    return median, low, high
+    back, ahead = t[0] - 1e3 * span, t[-1] + 1e3 * span
+
+    def quantile(p, a, b):
+        if crossed(a) > p or crossed(b) < p:
+            return None
+        return optimize.brentq(lambda x: crossed(x) - p, a, b, xtol=1e-12 * span)
+
+    median = quantile(0.5, back, ahead)
+    if median is None:
+        return None, None, None, float(w @ POWERS)
+    tail = (1 - confidence) / 2
+    return median, quantile(tail, back, median), quantile(1 - tail, median, ahead), float(w @ POWERS)

@@ -1,27 +1,28 @@
 //! Prognosis (beyond the paper; the paper's conclusion asks for it): when
 //! a degrading axis reaches a limit of its health index or severity, from
-//! the runs recorded so far. docs/prognosis.md defines it; the NumPy
+//! the runs recorded so far. docs/prognosis.md defines it; the NumPy/SciPy
 //! reference `tests/reference/prognosis.py` is written from that page.
 //!
-//! The model is the exponential degradation model of condition monitoring
-//! (Gebraeel 2005; MATLAB's `exponentialDegradationModel` with `φ = 0`):
-//! a degradation signal `S(t) = θ·exp(β t + e)`, `e ~ N(0, σ²)` per run,
-//! with the non-informative prior on `(ln θ, β, ln σ)`, so that the
-//! posterior of the trend `ln θ + β t` is Student's t with `n − 2` degrees
-//! of freedom about the least-squares line. The signal is the one both
-//! outputs already are the logarithm of:
+//! The degradation signal is the quantity both outputs already are the
+//! logarithm of:
 //!
 //! - health `h` (docs/health.md): `S = (1 − h)/h = D / D½`, the spot's
-//!   Mahalanobis distance in units of the half-health distance, so
-//!   `ln S = −logit h`: health falls on a logistic curve in time;
+//!   Mahalanobis distance in units of the half-health distance;
 //! - severity in dB: `S = 10^(severity/10)`, the residual's power over the
-//!   threshold's, so severity rises on a straight line in time.
+//!   threshold's.
 //!
-//! The axis reaches the limit when the trend does. `time` is where the
-//! fitted line crosses the limit; `low` and `high` are the
-//! `(1 ∓ confidence)/2` quantiles of that crossing time under the posterior
-//! (`P(T ≤ t) = P(trend(t) ≥ limit)`); `high` is `None` when the posterior
-//! gives the trend too much chance of never getting there.
+//! The model is power-law degradation, `S(t)^λ` on a straight line in time
+//! (the Box–Cox family, `(S^λ − 1)/λ`, `ln S` at `λ = 0`) with normal noise
+//! per run: `λ = 0` is the exponential degradation model of condition
+//! monitoring (Gebraeel 2005; MATLAB's `exponentialDegradationModel`),
+//! `λ = 1` linear degradation, and between them `S ∝ (t − t0)^(1/λ)`, a
+//! power law with an onset before the history. Each `λ` of a grid on
+//! [0, 1] gets the non-informative prior on its line and noise, under which
+//! the posterior of its trend is Student's t with `n − 2` degrees of
+//! freedom about the least-squares line, and the grid a uniform prior:
+//! the forecast averages them by their marginal likelihood (Bayesian model
+//! averaging). `P(T ≤ t) = Σ w_λ P(trend_λ(t) ≥ limit_λ)`; `time` is its
+//! median, `low` and `high` its `(1 ∓ confidence)/2` quantiles.
 
 use statrs::distribution::{ContinuousCDF, StudentsT};
 
@@ -55,7 +56,8 @@ impl Index {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Forecast {
     /// The time the trend reaches the limit (the posterior median, in the
-    /// runs' time unit), or `None` when it is not heading there.
+    /// runs' time unit), or `None` when the posterior gives it less than
+    /// even odds of ever getting there.
     pub time: Option<f64>,
     /// The lower end of the interval (may lie before the last run: the
     /// limit may be reached already); `None` when the posterior leaves it
@@ -68,17 +70,22 @@ pub struct Forecast {
     pub remaining: Option<f64>,
     /// The interval's probability.
     pub confidence: f64,
-    /// The degradation rate `β` of `S` (per unit of time) and its
-    /// standard error.
+    /// The exponential model's (`λ = 0`) degradation rate `β` of `S`
+    /// (per unit of time) and its standard error.
     pub rate: f64,
     pub rate_se: f64,
+    /// The posterior mean of the power `λ` (0: exponential, 1: linear).
+    pub power: f64,
     /// The runs the forecast is made from, and the last one's time.
     pub runs: usize,
     pub last: f64,
 }
 
 /// The model's name, as a history stores it.
-pub const MODEL: &str = "exponential degradation, non-informative prior";
+pub const MODEL: &str = "power-law degradation (Box-Cox 0..1, Bayesian model average)";
+
+/// The powers `λ` averaged over: 0, 0.05, …, 1.
+pub const POWERS: usize = 21;
 
 /// The fewest runs a forecast needs: two for the line, one for its noise.
 pub const MIN_RUNS: usize = 3;
@@ -94,90 +101,164 @@ pub fn forecast(
 ) -> Result<Forecast> {
     check(times, values, index, limit, confidence)?;
     let n = times.len();
+    let nf = n as f64;
     let last = times[n - 1];
     // time from the last run, in units of the history's span (conditioning)
     let span = last - times[0];
     let x: Vec<f64> = times.iter().map(|t| (t - last) / span).collect();
-    let z: Vec<f64> = values.iter().map(|&v| index.log_signal(v)).collect();
-    let level = index.log_signal(limit);
+    let log_s: Vec<f64> = values.iter().map(|&v| index.log_signal(v)).collect();
+    let log_limit = index.log_signal(limit);
+    let jacobian: f64 = log_s.iter().sum();
+    let t = StudentsT::new(0.0, 1.0, nf - 2.0)
+        .map_err(|e| AssessError::Numerical(format!("Student's t with {} dof: {e}", nf - 2.0)))?;
 
-    // least squares of z on [1, x]
-    let nf = n as f64;
-    let mx = x.iter().sum::<f64>() / nf;
-    let mz = z.iter().sum::<f64>() / nf;
-    let sxx: f64 = x.iter().map(|xi| (xi - mx) * (xi - mx)).sum();
-    let sxz: f64 = x.iter().zip(&z).map(|(xi, zi)| (xi - mx) * (zi - mz)).sum();
-    let slope = sxz / sxx;
-    let intercept = mz - slope * mx; // the trend at the last run (x = 0)
-    let rss: f64 = x
-        .iter()
-        .zip(&z)
-        .map(|(xi, zi)| {
-            let e = zi - intercept - slope * xi;
-            e * e
+    let lines: Vec<Line> = (0..POWERS)
+        .map(|k| {
+            let power = k as f64 / (POWERS - 1) as f64;
+            let y: Vec<f64> = log_s.iter().map(|&l| box_cox(l, power)).collect();
+            Line::fit(&x, &y, box_cox(log_limit, power), power, jacobian)
         })
-        .sum();
-    let dof = nf - 2.0;
-    let s2 = (rss / dof).max(f64::MIN_POSITIVE);
-    // posterior scale of the trend at x: s² (1/n + (x − mx)²/sxx)
-    let se = |at: f64| (s2 * (1.0 / nf + (at - mx) * (at - mx) / sxx)).sqrt();
-    let t = StudentsT::new(0.0, 1.0, dof)
-        .map_err(|e| AssessError::Numerical(format!("Student's t with {dof} dof: {e}")))?;
-
-    let rate = slope / span;
-    let rate_se = (s2 / sxx).sqrt() / span;
+        .collect();
+    // posterior weights of the powers, from their log marginal likelihoods
+    let top = lines
+        .iter()
+        .map(|l| l.log_evidence)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let weights: Vec<f64> = lines.iter().map(|l| (l.log_evidence - top).exp()).collect();
+    let total: f64 = weights.iter().sum();
+    let crossed = |at: f64| {
+        lines
+            .iter()
+            .zip(&weights)
+            .map(|(line, w)| w * line.crossed(&t, at))
+            .sum::<f64>()
+            / total
+    };
+    let exponential = &lines[0];
     let mut result = Forecast {
         time: None,
         low: None,
         high: None,
         remaining: None,
         confidence,
-        rate,
-        rate_se,
+        rate: exponential.slope / span,
+        rate_se: (exponential.s2 / exponential.sxx).sqrt() / span,
+        power: lines
+            .iter()
+            .zip(&weights)
+            .map(|(l, w)| w * l.power)
+            .sum::<f64>()
+            / total,
         runs: n,
         last,
     };
-    if slope <= 0.0 {
-        return Ok(result); // not heading to the limit
-    }
-    let median = (level - intercept) / slope;
-    // P(crossed by x) = P(trend(x) ≥ level) = T(g(x)), with
-    // g(x) = (trend(x) − level) / se(x): one stationary point, at
-    // u* = slope·sxx / (n·c) from the data's centre (c = the trend there
-    // minus the level), a minimum left of the centre while the centre is
-    // short of the limit, a maximum right of it once it is past. Between
-    // that point and the median, and beyond, g is monotone.
-    let crossed = |at: f64| t.cdf((intercept + slope * at - level) / se(at));
-    let centre = intercept + slope * mx - level;
-    let stationary = mx + slope * sxx / (nf * centre);
     let back = x[0] - 1e3; // a thousand spans before the first run
     let ahead = 1e3; // and after the last
-    let from = if centre < 0.0 {
-        stationary.max(back)
-    } else {
-        back
+    // the p-quantile of T between a and b, None when P(T ≤ x) does not
+    // reach p there
+    // reach p there; as the bracket (below p, at or above p) that holds it
+    let quantile = |p: f64, a: f64, b: f64| {
+        (crossed(a) <= p && crossed(b) >= p).then(|| bisect(&crossed, a, b, p))
     };
-    let to = if centre > 0.0 {
-        stationary.min(ahead)
-    } else {
-        ahead
-    };
+    let mid = |(a, b): (f64, f64)| last + 0.5 * (a + b) * span;
     let tail = (1.0 - confidence) / 2.0;
-    let at = |x: f64| last + x * span;
-    if median >= from && crossed(from) <= tail {
-        result.low = Some(at(bisect(&crossed, from, median, tail)));
+    if let Some((below, above)) = quantile(0.5, back, ahead) {
+        let median = 0.5 * (below + above);
+        result.time = Some(last + median * span);
+        result.remaining = Some(median * span);
+        result.low = quantile(tail, back, above).map(mid);
+        result.high = quantile(1.0 - tail, below, ahead).map(mid);
     }
-    if median <= to && crossed(to) >= 1.0 - tail {
-        result.high = Some(at(bisect(&crossed, median, to, 1.0 - tail)));
-    }
-    result.time = Some(at(median));
-    result.remaining = Some(median * span);
     Ok(result)
 }
 
-/// The `x` in `[a, b]` where the increasing `f` reaches `target`.
-fn bisect(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64, target: f64) -> f64 {
-    for _ in 0..200 {
+/// `(S^λ − 1)/λ` of `ln S`, `ln S` at `λ = 0`.
+fn box_cox(log_s: f64, power: f64) -> f64 {
+    if power == 0.0 {
+        log_s
+    } else {
+        ((power * log_s).exp() - 1.0) / power
+    }
+}
+
+/// One power's least-squares line, its posterior and its evidence.
+struct Line {
+    power: f64,
+    intercept: f64, // the trend at the last run (x = 0)
+    slope: f64,
+    s2: f64,
+    n: f64,
+    mx: f64,
+    sxx: f64,
+    level: f64,
+    // g's monotone range (see `crossed`)
+    from: f64,
+    to: f64,
+    log_evidence: f64,
+}
+
+impl Line {
+    fn fit(x: &[f64], y: &[f64], level: f64, power: f64, jacobian: f64) -> Self {
+        let n = x.len() as f64;
+        let mx = x.iter().sum::<f64>() / n;
+        let my = y.iter().sum::<f64>() / n;
+        let sxx: f64 = x.iter().map(|xi| (xi - mx) * (xi - mx)).sum();
+        let sxy: f64 = x.iter().zip(y).map(|(xi, yi)| (xi - mx) * (yi - my)).sum();
+        let slope = sxy / sxx;
+        let intercept = my - slope * mx;
+        let rss: f64 = x
+            .iter()
+            .zip(y)
+            .map(|(xi, yi)| (yi - intercept - slope * xi).powi(2))
+            .sum::<f64>()
+            .max(f64::MIN_POSITIVE);
+        // P(crossed by x) = T(g(x)), g(x) = (trend(x) − level) / se(x), has
+        // one stationary point, at slope·sxx / (n·c) from the data's centre
+        // (c = the trend there minus the level): a minimum left of the
+        // centre while the centre is short of the limit, a maximum right of
+        // it once it is past. `crossed` holds g at that point beyond it, so
+        // that each power's P(T ≤ x) is non-decreasing, as a CDF is.
+        let centre = intercept + slope * mx - level;
+        let stationary = mx + slope * sxx / (n * centre);
+        Line {
+            power,
+            intercept,
+            slope,
+            s2: rss / (n - 2.0),
+            n,
+            mx,
+            sxx,
+            level,
+            from: if centre < 0.0 {
+                stationary
+            } else {
+                f64::NEG_INFINITY
+            },
+            to: if centre > 0.0 {
+                stationary
+            } else {
+                f64::INFINITY
+            },
+            // the marginal likelihood of y under the non-informative prior,
+            // up to a constant shared by every power, with the Jacobian of
+            // the transform (Box & Cox 1964): Σ (λ − 1) ln S
+            log_evidence: -0.5 * (n - 2.0) * rss.ln() + (power - 1.0) * jacobian,
+        }
+    }
+
+    /// `P(trend(x) ≥ level)` under this line's posterior.
+    fn crossed(&self, t: &StudentsT, x: f64) -> f64 {
+        let x = x.clamp(self.from, self.to);
+        let se = (self.s2 * (1.0 / self.n + (x - self.mx).powi(2) / self.sxx)).sqrt();
+        t.cdf((self.intercept + self.slope * x - self.level) / se)
+    }
+}
+
+/// The bracket `(a, b)`, `f(a) < target ≤ f(b)` as far as the ends allow,
+/// 1e-10 wide (history spans: a second in three centuries of daily runs),
+/// where the non-decreasing `f` reaches `target` in `[a, b]`.
+fn bisect(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64, target: f64) -> (f64, f64) {
+    while b - a > 1e-10 {
         let m = 0.5 * (a + b);
         if m <= a || m >= b {
             break;
@@ -188,7 +269,7 @@ fn bisect(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64, target: f64) -> f64 {
             b = m;
         }
     }
-    0.5 * (a + b)
+    (a, b)
 }
 
 fn check(times: &[f64], values: &[f64], index: Index, limit: f64, confidence: f64) -> Result<()> {
@@ -298,7 +379,10 @@ mod tests {
         // off, and an open interval
         let flat = [0.9, 0.91, 0.9, 0.89, 0.9, 0.91, 0.9, 0.9];
         let f = forecast(&times, &flat[..], Index::Health, 0.35, 0.9).unwrap();
-        assert!(f.time.unwrap() > 100.0 && f.high.is_none(), "{f:?}");
+        assert!(
+            f.time.is_none_or(|t| t > 100.0) && f.high.is_none(),
+            "{f:?}"
+        );
         let jitter = [0.0, 0.05, -0.05, 0.03, -0.04, 0.02, -0.01, 0.0];
         let noisy: Vec<f64> = times
             .iter()

@@ -8,8 +8,9 @@ use crate::errors::{ParameterError, assess_error, guard};
 
 /// When an axis reaches a limit (docs/prognosis.md): the crossing `time`
 /// of its trend, the interval `low`..`high` at `confidence` (None: open),
-/// `remaining` (time - last run's time), the degradation `rate` and its
-/// standard error `rate_se` (per time unit), `runs`, `last`, `model`.
+/// `remaining` (time - last run's time), the exponential model's `rate`
+/// and its standard error `rate_se` (per time unit), the posterior mean
+/// `power` (0 exponential .. 1 linear), `runs`, `last`, `model`.
 #[pyclass(frozen, module = "hsa._core", name = "Forecast")]
 pub struct PyForecast(pub Forecast);
 
@@ -42,6 +43,10 @@ impl PyForecast {
     #[getter]
     fn rate_se(&self) -> f64 {
         self.0.rate_se
+    }
+    #[getter]
+    fn power(&self) -> f64 {
+        self.0.power
     }
     #[getter]
     fn runs(&self) -> usize {
