@@ -13,7 +13,7 @@ import numpy as np
 
 import hsa
 from hsa import _core
-from hsa.history import forecast_text, trend_figure
+from hsa.history import forecast_or_none, forecast_text, trend_figure
 from hsa._extras import check_figure_path, pyplot
 from hsa._paths import writable_folder, write_file
 from hsa.assessment import SPOT_COLUMNS
@@ -331,11 +331,7 @@ def _limit(args: argparse.Namespace) -> float:
 
 
 def _forecast(history: "hsa.History", axis: str, args: argparse.Namespace) -> "hsa.Forecast | None":
-    """The axis's forecast, None while it has too few runs for one."""
-    try:
-        return history.forecast(axis, limit=args.limit, on=args.on, confidence=args.confidence)
-    except hsa.DataError:
-        return None
+    return forecast_or_none(history, axis, limit=args.limit, on=args.on, confidence=args.confidence)
 
 
 def _write_results(result: "hsa.Assessment", path: str) -> None:

@@ -288,7 +288,7 @@ class History:
             if on == "severity":
                 raise _core.ParameterError("a severity forecast needs its limit in dB (limit=...)")
             limit = DEFAULT_LIMIT
-        column = 5 if on == "health" else 7
+        column = _RUN_FIELDS.index(f"{on}_median")
         rows = [r for r in self._runs(axis) if r[column] is not None]
         times = np.array([r[1] for r in rows], dtype=float)
         values = np.array([r[column] for r in rows], dtype=float)
@@ -319,7 +319,7 @@ class History:
 
 
 _RUN_FIELDS = ("id", "at", "spots", "assessed", "alarms", "health_median", "health_min", "severity_median", "diagnosis")
-_TREND_COLUMNS = ["run", "at", "spots", "assessed", "alarms", "health_median", "health_min", "severity_median", "diagnosis"]
+_TREND_COLUMNS = ["run", *_RUN_FIELDS[1:]]
 
 
 def _unpacked(item: Any) -> tuple:
@@ -430,6 +430,15 @@ def _when(seconds: float | None) -> str:
     import datetime
 
     return datetime.datetime.fromtimestamp(seconds, datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+
+
+def forecast_or_none(history: History, axis: str, **settings: Any) -> Any:
+    """``history.forecast(axis, **settings)``, or None while the axis has
+    fewer runs than a forecast needs."""
+    try:
+        return history.forecast(axis, **settings)
+    except _core.DataError:
+        return None
 
 
 def forecast_text(forecast: Any) -> str:

@@ -52,14 +52,10 @@ def write_report(
 
 
 def _trend_section(history: Any, axis: str) -> str:
-    from hsa import _core
-    from hsa.history import DEFAULT_LIMIT, forecast_text, trend_figure
+    from hsa.history import DEFAULT_LIMIT, forecast_or_none, forecast_text, trend_figure
 
     trend = history.trend(axis)
-    try:
-        forecast = history.forecast(axis)
-    except _core.DataError:  # fewer runs than a forecast needs
-        forecast = None
+    forecast = forecast_or_none(history, axis)
     figure = _png(trend_figure(trend, forecast, on="health", limit=DEFAULT_LIMIT, title=axis))
     e = html.escape
     return (f"<h2>Trend</h2>\n<p>{len(trend)} recorded runs of axis {e(axis)}; median health reaches "
