@@ -23,6 +23,11 @@ Rows (``--only`` takes a comma-separated subset):
               plain fit of the same 600 s run (target <= 2x), and assessing
               that run with the channel, in samples per second (target
               >= 2e6 samples/s)
+    diagnosis naming spots with a diagnoser of the simulator's five faults
+              (one severity each; three extra channels, 19 deviations):
+              Diagnoser.predict vs the NumPy reference of
+              tests/reference/diagnosis.py, in spots per second (the Rust
+              kernel's own rate: cargo bench, target >= 1e6 spots/s)
 
 Times are the best of N repetitions (``--repeat``, 3 by default; 1 for the
 big and many rows) with time.perf_counter. OPENBLAS_NUM_THREADS is set to 1
@@ -64,12 +69,14 @@ except ImportError:  # the plant row then reports "numba not installed"
 
 
 REPO = os.environ.get("HSA_REPO") or os.path.join(os.path.dirname(__file__), "..")
-ROWS = ("plant", "rbf", "observer", "big", "many", "channels", "history")
+ROWS = ("plant", "rbf", "observer", "big", "many", "channels", "history", "diagnosis")
 
 FULL = dict(plant_duration=600.0, rbf_rows=6000, rbf_neurons=50, observer_duration=600.0,
-            big_rows=40000, big_neurons=50, many_duration=600.0, history_runs=10000, history_axes=1000)
+            big_rows=40000, big_neurons=50, many_duration=600.0, history_runs=10000, history_axes=1000,
+            diagnosis_spots=120000)
 QUICK = dict(plant_duration=30.0, rbf_rows=800, rbf_neurons=20, observer_duration=100.0,
-             big_rows=3000, big_neurons=20, many_duration=20.0, history_runs=300, history_axes=30)
+             big_rows=3000, big_neurons=20, many_duration=20.0, history_runs=300, history_axes=30,
+             diagnosis_spots=2400)
 
 
 # ---------------------------------------------------------------------------
@@ -550,8 +557,36 @@ def row_history(size, repeat, quick):
     ]
 
 
+def row_diagnosis(size, repeat, quick):
+    """Naming the spots of a leaking run, tiled to ``diagnosis_spots``."""
+    from reference import diagnosis as ref_diagnosis
+
+    run = hsa.simulate("normal", duration=300.0, noise_std=2e-4, seed=1)
+    aux = lambda r: {c: getattr(r, c) for c in ("current", "pa", "pb")}  # noqa: E731
+    model = hsa.Assessor().fit(run.r, run.y, aux=aux(run))
+    library = hsa.signatures(model, severities=(2,), seed=2, duration=300.0)
+    diagnoser = hsa.Diagnoser().fit(*library)
+    leak = hsa.simulate(None, duration=300.0, noise_std=2e-4, seed=3, faults=[hsa.Fault(time=0.0, clearance=1e-3)])
+    one = model.assess(leak.r, leak.y, aux=aux(leak))
+    reps = max(1, size["diagnosis_spots"] // len(one))
+    deviation, alarm = np.tile(one.deviation, (reps, 1)), np.tile(one.alarm, reps)
+    core = diagnoser.model_
+    hsa_time, (names, _, _) = best_of(repeat, lambda: core.name(deviation, alarm))
+    signatures = ref_diagnosis.fit([(l, a.deviation, a.alarm) for a, l in zip(*library)])
+    small = len(one)
+    ref_time, (ref_names, _) = best_of(1, lambda: ref_diagnosis.name(signatures, one.deviation, one.alarm))
+    if list(names[:small]) != ref_names:
+        raise SystemExit("diagnosis: hsa and the reference name the spots differently")
+    rate, ref_rate = len(alarm) / hsa_time, small / ref_time
+    print(f"diagnosis: {len(alarm)} spots named in {fmt_s(hsa_time)} ({rate:.3g} spots/s); "
+          f"the reference {ref_rate:.3g} spots/s on {small}")
+    return [(f"name {len(alarm)} spots (5 faults, 19 deviations)", f"{rate:.3g} spots/s",
+             f"{ref_rate:.3g} spots/s", ratio(ref_rate, rate), ">= 1e6 spots/s (the Rust kernel, cargo bench)")]
+
+
 ROW_FUNCTIONS = dict(plant=row_plant, rbf=row_rbf, observer=row_observer, big=row_big, many=row_many,
-                     channels=row_channels, history=row_history)
+                     channels=row_channels, history=row_history,
+                     diagnosis=row_diagnosis)
 
 
 def main():

@@ -53,3 +53,17 @@ def test_the_current_channel_lifts_health(with_current, position_only):
     assert current >= 0.93 and current > position + 0.03, (current, position)
     # the alarm sees more than the position alone gives it
     assert np.mean(list(with_current["detection"].values())) > 2 * np.mean(list(position_only["detection"].values()))
+
+
+def test_faulty_moves_are_named_by_kind():
+    """The diagnoser (examples/diagnosis.py): signatures from the faulty
+    moves of runs 1-5, one per condition labelled by kind, name the moves of
+    runs 6-10. Measured: balanced accuracy 0.80 (backlash 0.68, lack of
+    lubrication 0.90, spalling 0.81); the issue's 0.95 is not met."""
+    path = os.path.join(HERE, "..", "examples", "diagnosis.py")
+    spec = importlib.util.spec_from_file_location("diagnosis_example", path)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    result = example.cranfield(real_axis.DATA)
+    assert result["balanced"] >= 0.75, result["right"]
+    assert result["right"]["lackLubrication"] >= 0.85 and result["right"]["spalling"] >= 0.75, result["right"]

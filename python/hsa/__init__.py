@@ -7,7 +7,7 @@ severity, a health index and an alarm), its pieces (``RBFNetwork``,
 ``burg``, ``aic``, ``MahalanobisSpace``, ``confidence_value``), logs of
 your own axis (``read_log``, ``resample``), fleets of axes (``Fleet``;
 on a Dask cluster ``import hsa.dask``) and the paper's experiment
-(``reproduce``). Every computation is in the Rust core (``hsa._core``);
+(``reproduce``), the fault's name (``Diagnoser``, ``signatures``). Every computation is in the Rust core (``hsa._core``);
 this package converts types. The ``hsa`` command (``python -m hsa``) fits,
 assesses and reports from the command line. Definitions: the docs/ folder
 of the source (method.md, plant.md, health.md).
@@ -50,6 +50,7 @@ from hsa._estimators import (
     ShortTrainingWarning,
     confidence_value,
 )
+from hsa.diagnosis import Diagnoser, signatures
 from hsa.logs import Cycle, Gap, Log, UnitsWarning, read_log, resample
 from hsa.fleet import Fleet
 from hsa.history import History
@@ -61,6 +62,7 @@ __all__ = [
     "Command",
     "Cycle",
     "DataError",
+    "Diagnoser",
     "Fault",
     "FileError",
     "Fleet",
@@ -97,6 +99,7 @@ __all__ = [
     "simd_level",
     "simd_levels",
     "simulate",
+    "signatures",
     "simulate_many",
 ]
 

@@ -277,7 +277,42 @@ class Assessor:
     def feature_names(self) -> list[str]: ...
     @property
     def channel_names(self) -> list[str]: ...
-    def stream(self) -> Stream: ...
+    @property
+    def health_feature_names(self) -> list[str]: ...
+    def stream(self, diagnoser: Diagnoser | None = None) -> Stream: ...
+
+class Diagnoser:
+    """Fault signatures (immutable); ``Diagnoser(json)`` reads a diagnoser file's text."""
+
+    def __init__(self, json: str) -> None: ...
+    @staticmethod
+    def load(path: str | os.PathLike[str]) -> Diagnoser: ...
+    def save(self, path: str | os.PathLike[str]) -> None: ...
+    def to_json(self) -> str: ...
+    def settings_json(self) -> str: ...
+    def name(
+        self, deviation: ArrayLike, alarm: Sequence[bool], all_spots: bool | None = None
+    ) -> tuple[list[str], FloatArray, str | None]:
+        """One label per spot, the probabilities (spots x labels), the run's fault."""
+    def check_features(self, feature_names: Sequence[str]) -> None: ...
+    @property
+    def labels(self) -> list[str]: ...
+    @property
+    def feature_names(self) -> list[str]: ...
+    def signature_table(self) -> tuple[list[str], Any, FloatArray, FloatArray, FloatArray]: ...
+    def directions(self) -> FloatArray: ...
+
+def fit_diagnoser(
+    feature_names: Sequence[str],
+    labels: Sequence[str],
+    deviations: Sequence[ArrayLike],
+    alarms: Sequence[Sequence[bool]],
+    *,
+    unknown_rate: float | None = None,
+    confidence: float | None = None,
+    all_spots: bool | None = None,
+) -> Diagnoser:
+    """Learns fault signatures from labelled deviations (docs/diagnosis.md); GIL released."""
 
 def fit_assessor(
     r: ArrayLike,
@@ -341,6 +376,9 @@ class Spot:
     alarm: bool | None
     status: Literal["assessed", "invalid", "degenerate", "standing"]
     bad_samples: int
+    #: The fault a stream with a diagnoser names the spot with (a label or
+    #: "unknown"); None without one or for a spot it does not name.
+    fault: str | None
 
 class Forecast:
     """When an axis reaches a limit (docs/prognosis.md)."""

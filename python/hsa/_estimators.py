@@ -584,10 +584,14 @@ class Assessor(_Estimator):
         results = model.assess_many(runs, strict)
         return [_result(result, run if isinstance(run, Log) else None, model) for run, result in zip(runs, results)]
 
-    def stream(self) -> "_core.Stream":
+    def stream(self, diagnoser: Any = None) -> "_core.Stream":
         """A streaming assessor: ``push(r, y)`` one sample at a time, a Spot
-        every ``window`` samples; equal to ``assess`` on clean data."""
-        return self._fitted("model_").stream()
+        every ``window`` samples; equal to ``assess`` on clean data. With a
+        fitted ``hsa.Diagnoser`` each Spot in alarm carries its ``fault``."""
+        model = self._fitted("model_")
+        if diagnoser is None:
+            return model.stream()
+        return model.stream(diagnoser._fitted("model_"))
 
     def save(self, path: Any) -> None:
         """Writes the versioned JSON model file (every setting and the fitted

@@ -68,6 +68,13 @@ class Assessment:
     #: ``false_alarm_rate`` (docs/health.md; a version-2 model: the severity
     #: above its limit alone). None for a model file of version 1.
     alarm: np.ndarray | None
+    #: Per spot, the deviation of its health input from the training spots
+    #: (spots x health features: the paper's, the severity, each channel's),
+    #: standardised and whitened (docs/diagnosis.md): its length is the
+    #: distance behind the health index, its direction names the fault
+    #: (``hsa.Diagnoser``). NaN for a spot without health; None for a model
+    #: file of version 1.
+    deviation: np.ndarray | None
     #: Samples after the last whole spot, too few for a spot and not
     #: assessed (a log that is not a multiple of ``window`` samples).
     tail_samples: int

@@ -8,6 +8,7 @@ import os
 import sys
 import time
 import warnings
+from typing import Any
 
 import numpy as np
 
@@ -227,7 +228,8 @@ def _assess_fleet(args: argparse.Namespace) -> int:
     fleet = hsa.Fleet.load(args.model)
     if args.axis is not None:
         raise hsa.ParameterError(f"a fleet records each run under its {fleet.by} value: leave out --axis")
-    table = fleet.assess(_frame(args), history=args.history, at=args.at)
+    diagnoser = hsa.Diagnoser.load(args.diagnoser) if args.diagnoser else None
+    table = fleet.assess(_frame(args), history=args.history, at=args.at, diagnoser=diagnoser)
     if args.output:
         write_file(args.output, table.to_csv(index=False))
     if not args.quiet:
@@ -262,20 +264,23 @@ def _assess(args: argparse.Namespace) -> int:
         raise hsa.ParameterError("--history and --axis go together: the file to record into and the axis's name")
     history = hsa.History(args.history) if args.history else None
     assessor = hsa.Assessor.load(args.model)
+    diagnoser = hsa.Diagnoser.load(args.diagnoser) if args.diagnoser else None
     log = _read(args, assessor.channels_)
     result = assessor.assess(log)
+    faults, fault = diagnoser.named(result) if diagnoser is not None else (None, None)
     if history is not None:
         at = args.at if args.at is not None else (log if log.epoch else None)
-        history.record(args.axis, result, at=at)
+        history.record(args.axis, result, at=at, diagnosis=fault)
     if args.output:
-        _write_results(result, args.output)
+        _write_results(result, args.output, faults)
     if args.plot:
         result.plot(title=", ".join(map(os.path.basename, args.log)), path=args.plot)
     if args.report:
         from hsa.report import write_report
 
         title = f"hsa: {', '.join(map(os.path.basename, args.log))}"
-        write_report(args.report, result, title=title, log=log, model=assessor, history=history, axis=args.axis)
+        write_report(args.report, result, title=title, log=log, model=assessor, history=history, axis=args.axis,
+                     diagnoser=diagnoser)
     if not args.quiet:
         print(repr(result))
         if result.tail_samples:
@@ -285,7 +290,8 @@ def _assess(args: argparse.Namespace) -> int:
             where = f"t = {format_time(float(result.spot_time[i]), log.epoch)}"
             if log.cycles:
                 where = f"cycle {result.cycle[i]!r}, " + where
-            print(f"  ALARM: {int(result.alarm.sum())} spots, the first at {where}")
+            print(f"  ALARM: {int(result.alarm.sum())} spots, the first at {where}"
+                  + (f"; named {fault}" if fault else ""))
         for option in ("output", "plot", "report"):
             if getattr(args, option):
                 print(f"wrote {getattr(args, option)}")
@@ -334,8 +340,13 @@ def _forecast(history: "hsa.History", axis: str, args: argparse.Namespace) -> "h
     return forecast_or_none(history, axis, limit=args.limit, on=args.on, confidence=args.confidence)
 
 
-def _write_results(result: "hsa.Assessment", path: str) -> None:
+def _write_results(result: "hsa.Assessment", path: str, faults: Any = None) -> None:
+    """One line per spot (SPOT_COLUMNS, and ``fault`` given a label per spot)."""
     columns = result.spot_columns()
+    names = SPOT_COLUMNS
+    if faults is not None:
+        columns["fault"] = faults
+        names = (*SPOT_COLUMNS, "fault")
     # spot times to the nanosecond: 15.0, not 15.000000000000002
     columns["time_s"] = np.round(columns["time_s"], 9)
 
@@ -346,9 +357,64 @@ def _write_results(result: "hsa.Assessment", path: str) -> None:
             return str(value)
         return repr(float(value))
 
-    lines = [",".join(SPOT_COLUMNS)]
-    lines += [",".join(text(columns[name][i]) for name in SPOT_COLUMNS) for i in range(len(result))]
+    lines = [",".join(names)]
+    lines += [",".join(text(columns[name][i]) for name in names) for i in range(len(result))]
     write_file(path, "\n".join(lines) + "\n")
+
+
+def _learned_examples(args: argparse.Namespace, assessor: "hsa.Assessor") -> tuple[list, list[str]]:
+    """The Assessments of --learn LABEL=LOG logs (read with the log options)."""
+    assessments, labels = [], []
+    for item in args.learn:
+        label, sep, path = item.partition("=")
+        if not sep or not label or not path:
+            raise hsa.ParameterError(f"--learn takes LABEL=LOG, got {item!r}")
+        args.log = [path]
+        assessments.append(assessor.assess(_read(args, assessor.channels_)))
+        labels.append(label)
+    return assessments, labels
+
+
+def _signatures(args: argparse.Namespace) -> int:
+    _check_outputs(args, {"the model file": args.model})
+    assessor = hsa.Assessor.load(args.model)
+    if args.learn:
+        assessments, labels = _learned_examples(args, assessor)
+    else:
+        severities = [int(s) for s in args.severities.split(",") if s]
+        faults = args.faults.split(",") if args.faults else None
+        assessments, labels = hsa.signatures(assessor, faults=faults, severities=severities, seed=args.seed)
+    diagnoser = hsa.Diagnoser(unknown_rate=args.unknown_rate, all_spots=args.all_spots).fit(assessments, labels)
+    diagnoser.save(args.output)
+    if not args.quiet:
+        table = diagnoser.signatures_
+        for label in diagnoser.labels_:
+            mine = table["label"] == label
+            print(f"{label}: {int(table['spots'][mine].sum())} spots in {int(mine.sum())} component(s), "
+                  f"median size {float(np.median(table['median_size'][mine])):.3g}")
+        print(f"wrote {args.output}")
+    return 0
+
+
+def _diagnose(args: argparse.Namespace) -> int:
+    _check_outputs(args, {**_logs(args), "the model file": args.model, "the diagnoser file": args.diagnoser})
+    assessor = hsa.Assessor.load(args.model)
+    diagnoser = hsa.Diagnoser.load(args.diagnoser)
+    log = _read(args, assessor.channels_)
+    result = assessor.assess(log)
+    faults, fault = diagnoser.named(result, all_spots=True if args.all_spots else None)
+    if args.output:
+        _write_results(result, args.output, faults)
+    if not args.quiet:
+        print(repr(result))
+        for label in [*diagnoser.labels_, "unknown"]:
+            n = int((faults == label).sum())
+            if n:
+                print(f"  {label}: {n} spots")
+        print(f"fault: {fault}" if fault else "fault: none named (no spot in alarm)")
+        if args.output:
+            print(f"wrote {args.output}")
+    return _status(args, fault is not None)
 
 
 def _info(args: argparse.Namespace) -> int:
@@ -415,6 +481,39 @@ def main(argv: list[str] | None = None) -> int:
     assess.add_argument("--history", metavar="DB", help="record the run in this history (SQLite file or SQLAlchemy URL)")
     assess.add_argument("--axis", help="the axis's name in the history")
     assess.add_argument("--at", help="the run's time, ISO 8601 (default: the log's first date-time stamp, else now)")
+    assess.add_argument("--diagnoser", metavar="FILE",
+                        help="name the fault of the spots in alarm (a file of hsa signatures): a fault column in "
+                             "-o, in the report and in the history")
+
+    sig = sub.add_parser("signatures", help="learn fault signatures for hsa diagnose, from the simulator or labelled logs")
+    sig.add_argument("model", help="model file written by hsa fit")
+    sig.add_argument("-o", "--output", required=True, metavar="FILE", help="diagnoser file to write (JSON)")
+    sig.add_argument("--learn", action="append", metavar="LABEL=LOG",
+                     help="a log of a known fault (repeat); without it the simulator's hydraulic faults")
+    sig.add_argument("--faults", help=f"the simulator's faults, comma-separated (default all: {', '.join(hsa.diagnosis.FAULTS)})")
+    sig.add_argument("--severities", default="1,2,3", help="the simulated severities, of 1,2,3 (default all)")
+    sig.add_argument("--seed", type=int, default=1, help="the simulation's noise seed (default 1)")
+    sig.add_argument("--unknown-rate", type=float, default=0.01,
+                     help="probability that a known fault's spot is named unknown (default 0.01)")
+    sig.add_argument("--all-spots", action="store_true", help="learn from every spot, not only those in alarm")
+    for option in ("--t", "--r", "--y"):
+        sig.add_argument(option, default=option[2:], metavar="NAME", help=f"{option[2:]} column of the --learn logs")
+    sig.add_argument("--units", default="m", choices=sorted(UNITS), help="unit of r and y of the --learn logs")
+    sig.add_argument("--time-units", default="s", choices=sorted(TIME_UNITS), help="unit of t of the --learn logs")
+    sig.add_argument("--jitter", type=float, default=DEFAULT_JITTER, help=argparse.SUPPRESS)
+    sig.add_argument("--cycle", metavar="NAME", help="cycle column of the --learn logs")
+    sig.add_argument("--quiet", action="store_true", help="only errors")
+    sig.set_defaults(func=_signatures)
+
+    diag = sub.add_parser("diagnose", help="name the fault of a log's spots in alarm")
+    diag.add_argument("model", help="model file written by hsa fit")
+    diag.add_argument("diagnoser", help="diagnoser file written by hsa signatures")
+    _log_arguments(diag)
+    diag.add_argument("-o", "--output", metavar="CSV", help="write one line per spot, with its fault")
+    diag.add_argument("--all-spots", action="store_true", help="name every assessed spot, not only those in alarm")
+    diag.add_argument("--fail-on-alarm", action="store_true",
+                      help=f"exit status {ALARM_STATUS} when a fault is named")
+    diag.set_defaults(func=_diagnose)
 
     trend = sub.add_parser("trend", help="an axis's recorded runs and the forecast of when it reaches a limit")
     trend.add_argument("history", help="history file (SQLite) or SQLAlchemy URL")

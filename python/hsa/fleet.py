@@ -104,7 +104,8 @@ class Fleet:
 
     # -- assessing ---------------------------------------------------------
 
-    def assess(self, frame: Any, unknown: str = "error", history: Any = None, at: Any = None) -> Any:
+    def assess(self, frame: Any, unknown: str = "error", history: Any = None, at: Any = None,
+               diagnoser: Any = None) -> Any:
         """One row per axis and spot of ``frame`` (pandas DataFrame):
         ``axis, spot, time_s, status, md, cv, severity_db, health, alarm,
         bad_samples``; axes in sorted order, spots in time order.
@@ -116,7 +117,11 @@ class Fleet:
         ``history``: an ``hsa.History`` (or its file or URL) that records
         every axis's run, in one transaction, under the axis's name as text,
         at ``at`` (as ``History.record``; default: each axis's first
-        date-time stamp, else now)."""
+        date-time stamp, else now).
+
+        ``diagnoser``: a fitted ``hsa.Diagnoser`` adds a ``fault`` column
+        (its label per spot: "normal" where not in alarm) and records each
+        run's fault in the history."""
         from hsa.history import History
 
         if history is not None and not isinstance(history, History):
@@ -142,9 +147,16 @@ class Fleet:
             return (axis, *_for_axis(axis, lambda: assess_log(axis, rows), self.by))
 
         assessed = self._map(assess_one, [(a, rows) for a, rows in groups if a in models])
+        named = [
+            _for_axis(axis, lambda: diagnoser.named(result), self.by) if diagnoser is not None else (None, None)
+            for axis, result, _ in assessed
+        ]
         if history is not None:
-            history.record_many([(str(axis), result, when) for axis, result, when in assessed])
-        table = result_frame([(axis, result) for axis, result, _ in assessed], self.by)
+            history.record_many(
+                [(str(axis), result, when, verdict) for (axis, result, when), (_, verdict) in zip(assessed, named)]
+            )
+        faults = [labels for labels, _ in named] if diagnoser is not None else None
+        table = result_frame([(axis, result) for axis, result, _ in assessed], self.by, faults)
         table.attrs["unknown_axes"] = missing
         return table
 
@@ -271,16 +283,23 @@ def _jobs(n_jobs: Any) -> int:
     return int(n_jobs) if n_jobs > 0 else max(1, cpus + 1 + int(n_jobs))
 
 
-def result_frame(results: list[tuple[Any, Any]], by: str = "axis") -> Any:
-    """The long result frame of (axis, Assessment) pairs."""
+def result_frame(results: list[tuple[Any, Any]], by: str = "axis", faults: list[Any] | None = None) -> Any:
+    """The long result frame of (axis, Assessment) pairs; ``faults``, one
+    label array per pair, adds the ``fault`` column."""
     pandas = _extras.require("pandas", "a fleet's result frame")
     parts = []
     for axis, a in results:
         columns = a.spot_columns()
         parts.append({by: np.asarray([axis] * len(a)), **{name: columns[name] for name in RESULT_COLUMNS}})
+    names = (by, *RESULT_COLUMNS)
+    if faults is not None:
+        for part, labels in zip(parts, faults):
+            part["fault"] = labels
+        names = (*names, "fault")
     if not parts:
-        return empty_result(by)
-    table = pandas.DataFrame({name: np.concatenate([p[name] for p in parts]) for name in (by, *RESULT_COLUMNS)})
+        table = empty_result(by)
+        return table.assign(fault=pandas.Series(dtype=object)) if faults is not None else table
+    table = pandas.DataFrame({name: np.concatenate([p[name] for p in parts]) for name in names})
     return table.astype({"bad_samples": np.int64})
 
 

@@ -37,18 +37,21 @@ def write_report(
     model: Any = None,
     history: Any = None,
     axis: str | None = None,
+    diagnoser: Any = None,
 ) -> None:
     """Writes the HTML page of ``assessment`` to ``path``.
 
     ``log`` (a ``hsa.Log``) adds its source, sample time and gaps; ``model``
     (a fitted ``hsa.Assessor``) its alarm limit and training summary;
     ``history`` (an ``hsa.History``) and ``axis`` a "Trend" section: the
-    axis's recorded runs, the forecast of when its health reaches 0.35.
-    Raises ``hsa.MissingExtraError`` without matplotlib.
+    axis's recorded runs, the forecast of when its health reaches 0.35;
+    ``diagnoser`` (a fitted ``hsa.Diagnoser``) the fault named for each
+    spot to look at and for the run. Raises ``hsa.MissingExtraError`` without matplotlib.
     """
     figure = _png(assessment.plot(title=title))
     trend = _trend_section(history, axis) if history is not None and axis is not None else ""
-    write_file(path, _page(assessment, title, figure, log, model, trend))
+    named = diagnoser.named(assessment) if diagnoser is not None else None
+    write_file(path, _page(assessment, title, figure, log, model, trend, named))
 
 
 def _trend_section(history: Any, axis: str) -> str:
@@ -71,7 +74,8 @@ def _png(fig: Any) -> str:
     return base64.b64encode(buffer.getvalue()).decode("ascii")
 
 
-def _page(a: Assessment, title: str, figure: str, log: Any, model: Any, trend: str = "") -> str:
+def _page(a: Assessment, title: str, figure: str, log: Any, model: Any, trend: str = "",
+          named: tuple[Any, str | None] | None = None) -> str:
     e = html.escape
     epoch = log is not None and log.epoch
 
@@ -114,6 +118,12 @@ def _page(a: Assessment, title: str, figure: str, log: Any, model: Any, trend: s
     elif model is not None and getattr(model, "alarm_limit_", None) is not None:
         rows.append(("alarm limit", f"severity above {model.alarm_limit_:.2f} dB "
                                     f"(false-alarm rate {model.false_alarm_rate:g} per spot)"))
+    if named is not None:
+        labels, fault = named
+        counts = ", ".join(f"{e(str(k))} {int((labels == k).sum())}" for k in sorted(set(labels) - {"normal", ""}))
+        rows.append(("fault named", f"{e(fault)} (spots in alarm named: {counts})" if fault else "none (no spot in alarm)"))
+        if fault:
+            verdict += f"; named {fault}"
     summary = "\n".join(f"<tr><th>{e(k)}</th><td>{v}</td></tr>" for k, v in rows)
     return _TEMPLATE.format(
         title=e(title),
@@ -122,7 +132,7 @@ def _page(a: Assessment, title: str, figure: str, log: Any, model: Any, trend: s
         summary=summary,
         figure=figure,
         trend=trend,
-        worst=_worst_table(a, epoch),
+        worst=_worst_table(a, epoch, None if named is None else named[0]),
         explanation=_EXPLANATION,
     )
 
@@ -131,9 +141,10 @@ def _spot_seconds(a: Assessment) -> float:
     return float(a.spot_time[1] - a.spot_time[0]) if len(a) > 1 else 0.0
 
 
-def _worst_table(a: Assessment, epoch: bool = False) -> str:
+def _worst_table(a: Assessment, epoch: bool = False, faults: Any = None) -> str:
     """The spots in alarm or below LOW_CV, worst health (else CV) first,
-    with the feature that dominates each one's MD."""
+    with the feature that dominates each one's MD (and the fault named,
+    given ``faults``, a label per spot)."""
     assessed = a.status == "assessed"
     listed = assessed & (a.cv < LOW_CV)
     if a.alarm is not None:
@@ -145,7 +156,8 @@ def _worst_table(a: Assessment, epoch: bool = False) -> str:
     index = index[np.argsort(score[index], kind="stable")][:WORST]
     lines = [
         f"<table class='spots'><tr><th>spot</th><th>{'time' if epoch else 'time, s'}</th><th>CV</th><th>health</th>"
-        "<th>severity, dB</th><th>alarm</th><th>MD dominated by</th></tr>"
+        "<th>severity, dB</th><th>alarm</th><th>MD dominated by</th>"
+        + ("<th>fault</th>" if faults is not None else "") + "</tr>"
     ]
     for i in index:
         terms = a.contributions[i]
@@ -156,13 +168,19 @@ def _worst_table(a: Assessment, epoch: bool = False) -> str:
         lines.append(
             f"<tr><td>{i}</td><td>{format_time(float(a.spot_time[i]), epoch) if epoch else f'{a.spot_time[i]:g}'}</td>"
             f"<td>{a.cv[i]:.3f}</td><td>{health}</td>"
-            f"<td>{a.severity[i]:.1f}</td><td>{alarm}</td><td>AR coefficient {j + 1} ({share:.0%})</td></tr>"
+            f"<td>{a.severity[i]:.1f}</td><td>{alarm}</td><td>{_feature_text(a.feature_names[j])} ({share:.0%})</td>"
+            + (f"<td class='fault'>{html.escape(str(faults[i]))}</td>" if faults is not None else "") + "</tr>"
         )
     lines.append("</table>")
     more = int(listed.sum()) - len(index)
     if more > 0:
         lines.append(f"<p>and {more} more.</p>")
     return "\n".join(lines)
+
+
+def _feature_text(name: str) -> str:
+    """A feature's name in words: phi2 is "AR coefficient 2"."""
+    return f"AR coefficient {name[3:]}" if name.startswith("phi") else html.escape(name)
 
 
 _EXPLANATION = """
@@ -177,7 +195,10 @@ limits set from the training run so that a healthy spot is in alarm at
 most at the stated false-alarm rate.</p>
 <p><b>MD dominated by</b> names the paper's feature (the difference of
 an AR coefficient between the residual and the threshold) that contributes
-most to the spot's Mahalanobis distance, with its share of the distance.</p>
+most to the spot's Mahalanobis distance, with its share of the distance.
+<b>Fault</b> (with a diagnoser) is the fault signature closest to the
+direction in which the spot left the healthy range, or "unknown" when it is
+far from every signature the diagnoser knows.</p>
 """
 
 _TEMPLATE = """<!DOCTYPE html>

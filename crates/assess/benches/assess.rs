@@ -7,7 +7,7 @@ use std::hint::black_box;
 use std::sync::OnceLock;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use hsa_assess::{Assessor, AssessorConfig, Matrix, RbfConfig};
+use hsa_assess::{Assessor, AssessorConfig, Matrix, MatrixRef, RbfConfig};
 use hsa_plant::{Run, Scenario, Simulation};
 
 fn run(scenario: Scenario, seed: u64) -> Run {
@@ -80,9 +80,59 @@ fn stream_push(c: &mut Criterion) {
     });
 }
 
+/// Naming spots: a diagnoser of 5 faults over 19 health features (a model
+/// with three extra channels), learnt from 1 or 3 examples per fault (as
+/// many components), 1000 spots a call.
+fn name_spots(c: &mut Criterion) {
+    use hsa_assess::diagnosis::{DiagnoserConfig, Example};
+    let k = 19;
+    let noise = |i: usize| ((i.wrapping_mul(2_654_435_761) % 1_000_003) as f64 / 1_000_003.0) - 0.5;
+    let spots = |axis: usize, seed: usize, n: usize| -> Vec<f64> {
+        (0..n * k)
+            .map(|e| if e % k == axis { 10.0 } else { 0.0 } + 3.0 * noise(seed * 7919 + e))
+            .collect()
+    };
+    let test = spots(2, 99, 1000);
+    for per_fault in [1, 3] {
+        let data: Vec<(String, Vec<f64>)> = (0..5 * per_fault)
+            .map(|e| {
+                let fault = e / per_fault;
+                (
+                    format!("fault{fault}"),
+                    spots(fault + e % per_fault, e, 100),
+                )
+            })
+            .collect();
+        let alarm = vec![true; 100];
+        let examples: Vec<Example<'_>> = data
+            .iter()
+            .map(|(label, d)| Example {
+                label,
+                deviation: MatrixRef::new(100, k, d).expect("100 x k"),
+                alarm: &alarm,
+            })
+            .collect();
+        let names = (0..k - 1).map(|j| format!("f{j}")).collect();
+        let diagnoser = DiagnoserConfig::default()
+            .fit(names, &examples)
+            .expect("fits");
+        let (mut p, mut scratch) = (vec![0.0; 5], vec![0.0; diagnoser.scratch_len()]);
+        let name = format!(
+            "Diagnoser::name_into, 1000 spots (19 features, 5 faults x {per_fault} components)"
+        );
+        c.bench_function(&name, |b| {
+            b.iter(|| {
+                test.chunks_exact(k)
+                    .filter_map(|d| diagnoser.name_into(black_box(d), &mut p, &mut scratch))
+                    .count()
+            })
+        });
+    }
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(20);
-    targets = rbf_pick, assess, stream_push
+    targets = rbf_pick, assess, stream_push, name_spots
 }
 criterion_main!(benches);

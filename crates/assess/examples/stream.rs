@@ -254,6 +254,7 @@ fn write_spot(out: &mut impl Write, spot: &Spot, first: Option<f64>) -> std::io:
             severity,
             health,
             alarm,
+            ..
         } => {
             let health = health.map_or(String::new(), |h| h.to_string());
             let alarm = alarm.map_or("", |a| if a { "1" } else { "0" });

@@ -51,6 +51,9 @@ pub enum AssessError {
     /// A column of a log that cannot be found (or is there twice).
     #[error("column {name:?}: {detail}")]
     Column { name: String, detail: String },
+    /// A fault label that cannot be learnt or used (diagnosis).
+    #[error("fault label {label:?}: {detail}")]
+    Label { label: String, detail: String },
     /// A model file that cannot be read or does not hold a valid model.
     #[error("invalid model file: {0}")]
     ModelFile(String),

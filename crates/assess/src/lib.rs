@@ -3,7 +3,7 @@
 //! ([`rbf`]), Burg AR models ([`ar`]), the Mahalanobis space ([`mts`]) and
 //! the confidence value ([`cv`]), the whole method ([`method`]) and its
 //! sample-by-sample form ([`stream`]); beyond the paper, severity, health
-//! and alarms ([`health`]), the time base of logged data ([`sampling`]) and
+//! and alarms ([`health`]), the name of the fault ([`diagnosis`]), the time base of logged data ([`sampling`]) and
 //! the forecast of when a degrading axis reaches a limit ([`prognosis`]).
 //!
 //! The default feature `train` brings the training code (pulp for the
@@ -20,6 +20,7 @@ pub mod ar;
 pub mod channels;
 pub mod cv;
 pub mod cycles;
+pub mod diagnosis;
 pub mod envelope;
 pub mod error;
 mod features;
@@ -47,6 +48,7 @@ pub mod stream;
 mod test_data;
 
 pub use cycles::Recording;
+pub use diagnosis::{Diagnoser, DiagnoserConfig};
 pub use error::{AssessError, Result};
 pub use matrix::{Matrix, MatrixRef};
 pub use method::{Assessment, Assessor, AssessorConfig, Fitted};

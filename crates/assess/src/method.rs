@@ -12,6 +12,7 @@ use serde::{Deserialize, Serialize};
 use crate::channels::{self, Channel};
 use crate::cv;
 use crate::cycles::{Layout, Recording};
+use crate::diagnosis::Whitening;
 use crate::envelope::Envelope;
 use crate::error::{AssessError, Result, check_finite};
 #[cfg(feature = "train")]
@@ -88,6 +89,11 @@ pub struct Assessment {
     pub health: Option<Vec<f64>>,
     /// Alarm per spot (false if not assessed); `None` without a calibration.
     pub alarm: Option<Vec<bool>>,
+    /// Per spot, the deviation of its health input from the training spots
+    /// ([`crate::diagnosis::Whitening`]: its length is the distance D of
+    /// the health index), spots x health features; NaN where the spot has
+    /// no health, `None` without a calibration.
+    pub deviation: Option<Matrix>,
     /// Samples after the last whole spot of each cycle: too few for a
     /// spot, not assessed (their residual and threshold are computed).
     pub tail_samples: usize,
@@ -471,6 +477,15 @@ impl Assessor {
             .collect()
     }
 
+    /// The names of the health features (the columns of
+    /// `Assessment::deviation`): the paper's, `severity`, then each
+    /// channel's.
+    pub fn health_feature_names(&self) -> Vec<String> {
+        let mut names = self.feature_names();
+        names.insert(self.config.order, "severity".into());
+        names
+    }
+
     /// The extra channels' names, in order.
     pub fn channel_names(&self) -> Vec<&str> {
         self.channels.iter().map(|c| c.name.as_str()).collect()
@@ -518,21 +533,34 @@ impl Assessor {
         let mut severity = vec![f64::NAN; n];
         let mut health = vec![f64::NAN; n];
         let mut alarm = vec![false; n];
+        let k = spots.health_inputs.cols();
+        let whitening = self
+            .health
+            .as_ref()
+            .map(|h| Whitening::new(&h.space))
+            .transpose()?;
+        let mut deviation = vec![f64::NAN; if whitening.is_some() { n * k } else { 0 }];
+        let mut z = vec![0.0; k];
         for i in 0..n {
             let input = spots.health_inputs.row(i);
             if spots.status[i] != SpotStatus::Assessed || input.iter().any(|v| !v.is_finite()) {
                 continue;
             }
             severity[i] = input[p];
-            if let Some(model) = &self.health {
+            if let (Some(model), Some(whitening)) = (&self.health, &whitening) {
                 let distance = model.distance(input)?;
                 health[i] = model.health_at(distance);
                 alarm[i] = model.alarm(input[p], distance);
+                whitening.deviation_into(input, &mut z, &mut deviation[i * k..(i + 1) * k]);
             }
         }
-        let (health, alarm) = match self.health {
-            Some(_) => (Some(health), Some(alarm)),
-            None => (None, None),
+        let (health, alarm, deviation) = match self.health {
+            Some(_) => (
+                Some(health),
+                Some(alarm),
+                Some(Matrix::new(n, k, deviation)?),
+            ),
+            None => (None, None, None),
         };
         let features = {
             let mut data = spots.features.into_vec();
@@ -564,6 +592,7 @@ impl Assessor {
             severity,
             health,
             alarm,
+            deviation,
         })
     }
 

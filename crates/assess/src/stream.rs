@@ -18,6 +18,7 @@
 
 use crate::ar::BurgWorkspace;
 use crate::cv;
+use crate::diagnosis::{Diagnoser, Fault, Whitening};
 use crate::envelope::{EMPTY, span, widen};
 use crate::error::{AssessError, Result};
 use crate::features::{health_input, spot_feature};
@@ -37,6 +38,11 @@ pub enum SpotOutcome {
         severity: f64,
         health: Option<f64>,
         alarm: Option<bool>,
+        /// The fault named by the stream's diagnoser
+        /// ([`Stream::with_diagnoser`]): `None` without one, for a spot not
+        /// in alarm (unless the diagnoser names every spot) or one without
+        /// a direction.
+        fault: Option<Fault>,
     },
     /// The spot held non-finite samples; no value.
     Invalid { bad_samples: usize },
@@ -99,6 +105,18 @@ pub struct Stream {
     y_range: [f64; 2],
     /// The networks' largest centre coordinates (their input scale).
     largest_centers: [f64; 2],
+    diagnosis: Option<Diagnosis>,
+}
+
+/// A stream's diagnoser and its buffers.
+#[derive(Debug, Clone)]
+struct Diagnosis {
+    diagnoser: Diagnoser,
+    whitening: Whitening,
+    z: Vec<f64>,
+    deviation: Vec<f64>,
+    probabilities: Vec<f64>,
+    scratch: Vec<f64>,
 }
 
 impl Stream {
@@ -141,7 +159,46 @@ impl Stream {
                 model.threshold.largest_center(),
             ],
             model: model.clone(),
+            diagnosis: None,
         })
+    }
+
+    /// A stream that names the fault of each spot in alarm with
+    /// `diagnoser` ([`crate::diagnosis`]), which must have been learnt on
+    /// assessments with the model's features. Its buffers are allocated
+    /// here: `push` still allocates nothing.
+    pub fn with_diagnoser(model: &Assessor, diagnoser: &Diagnoser) -> Result<Self> {
+        let mut stream = Self::new(model)?;
+        let health = model.health.as_ref().ok_or(AssessError::InvalidSetting {
+            name: "diagnoser",
+            value: "a model without a health calibration".into(),
+            reason: "naming faults needs the health space (a model file of version 2 or later)",
+        })?;
+        diagnoser.check_features(&model.feature_names())?;
+        let k = diagnoser.n_features();
+        stream.diagnosis = Some(Diagnosis {
+            diagnoser: diagnoser.clone(),
+            whitening: Whitening::new(&health.space)?,
+            z: vec![0.0; k],
+            deviation: vec![0.0; k],
+            probabilities: vec![f64::NAN; diagnoser.signatures().len()],
+            scratch: vec![0.0; diagnoser.scratch_len()],
+        });
+        Ok(stream)
+    }
+
+    /// The diagnoser of the stream, if it has one.
+    pub fn diagnoser(&self) -> Option<&Diagnoser> {
+        self.diagnosis.as_ref().map(|d| &d.diagnoser)
+    }
+
+    /// The label probabilities of the last spot named (in the order of
+    /// [`Diagnoser::labels`]; NaN if it was not named); empty without a
+    /// diagnoser.
+    pub fn probabilities(&self) -> &[f64] {
+        self.diagnosis
+            .as_ref()
+            .map_or(&[], |d| d.probabilities.as_slice())
     }
 
     /// The model the stream assesses with.
@@ -263,12 +320,28 @@ impl Stream {
             },
             (Some(_), None) => (Some(f64::NAN), Some(false)),
         };
+        let fault = match &mut self.diagnosis {
+            Some(d) => {
+                d.probabilities.fill(f64::NAN);
+                let named = alarm == Some(true) || d.diagnoser.config.all_spots;
+                if named && severity.is_some() && health.is_some_and(f64::is_finite) {
+                    d.whitening
+                        .deviation_into(&self.health_input, &mut d.z, &mut d.deviation);
+                    d.diagnoser
+                        .name_into(&d.deviation, &mut d.probabilities, &mut d.scratch)
+                } else {
+                    None
+                }
+            }
+            None => None,
+        };
         SpotOutcome::Assessed {
             md,
             cv: cv::confidence_value(md, self.model.shape),
             severity: severity.unwrap_or(f64::NAN),
             health,
             alarm,
+            fault,
         }
     }
 

@@ -43,7 +43,77 @@ fn assessed(batch: &Assessment, k: usize) -> SpotOutcome {
         severity: batch.severity[k],
         health: batch.health.as_ref().map(|h| h[k]),
         alarm: batch.alarm.as_ref().map(|a| a[k]),
+        fault: None,
     }
+}
+
+#[test]
+fn a_stream_with_a_diagnoser_names_spots_as_the_batch() {
+    use hsa_assess::Stream;
+    use hsa_assess::diagnosis::{DiagnoserConfig, Example};
+    let runs: Vec<(Scenario, Assessment)> = [Scenario::Amplifier, Scenario::Leakage]
+        .into_iter()
+        .map(|s| {
+            let run = simulate(s, 21);
+            (s, model().assess(&run.r, &run.y).unwrap())
+        })
+        .collect();
+    let examples: Vec<Example<'_>> = runs
+        .iter()
+        .map(|(s, a)| Example {
+            label: s.name(),
+            deviation: a.deviation.as_ref().unwrap().view(),
+            alarm: a.alarm.as_ref().unwrap(),
+        })
+        .collect();
+    let diagnoser = DiagnoserConfig::default()
+        .fit(model().feature_names(), &examples)
+        .unwrap();
+    let run = simulate(Scenario::Leakage, 22);
+    let batch = model().assess(&run.r, &run.y).unwrap();
+    let (faults, probabilities) = diagnoser
+        .name(
+            batch.deviation.as_ref().unwrap().view(),
+            batch.alarm.as_ref().unwrap(),
+            false,
+        )
+        .unwrap();
+    let mut stream = Stream::with_diagnoser(model(), &diagnoser).unwrap();
+    let mut named = 0;
+    for (k, (r, y)) in run.r.iter().zip(&run.y).enumerate() {
+        if let Some(spot) = stream.push(*r, *y) {
+            let SpotOutcome::Assessed { fault, .. } = spot.outcome else {
+                panic!("spot {} not assessed", spot.index)
+            };
+            assert_eq!(fault, faults[spot.index], "spot {}", spot.index);
+            let row = probabilities.row(spot.index);
+            let same = stream
+                .probabilities()
+                .iter()
+                .zip(row)
+                .all(|(a, b)| a == b || (a.is_nan() && b.is_nan()));
+            assert!(same, "spot {} at sample {k}", spot.index);
+            named += fault.is_some() as usize;
+        }
+    }
+    // the leak from 150 s: its spots in alarm are named, most as leakage
+    let leakage = diagnoser
+        .labels()
+        .iter()
+        .position(|l| *l == "leakage")
+        .unwrap();
+    let right = faults
+        .iter()
+        .filter(|f| **f == Some(hsa_assess::diagnosis::Fault::Known(leakage)))
+        .count();
+    assert!(
+        named >= 80 && right * 10 >= named * 9,
+        "{named} named, {right} leakage"
+    );
+    // a diagnoser of other features is refused
+    let mut other = diagnoser.clone();
+    other.feature_names.push("current:phi1".into());
+    assert!(Stream::with_diagnoser(model(), &other).is_err());
 }
 
 #[test]

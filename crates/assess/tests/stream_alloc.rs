@@ -5,7 +5,8 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use hsa_assess::{AssessorConfig, SpotOutcome};
+use hsa_assess::diagnosis::{DiagnoserConfig, Example};
+use hsa_assess::{AssessorConfig, SpotOutcome, Stream};
 
 struct Counting;
 
@@ -40,14 +41,33 @@ fn push_allocates_nothing() {
         .fit(&run.r, &run.y)
         .unwrap()
         .assessor;
-    let mut stream = model.stream().unwrap();
+    // a diagnoser learnt from the run's own spots (all of them): the stream
+    // names every spot, and still allocates nothing
+    let training = model.assess(&run.r, &run.y).unwrap();
+    let deviation = training.deviation.as_ref().unwrap();
+    let config = DiagnoserConfig {
+        all_spots: true,
+        ..Default::default()
+    };
+    let diagnoser = config
+        .fit(
+            model.feature_names(),
+            &[Example {
+                label: "healthy",
+                deviation: deviation.view(),
+                alarm: &vec![false; deviation.rows()],
+            }],
+        )
+        .unwrap();
+    let mut stream = Stream::with_diagnoser(&model, &diagnoser).unwrap();
     let before = ALLOCATIONS.load(Ordering::SeqCst);
     let mut assessed = 0;
     for (k, (r, y)) in run.r.iter().zip(&run.y).enumerate() {
         // a non-finite sample in spot 5 exercises the invalid path too
         let r = if k == 260 { f64::NAN } else { *r };
         if let Some(spot) = stream.push(r, *y) {
-            assessed += matches!(spot.outcome, SpotOutcome::Assessed { .. }) as usize;
+            assessed +=
+                matches!(spot.outcome, SpotOutcome::Assessed { fault: Some(_), .. }) as usize;
         }
     }
     let after = ALLOCATIONS.load(Ordering::SeqCst);

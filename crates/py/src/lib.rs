@@ -4,6 +4,7 @@
 
 mod assess;
 mod convert;
+mod diagnosis;
 mod errors;
 mod method;
 mod plant;
@@ -76,6 +77,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(samples::find_column, m)?)?;
     m.add_function(wrap_pyfunction!(samples::delimiter, m)?)?;
     m.add_function(wrap_pyfunction!(samples::rate_hint, m)?)?;
+    m.add_class::<diagnosis::PyDiagnoser>()?;
+    m.add_function(wrap_pyfunction!(diagnosis::fit_diagnoser, m)?)?;
     m.add_class::<prognosis::PyForecast>()?;
     m.add_function(wrap_pyfunction!(prognosis::forecast, m)?)?;
     samples::add_constants(m)?;

@@ -51,6 +51,10 @@ fn assessment_dict<'py>(py: Python<'py>, a: Assessment) -> PyResult<Bound<'py, P
         .map(|c| c.into_pyarray(py))
         .collect();
     dict.set_item("channel_residuals", channels)?;
+    match a.deviation {
+        Some(deviation) => dict.set_item("deviation", to_pyarray2(py, &deviation)?)?,
+        None => dict.set_item("deviation", py.None())?,
+    }
     match (a.health, a.alarm) {
         (Some(health), Some(alarm)) => {
             dict.set_item("health", health.into_pyarray(py))?;
@@ -275,12 +279,25 @@ impl PyAssessor {
         Ok((self.to_json()?,))
     }
 
-    /// A streaming assessor over this model.
-    fn stream(&self) -> PyResult<crate::stream::PyStream> {
-        self.0
-            .stream()
-            .map(crate::stream::PyStream::new)
-            .map_err(assess_error)
+    /// A streaming assessor over this model; with a diagnoser it names the
+    /// fault of each spot in alarm.
+    #[pyo3(signature = (diagnoser = None))]
+    fn stream(
+        &self,
+        diagnoser: Option<&crate::diagnosis::PyDiagnoser>,
+    ) -> PyResult<crate::stream::PyStream> {
+        match diagnoser {
+            Some(d) => hsa_assess::Stream::with_diagnoser(&self.0, &d.0),
+            None => self.0.stream(),
+        }
+        .map(crate::stream::PyStream::new)
+        .map_err(assess_error)
+    }
+
+    /// The names of the health features (the deviation's columns).
+    #[getter]
+    fn health_feature_names(&self) -> Vec<String> {
+        self.0.health_feature_names()
     }
 }
 

@@ -1,5 +1,6 @@
 //! Bindings of the streaming assessor.
 
+use hsa_assess::diagnosis::Diagnoser;
 use hsa_assess::{Spot, SpotOutcome, Stream};
 use pyo3::prelude::*;
 
@@ -11,7 +12,9 @@ use crate::errors::{DataError, HsaError, SignalCheck, guard};
 /// One spot of a stream. `status` is "assessed", "invalid" (non-finite
 /// samples, counted in `bad_samples`) or "degenerate"; md, cv, severity and
 /// health are NaN and alarm False unless assessed; health and alarm are
-/// None for a version-1 model (no health calibration).
+/// None for a version-1 model (no health calibration). `fault` is the label
+/// a stream with a diagnoser names the spot with (None without one, or for
+/// a spot it does not name).
 #[pyclass(frozen, get_all, module = "hsa._core", name = "Spot")]
 pub struct PySpot {
     index: usize,
@@ -23,15 +26,17 @@ pub struct PySpot {
     alarm: Option<bool>,
     status: &'static str,
     bad_samples: usize,
+    fault: Option<String>,
 }
 
 impl PySpot {
     /// The spot of a stream whose model has (`calibrated`) or lacks a
     /// health calibration.
-    fn new(spot: Spot, calibrated: bool) -> Self {
+    fn new(spot: Spot, calibrated: bool, diagnoser: Option<&Diagnoser>) -> Self {
         let status = spot.outcome.status().name();
         let nan = f64::NAN;
         let (none_health, none_alarm) = (calibrated.then_some(nan), calibrated.then_some(false));
+        let mut fault = None;
         let (md, cv, severity, health, alarm, bad_samples) = match spot.outcome {
             SpotOutcome::Assessed {
                 md,
@@ -39,7 +44,11 @@ impl PySpot {
                 severity,
                 health,
                 alarm,
-            } => (md, cv, severity, health, alarm, 0),
+                fault: named,
+            } => {
+                fault = named.zip(diagnoser).map(|(f, d)| d.label(f).to_string());
+                (md, cv, severity, health, alarm, 0)
+            }
             SpotOutcome::Invalid { bad_samples } => {
                 (nan, nan, nan, none_health, none_alarm, bad_samples)
             }
@@ -57,6 +66,7 @@ impl PySpot {
             alarm,
             status,
             bad_samples,
+            fault,
         }
     }
 }
@@ -66,7 +76,7 @@ impl PySpot {
     fn __repr__(&self) -> String {
         format!(
             "Spot(index={}, time={}, md={}, cv={}, severity={}, health={}, alarm={}, \
-             status={:?}, bad_samples={})",
+             status={:?}, bad_samples={}, fault={})",
             self.index,
             self.time,
             self.md,
@@ -76,7 +86,10 @@ impl PySpot {
             self.alarm
                 .map_or("None", |a| if a { "True" } else { "False" }),
             self.status,
-            self.bad_samples
+            self.bad_samples,
+            self.fault
+                .as_ref()
+                .map_or("None".to_string(), |f| format!("{f:?}"))
         )
     }
 }
@@ -121,7 +134,10 @@ impl PyStream {
         let (r, y) = (real(r, "r")?, real(y, "y")?);
         let mut stream = self.lock(py)?;
         let calibrated = stream.model().health.is_some();
-        guard(|| Ok(stream.push(r, y).map(|spot| PySpot::new(spot, calibrated))))
+        guard(|| {
+            let spot = stream.push(r, y);
+            Ok(spot.map(|spot| PySpot::new(spot, calibrated, stream.diagnoser())))
+        })
     }
 
     /// Many samples; the spots they complete, in order. GIL released.
@@ -139,7 +155,10 @@ impl PyStream {
                 y.len()
             )));
         }
-        let calibrated = self.lock(py)?.model().health.is_some();
+        let (calibrated, diagnoser) = {
+            let stream = self.lock(py)?;
+            (stream.model().health.is_some(), stream.diagnoser().cloned())
+        };
         let spots = py.detach(|| {
             let mut stream = self.0.lock().map_err(|_| {
                 HsaError::new_err("this stream is unusable after an internal error")
@@ -163,7 +182,7 @@ impl PyStream {
         })?;
         Ok(spots
             .into_iter()
-            .map(|spot| PySpot::new(spot, calibrated))
+            .map(|spot| PySpot::new(spot, calibrated, diagnoser.as_ref()))
             .collect())
     }
 }
