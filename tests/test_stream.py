@@ -124,6 +124,30 @@ def test_stream_example_reads_the_packages_own_csv(model, stream_exe, tmp_path):
     assert again.returncode == 0 and again.stdout == proc.stdout
 
 
+def test_stream_example_names_faults_with_a_diagnoser(model, stream_exe, tmp_path):
+    """--diagnoser: a fault column, as Diagnoser.predict names the spots
+    (empty where the stream names none)."""
+    path, library = tmp_path / "model.json", tmp_path / "faults.json"
+    model.save(path)
+    diagnoser = hsa.Diagnoser().fit(*hsa.signatures(model, faults=["amplifier", "leakage"], severities=(2,),
+                                                     duration=200.0))
+    diagnoser.save(library)
+    run = hsa.simulate(None, duration=60.0, noise_std=2e-4, seed=8, faults=[hsa.Fault(time=20.0, clearance=1.1e-3)])
+    text = "r,y\n" + "".join(f"{float(r)!r},{float(y)!r}\n" for r, y in zip(run.r, run.y))
+    proc = subprocess.run([stream_exe, str(path), "--diagnoser", str(library)], input=text, capture_output=True,
+                          text=True, timeout=60)
+    assert proc.returncode == 0, proc.stderr
+    lines = proc.stdout.strip().splitlines()
+    assert lines[0] == "spot,time_s,md,cv,severity_db,health,alarm,fault"
+    faults = [line.split(",")[-1] for line in lines[1:]]
+    expected = diagnoser.predict(model.assess(run.r, run.y))
+    assert faults == ["" if f == "normal" else f for f in expected]
+    assert faults[4:].count("leakage") >= 6
+    bad = subprocess.run([stream_exe, str(path), "--diagnoser", str(path)], input=text, capture_output=True,
+                         text=True, timeout=60)
+    assert bad.returncode == 2 and "hsa-diagnoser" in bad.stderr
+
+
 def test_stream_example_help_and_all_malformed_input(model, stream_exe, tmp_path):
     help_ = subprocess.run([stream_exe, "--help"], capture_output=True, text=True, timeout=60)
     assert help_.returncode == 0 and help_.stdout.startswith("usage: stream [OPTIONS] MODEL.json")

@@ -11,7 +11,9 @@
 //! `spot,time_s,md,cv,severity_db,health,alarm`, one line per spot, its
 //! time the log's first stamp plus the spot's start (as `hsa assess`); an
 //! invalid, degenerate or standing spot has empty values and a note on
-//! stderr; health and alarm are empty for a version-1 model. A malformed
+//! stderr; health and alarm are empty for a version-1 model. With
+//! `--diagnoser FILE` (written by `hsa signatures` or `Diagnoser.save`)
+//! each line ends with the fault named (empty for a spot not named). A malformed
 //! line is reported on stderr with its line number and skipped; if every
 //! line was malformed the exit status is 1. With a `t` column, the stamps
 //! must be the model's sample time apart (within `--jitter` sample times,
@@ -23,9 +25,10 @@
 use std::io::{BufRead, BufWriter, Write};
 use std::process::ExitCode;
 
+use hsa_assess::diagnosis::{Diagnoser, Fault};
 use hsa_assess::samples::{self, ColumnNames, Columns, DEFAULT_NAMES};
 use hsa_assess::sampling::{Clock, DEFAULT_JITTER, REPORTED_JITTER};
-use hsa_assess::{Assessor, Spot, SpotOutcome};
+use hsa_assess::{Assessor, Spot, SpotOutcome, Stream};
 
 const USAGE: &str = "usage: stream [OPTIONS] MODEL.json < samples.csv
 
@@ -44,7 +47,8 @@ options (as hsa fit/assess):
   --y NAME             measured position column (default y)
   --units UNIT         unit of r and y: m, mm or um (default m)
   --time-units UNIT    unit of t: s or ms (default s)
-  --jitter X           tolerated stamp jitter, sample times (default 0.05)";
+  --jitter X           tolerated stamp jitter, sample times (default 0.05)
+  --diagnoser FILE     name the fault of each spot in alarm: a fault column";
 
 /// A note on stderr; a closed stderr is not an error.
 fn note(message: std::fmt::Arguments<'_>) {
@@ -60,6 +64,7 @@ struct Options {
     length_unit: f64,
     time_unit: f64,
     jitter: f64,
+    diagnoser: Option<String>,
 }
 
 impl Options {
@@ -72,6 +77,7 @@ impl Options {
             length_unit: 1.0,
             time_unit: 1.0,
             jitter: DEFAULT_JITTER,
+            diagnoser: None,
         };
         let mut model = None;
         let mut args = args.iter();
@@ -105,6 +111,7 @@ impl Options {
                         .parse()
                         .map_err(|_| format!("--jitter {value:?} is not a number"))?
                 }
+                "--diagnoser" => options.diagnoser = Some(value),
                 _ => return Err(format!("unknown option {flag}")),
             }
         }
@@ -142,7 +149,24 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let mut stream = match model.stream() {
+    let diagnoser = match &options.diagnoser {
+        None => None,
+        Some(file) => match std::fs::read_to_string(file)
+            .map_err(|e| e.to_string())
+            .and_then(|text| Diagnoser::from_json(&text).map_err(|e| e.to_string()))
+        {
+            Ok(diagnoser) => Some(diagnoser),
+            Err(err) => {
+                note(format_args!("{file}: {err}"));
+                return ExitCode::from(2);
+            }
+        },
+    };
+    let stream = match &diagnoser {
+        Some(d) => Stream::with_diagnoser(&model, d),
+        None => model.stream(),
+    };
+    let mut stream = match stream {
         Ok(stream) => stream,
         Err(err) => {
             note(format_args!("{path}: {err}"));
@@ -158,7 +182,8 @@ fn main() -> ExitCode {
     };
     let stdout = std::io::stdout();
     let mut out = BufWriter::new(stdout.lock());
-    if writeln!(out, "spot,time_s,md,cv,severity_db,health,alarm").is_err() {
+    let fault = if diagnoser.is_some() { ",fault" } else { "" };
+    if writeln!(out, "spot,time_s,md,cv,severity_db,health,alarm{fault}").is_err() {
         return ExitCode::FAILURE;
     }
     let mut columns = Columns::default().in_units(options.length_unit, options.time_unit);
@@ -201,7 +226,8 @@ fn main() -> ExitCode {
                     ));
                     for _ in 0..missing {
                         if let Some(spot) = stream.push(f64::NAN, f64::NAN)
-                            && write_spot(&mut out, &spot, clock.first()).is_err()
+                            && write_spot(&mut out, &spot, clock.first(), diagnoser.as_ref())
+                                .is_err()
                         {
                             return ExitCode::FAILURE;
                         }
@@ -222,7 +248,7 @@ fn main() -> ExitCode {
         let Some(spot) = stream.push(sample.r, sample.y) else {
             continue;
         };
-        if write_spot(&mut out, &spot, clock.first()).is_err() {
+        if write_spot(&mut out, &spot, clock.first(), diagnoser.as_ref()).is_err() {
             return ExitCode::FAILURE;
         }
     }
@@ -245,7 +271,17 @@ fn main() -> ExitCode {
 
 /// One line of stdout for a spot, its time after the log's `first` stamp
 /// (an invalid, degenerate or standing one also a note on stderr).
-fn write_spot(out: &mut impl Write, spot: &Spot, first: Option<f64>) -> std::io::Result<()> {
+fn write_spot(
+    out: &mut impl Write,
+    spot: &Spot,
+    first: Option<f64>,
+    diagnoser: Option<&Diagnoser>,
+) -> std::io::Result<()> {
+    let named = |fault: Option<Fault>| match (diagnoser, fault) {
+        (None, _) => String::new(),
+        (Some(d), Some(f)) => format!(",{}", d.label(f)),
+        (Some(_), None) => ",".into(),
+    };
     let time = spot.time + first.unwrap_or(0.0);
     match spot.outcome {
         SpotOutcome::Assessed {
@@ -254,13 +290,14 @@ fn write_spot(out: &mut impl Write, spot: &Spot, first: Option<f64>) -> std::io:
             severity,
             health,
             alarm,
-            ..
+            fault,
         } => {
             let health = health.map_or(String::new(), |h| h.to_string());
             let alarm = alarm.map_or("", |a| if a { "1" } else { "0" });
+            let fault = named(fault);
             writeln!(
                 out,
-                "{},{},{md},{cv},{severity},{health},{alarm}",
+                "{},{},{md},{cv},{severity},{health},{alarm}{fault}",
                 spot.index, time
             )
         }
@@ -269,18 +306,18 @@ fn write_spot(out: &mut impl Write, spot: &Spot, first: Option<f64>) -> std::io:
                 "spot {}: {bad_samples} non-finite samples",
                 spot.index
             ));
-            writeln!(out, "{},{},,,,,", spot.index, time)
+            writeln!(out, "{},{},,,,,{}", spot.index, time, named(None))
         }
         SpotOutcome::Degenerate => {
             note(format_args!("spot {}: degenerate window", spot.index));
-            writeln!(out, "{},{},,,,,", spot.index, time)
+            writeln!(out, "{},{},,,,,{}", spot.index, time, named(None))
         }
         SpotOutcome::Standing => {
             note(format_args!(
                 "spot {}: the axis stands still, not assessed",
                 spot.index
             ));
-            writeln!(out, "{},{},,,,,", spot.index, time)
+            writeln!(out, "{},{},,,,,{}", spot.index, time, named(None))
         }
     }
 }
