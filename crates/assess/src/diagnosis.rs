@@ -965,6 +965,14 @@ impl Diagnoser {
                         s.label
                     )));
                 }
+                let symmetric = (0..k)
+                    .all(|a| (0..k).all(|b| c.covariance.get(a, b) == c.covariance.get(b, a)));
+                if !symmetric {
+                    return Err(bad(format!(
+                        "signature {:?} has a covariance that is not symmetric",
+                        s.label
+                    )));
+                }
                 if !numbers_ok {
                     return Err(bad(format!(
                         "signature {:?} has a non-finite or out-of-range number",
@@ -1187,6 +1195,10 @@ mod tests {
                 .to_string()
                 .contains("twice")
         );
+        let mut document: serde_json::Value = serde_json::from_str(&text).unwrap();
+        document["signatures"][0]["components"][0]["covariance"]["data"][1] = 0.5.into();
+        let asymmetric = Diagnoser::from_json(&document.to_string()).unwrap_err();
+        assert!(asymmetric.to_string().contains("symmetric"), "{asymmetric}");
         let newer = text.replace("\"version\": 1", "\"version\": 2");
         assert!(
             Diagnoser::from_json(&newer)
