@@ -151,10 +151,7 @@ fn main() -> ExitCode {
     };
     let diagnoser = match &options.diagnoser {
         None => None,
-        Some(file) => match std::fs::read_to_string(file)
-            .map_err(|e| e.to_string())
-            .and_then(|text| Diagnoser::from_json(&text).map_err(|e| e.to_string()))
-        {
+        Some(file) => match Diagnoser::load(std::path::Path::new(file)) {
             Ok(diagnoser) => Some(diagnoser),
             Err(err) => {
                 note(format_args!("{file}: {err}"));

@@ -32,12 +32,14 @@
 //!   about `unknown_rate`.
 
 use std::collections::BTreeMap;
+use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::{AssessError, Result};
 use crate::health::tolerance_factor;
 use crate::matrix::{Matrix, MatrixRef};
+use crate::model_file::{io_error, write_atomically};
 use crate::mts::MahalanobisSpace;
 
 /// The label of a spot that is not in alarm.
@@ -100,11 +102,6 @@ impl Whitening {
             std: space.std.clone(),
             matrix: Matrix::new(k, k, w)?,
         })
-    }
-
-    /// The number of health features.
-    pub fn n_features(&self) -> usize {
-        self.mean.len()
     }
 
     /// The deviation of a health input into `out` (both k long); `z`
@@ -250,12 +247,7 @@ pub struct Signature {
     pub components: Vec<Component>,
 }
 
-impl Signature {
-    /// The spots learnt from.
-    pub fn spots(&self) -> usize {
-        self.components.iter().map(|c| c.spots).sum()
-    }
-}
+impl Signature {}
 
 /// Mean and Ledoit-Wolf covariance of the rows of `x` (n x k): the sample
 /// covariance `S = X_c' X_c / n` shrunk towards `mu I`, `mu = tr S / k`,
@@ -917,6 +909,17 @@ impl Diagnoser {
         serde_json::to_string_pretty(&file).map_err(|e| AssessError::ModelFile(e.to_string()))
     }
 
+    /// Reads a diagnoser file from disk.
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| io_error(path, &e))?;
+        Self::from_json(&text)
+    }
+
+    /// Writes the diagnoser file atomically, as a model file is written.
+    pub fn save(&self, path: &Path) -> Result<()> {
+        write_atomically(path, self.to_json()?.as_bytes())
+    }
+
     /// Reads and validates a diagnoser file.
     pub fn from_json(text: &str) -> Result<Self> {
         let bad = |what: String| AssessError::ModelFile(format!("diagnoser: {what}"));
@@ -1030,6 +1033,24 @@ mod tests {
             .collect()
     }
 
+    /// A diagnoser of labels "a" and "b" from `a` and `b`, each all in alarm.
+    fn two_faults(a: &[f64], b: &[f64]) -> Diagnoser {
+        let alarm = vec![true; a.len() / 4];
+        let examples = [
+            Example {
+                label: "a",
+                deviation: MatrixRef::new(a.len() / 4, 4, a).unwrap(),
+                alarm: &alarm,
+            },
+            Example {
+                label: "b",
+                deviation: MatrixRef::new(b.len() / 4, 4, b).unwrap(),
+                alarm: &alarm,
+            },
+        ];
+        DiagnoserConfig::default().fit(names(), &examples).unwrap()
+    }
+
     fn names() -> Vec<String> {
         vec!["phi1".into(), "phi2".into(), "phi3".into()]
     }
@@ -1072,22 +1093,7 @@ mod tests {
 
     #[test]
     fn a_fault_is_named_by_its_direction_not_its_size() {
-        let a = spots(0, 60, 5.0, 1);
-        let b = spots(2, 60, 5.0, 2);
-        let alarm = vec![true; 60];
-        let examples = [
-            Example {
-                label: "a",
-                deviation: MatrixRef::new(60, 4, &a).unwrap(),
-                alarm: &alarm,
-            },
-            Example {
-                label: "b",
-                deviation: MatrixRef::new(60, 4, &b).unwrap(),
-                alarm: &alarm,
-            },
-        ];
-        let d = DiagnoserConfig::default().fit(names(), &examples).unwrap();
+        let d = two_faults(&spots(0, 60, 5.0, 1), &spots(2, 60, 5.0, 2));
         assert_eq!(d.labels(), ["a", "b"]);
         // ten times as large, other noise: the same names
         let big = spots(2, 30, 50.0, 99);
@@ -1170,22 +1176,7 @@ mod tests {
 
     #[test]
     fn the_file_round_trips_and_bad_ones_are_refused() {
-        let a = spots(0, 20, 3.0, 1);
-        let b = spots(1, 20, 3.0, 5);
-        let alarm = vec![true; 20];
-        let examples = [
-            Example {
-                label: "a",
-                deviation: MatrixRef::new(20, 4, &a).unwrap(),
-                alarm: &alarm,
-            },
-            Example {
-                label: "b",
-                deviation: MatrixRef::new(20, 4, &b).unwrap(),
-                alarm: &alarm,
-            },
-        ];
-        let d = DiagnoserConfig::default().fit(names(), &examples).unwrap();
+        let d = two_faults(&spots(0, 20, 3.0, 1), &spots(1, 20, 3.0, 5));
         let text = d.to_json().unwrap();
         assert_eq!(Diagnoser::from_json(&text).unwrap(), d);
         let twice = text.replace("\"label\": \"b\"", "\"label\": \"a\"");

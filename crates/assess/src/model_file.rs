@@ -248,7 +248,7 @@ fn check_config(document: &serde_json::Value, version: u32) -> Result<()> {
     Ok(())
 }
 
-fn io_error(path: &Path, err: &std::io::Error) -> AssessError {
+pub(crate) fn io_error(path: &Path, err: &std::io::Error) -> AssessError {
     AssessError::Io {
         path: path.display().to_string(),
         reason: err.to_string(),

@@ -4,7 +4,6 @@
 use std::path::PathBuf;
 
 use hsa_assess::diagnosis::{Diagnoser, DiagnoserConfig, Example};
-use hsa_assess::model_file::write_atomically;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::prelude::*;
 
@@ -29,19 +28,12 @@ impl PyDiagnoser {
     /// Reads a diagnoser file (validated).
     #[staticmethod]
     fn load(path: PathBuf) -> PyResult<Self> {
-        let text = std::fs::read_to_string(&path).map_err(|e| {
-            assess_error(hsa_assess::AssessError::Io {
-                path: path.display().to_string(),
-                reason: e.to_string(),
-            })
-        })?;
-        guard(|| Diagnoser::from_json(&text).map(Self).map_err(assess_error))
+        guard(|| Diagnoser::load(&path).map(Self).map_err(assess_error))
     }
 
     /// Writes the diagnoser file atomically.
     fn save(&self, path: PathBuf) -> PyResult<()> {
-        let text = self.0.to_json().map_err(assess_error)?;
-        write_atomically(&path, text.as_bytes()).map_err(assess_error)
+        self.0.save(&path).map_err(assess_error)
     }
 
     /// The versioned diagnoser-file JSON.
