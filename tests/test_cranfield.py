@@ -67,3 +67,21 @@ def test_faulty_moves_are_named_by_kind():
     result = example.cranfield(real_axis.DATA)
     assert result["balanced"] >= 0.75, result["right"]
     assert result["right"]["lackLubrication"] >= 0.85 and result["right"]["spalling"] >= 0.75, result["right"]
+
+
+def test_the_hindsight_bound_bounds_the_alarm(with_current):
+    """The example's "best at 1/50" column: no limit with at most one of the
+    50 held-out normal moves beyond it detects more. The alarm (at most one
+    false alarm, asserted above; its severity limit can add moves of high
+    health) stays within it on these moves, and the bound is 1 exactly for
+    the faults whose every move lies below all normal moves but one."""
+    normal = with_current["health"]["normal"]
+    assert len(normal) == 50
+    for condition in real_axis.FAULTS:
+        faulty = with_current["health"][condition]
+        best = real_axis.best_detection(normal, faulty)
+        assert with_current["detection"][condition] <= best + 1e-12, condition
+        assert (best == 1.0) == (np.sort(faulty)[-1] < np.sort(normal)[1]), condition
+    # a fault below every normal move is found whole; one among them is not
+    assert real_axis.best_detection(np.arange(50.0), np.full(10, -1.0)) == 1.0
+    assert real_axis.best_detection(np.arange(50.0), np.arange(50.0)) == 0.02
