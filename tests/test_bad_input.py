@@ -854,6 +854,7 @@ def test_assessor_set_params_unknown():
 
 ASSESSOR_DATA_BAD = [
     ("too short", lambda r, y: (r[:150], y[:150]), ["200 needed", "150"]),
+    ("empty", lambda r, y: (r[:0], y[:0]), ["too short", "200 needed, 0 given"]),
     ("lengths differ", lambda r, y: (r, y[:-1]), ["600", "599"]),
     ("NaN in r", lambda r, y: (np.r_[r[:10], np.nan, r[11:]], y), ["command r", "sample 10"]),
     ("inf in y", lambda r, y: (r, np.r_[y[:20], np.inf, y[21:]]), ["position y", "sample 20"]),
@@ -1074,7 +1075,7 @@ MODEL_BAD = [
     ("version 4", lambda d: d.update(version=4), ["version"]),
     ("version 2 with the version-3 limits", lambda d: d.update(version=2), ["version-2"]),
     ("version 1 with health", lambda d: d.update(version=1), ["version-1", "health"]),
-    ("version 3 without health", lambda d: d.pop("health"), ["health"]),
+    ("version 2 without health", lambda d: (d.pop("health"), d.update(version=2)), ["version 2 needs", "health"]),
     ("health half distance negative", lambda d: d["health"].update(half_distance=-1.0), ["half distance"]),
     ("health space of the wrong size", lambda d: d["health"].update(space=d["space"]), ["health"]),
     ("version -1", lambda d: d.update(version=-1), ["-1"]),

@@ -71,6 +71,9 @@ def test_each_cycle_is_one_spot_by_default(training_runs):
     with pytest.warns(hsa.ShortTrainingWarning, match="one per cycle"):
         model = hsa.Assessor().fit(log)
     assert model.spot_ == "cycle" and len(model.training_) == 12
+    # the stream takes a plain run's samples: refused in the user's terms
+    with pytest.raises(hsa.ParameterError, match=r"`spot` = cycle \(one spot per cycle\).*in batch \(assess\)"):
+        model.stream()
     # cycles of other lengths, one too short for an AR model after settling
     parts = [hsa.simulate("leakage", duration=d, noise_std=NOISE, seed=70) for d in (30.0, 17.3, 0.6)]
     result = model.assess(hsa.read_log(_frame(parts, ["x", "y", "z"]), cycle="cycle"))
@@ -231,18 +234,31 @@ def test_the_command_line_takes_cyclic_logs_channels_and_conditions(tmp_path, tr
     assert "one spot per cycle, extra channels pa, pb" in info.stdout, info.stdout
     leak = hsa.simulate("leakage", duration=200.0, noise_std=NOISE, seed=90)
     pd.DataFrame(_moves([leak], 7)).to_csv(tmp_path / "leak.csv", index=False)
-    done = _cli("assess", str(model), str(tmp_path / "leak.csv"), "--cycle", "cycle", "-o", str(tmp_path / "s.csv"))
+    done = _cli("assess", str(model), str(tmp_path / "leak.csv"), "--cycle", "cycle", "-o", str(tmp_path / "s.csv"),
+                "--report", str(tmp_path / "r.html"))
     assert done.returncode == 0, done.stderr
     spots = pd.read_csv(tmp_path / "s.csv")
     assert list(spots["cycle"]) == list(range(7, 17)) and list(spots["time_s"]) == [0.0] * 10
     # the leak starts at 150 s: in alarm from the move that holds it on
     assert list(spots["alarm"]) == [0] * 7 + [1] * 3
-    assert "the first at cycle " in done.stdout, done.stdout
+    assert "the first at cycle 14, t = 0 s" in done.stdout, done.stdout
+    # the report says which moves: the cycle of the first alarm, a cycle column
+    page = (tmp_path / "r.html").read_text()
+    assert "10 in 10 cycles" in page and "the first at cycle 14, t = 0 s" in page
+    assert "<th>cycle</th>" in page and "<td>14</td>" in page
+    # without --cycle the restarting time is an error that says what to do
+    done = _cli("assess", str(model), str(tmp_path / "leak.csv"))
+    assert done.returncode == 2 and "time runs backwards" in done.stderr and "--cycle" in done.stderr, done.stderr
     # one model per condition: a fleet file, each row to its condition's
     fleet = tmp_path / "fleet.json"
     done = _cli("fit", str(tmp_path / "a.csv"), str(tmp_path / "b.csv"), "--cycle", "cycle", "--aux", "pa",
                 "--by", "load", "-o", str(fleet), "--quiet")
     assert done.returncode == 0, done.stderr
+    info = _cli("info", str(fleet))
+    assert info.returncode == 0, info.stderr
+    assert "hsa fleet file, one model per load (2)" in info.stdout, info.stdout
+    assert "load 20: sample time 0.1 s, one spot per cycle, extra channels pa" in info.stdout, info.stdout
+    assert "load 40: " in info.stdout, info.stdout
     done = _cli("assess", str(fleet), str(tmp_path / "b.csv"), "-o", str(tmp_path / "f.csv"))
     assert done.returncode == 0, done.stderr
     rows = pd.read_csv(tmp_path / "f.csv")
@@ -284,3 +300,38 @@ def test_the_simulators_default_csv_can_be_fitted(tmp_path):
     assert done.returncode == 0, done.stderr
     done = _cli("fit", str(tmp_path / "s-normal.csv"), "-o", str(tmp_path / "m.json"), "--quiet")
     assert done.returncode == 0, done.stderr
+
+
+def test_a_model_too_short_for_health_keeps_its_channel_through_save_and_pickle(tmp_path):
+    """Ten spots: the paper's space with pa's features fits, the health
+    calibration does not; the file and the pickle still hold the channel
+    (they were written as version 1, which has no channels, and refused)."""
+    import pickle
+    import warnings
+
+    run = _run("normal", 41, duration=100.0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", hsa.ShortTrainingWarning)
+        model = hsa.Assessor(window=len(run.r) // 10).fit(run.r, run.y, aux={"pa": run.pa})
+    assert model.health_limit_ is None and len(model.training_.md) == 10
+    model.save(tmp_path / "short.json")
+    test = _run("leakage", 42, duration=50.0)
+    expected = model.assess(test.r, test.y, aux={"pa": test.pa})
+    for again in (hsa.Assessor.load(tmp_path / "short.json"), pickle.loads(pickle.dumps(model))):
+        np.testing.assert_array_equal(again.assess(test.r, test.y, aux={"pa": test.pa}).cv, expected.cv)
+
+
+def test_resample_takes_every_channel_and_each_cycle_on_its_own(training_runs):
+    log = hsa.read_log(_frame(training_runs[:2], [1, 2]), cycle="cycle", aux=["pa"])
+    slow = hsa.resample(log, 0.2)
+    assert [c.samples for c in slow.cycles] == [600, 600] and [c.start for c in slow.cycles] == [0, 600]
+    assert len(slow.aux["pa"]) == len(slow.r) == len(slow.t) == 1200
+    # time restarts at the second cycle, as in the log
+    assert slow.t[600] == 0.0 and slow.t[599] == pytest.approx(119.8)
+    # each cycle is the cycle resampled alone: nothing of the first runs into the second
+    alone = hsa.resample(hsa.read_log({"t": training_runs[1].t - training_runs[1].t[0], "r": training_runs[1].r,
+                                       "y": training_runs[1].y, "pa": training_runs[1].pa}, aux=["pa"]), 0.2)
+    np.testing.assert_array_equal(slow.y[600:], alone.y)
+    np.testing.assert_array_equal(slow.aux["pa"][600:], alone.aux["pa"])
+    # and the resampled log can be fitted at its rate
+    assert hsa.Assessor(sample_time=0.2, spot="window", window=50).fit(slow).training_.md.size > 0

@@ -140,3 +140,19 @@ def test_the_fleet_example_without_dask_says_what_to_install():
     done = subprocess.run([sys.executable, "-c", blocked], capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert done.returncode == 1 and "Traceback" not in done.stderr, done.stderr
     assert "pip install 'hsa[dask]'" in done.stderr
+
+
+def test_a_dict_with_columns_of_different_lengths_is_a_data_error():
+    t = np.arange(100) * 0.1
+    for y in (np.sin(np.arange(99)), np.sin(np.arange(150))):
+        with pytest.raises(hsa.DataError, match=f"differ in length.*'y' has {len(y)}"):
+            hsa.read_log({"t": t, "r": np.sin(t), "y": y})
+
+
+def test_fleet_settings_and_history_targets_are_checked(train):
+    pd = pytest.importorskip("pandas")
+    frame = pd.DataFrame({"axis": 1, "t": train.t, "r": train.r, "y": train.y})
+    with pytest.raises(hsa.ParameterError, match="'foo' is not an Assessor setting"):
+        hsa.Fleet(settings={"foo": 1}).fit(frame)
+    with pytest.raises(hsa.ParameterError, match="file path or an SQLAlchemy URL, got NoneType"):
+        hsa.History(None)

@@ -19,6 +19,7 @@ from hsa._extras import check_figure_path, pyplot
 from hsa._paths import writable_folder, write_file
 from hsa.assessment import SPOT_COLUMNS
 from hsa.logs import DEFAULT_JITTER, TIME_UNITS, UNITS, format_time
+from hsa.report import place, write_report
 
 
 def _simulate(args: argparse.Namespace) -> int:
@@ -265,7 +266,13 @@ def _assess(args: argparse.Namespace) -> int:
     history = hsa.History(args.history) if args.history else None
     assessor = hsa.Assessor.load(args.model)
     diagnoser = hsa.Diagnoser.load(args.diagnoser) if args.diagnoser else None
-    log = _read(args, assessor.channels_)
+    try:
+        log = _read(args, assessor.channels_)
+    except hsa.DataError as err:
+        if assessor.spot_ != "cycle" or args.cycle is not None:
+            raise
+        raise type(err)(f"{err} (the model was fitted on a cyclic log, one spot per cycle: "
+                        "name the log's cycle column with --cycle)") from None
     result = assessor.assess(log)
     faults, fault = diagnoser.named(result) if diagnoser is not None else (None, None)
     if history is not None:
@@ -276,7 +283,6 @@ def _assess(args: argparse.Namespace) -> int:
     if args.plot:
         result.plot(title=", ".join(map(os.path.basename, args.log)), path=args.plot)
     if args.report:
-        from hsa.report import write_report
 
         title = f"hsa: {', '.join(map(os.path.basename, args.log))}"
         write_report(args.report, result, title=title, log=log, model=assessor, history=history, axis=args.axis,
@@ -286,10 +292,7 @@ def _assess(args: argparse.Namespace) -> int:
         if result.tail_samples:
             print(f"  the last {result.tail_samples} samples are less than a spot: not assessed")
         if result.alarm is not None and result.alarm.any():
-            i = int(np.argmax(result.alarm))
-            where = f"t = {format_time(float(result.spot_time[i]), log.epoch)}"
-            if log.cycles:
-                where = f"cycle {result.cycle[i]!r}, " + where
+            where = place(result, int(np.argmax(result.alarm)), log.epoch)
             print(f"  ALARM: {int(result.alarm.sum())} spots, the first at {where}"
                   + (f"; named {fault}" if fault else ""))
         for option in ("output", "plot", "report"):
@@ -418,6 +421,12 @@ def _diagnose(args: argparse.Namespace) -> int:
 
 
 def _info(args: argparse.Namespace) -> int:
+    if _is_fleet_file(args.model):
+        fleet = hsa.Fleet.load(args.model)
+        print(f"{args.model}: hsa fleet file, one model per {fleet.by} ({len(fleet)})")
+        for axis in fleet:
+            print(f"{fleet.by} {axis!r}: " + _summary(fleet[axis]).replace("\n", "\n  "))
+        return 0
     assessor = hsa.Assessor.load(args.model)
     print(f"{args.model}: hsa model file")
     settings = assessor.get_params()
@@ -524,7 +533,7 @@ def main(argv: list[str] | None = None) -> int:
     trend.add_argument("--plot", metavar="PNG", help="write the trend, the forecast and the limit (needs hsa[plot])")
     trend.set_defaults(func=_trend)
 
-    info = sub.add_parser("info", help="describe a model file")
+    info = sub.add_parser("info", help="describe a model file (or a fleet file's models)")
     info.add_argument("model")
     info.set_defaults(func=_info)
 

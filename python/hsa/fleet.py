@@ -20,6 +20,7 @@ model.
 
 from __future__ import annotations
 
+import inspect
 import json
 import os
 from concurrent.futures import ThreadPoolExecutor
@@ -93,7 +94,11 @@ class Fleet:
         if not groups:
             raise _core.DataError("the frame has no rows: no axis to fit")
         settings = {"spot_seconds": 5.0, **(self.settings or {})}
-        Assessor(**settings)  # unknown settings fail here, before any work
+        unknown = sorted(set(settings) - set(inspect.signature(Assessor).parameters))
+        if unknown:
+            raise _core.ParameterError(f"settings: {', '.join(map(repr, unknown))} "
+                                       f"{'is not an Assessor setting' if len(unknown) == 1 else 'are not Assessor settings'}")
+        Assessor(**settings)  # bad values fail here, before any work
 
         def fit_one(item: tuple[Any, Any]) -> tuple[Any, Assessor]:
             axis, rows = item
@@ -279,7 +284,8 @@ def _jobs(n_jobs: Any) -> int:
     if n_jobs is None:
         return cpus
     if isinstance(n_jobs, bool) or not isinstance(n_jobs, (int, np.integer)) or n_jobs == 0:
-        raise _core.ParameterError(f"n_jobs is None, a positive number of threads or -1 (every CPU), got {n_jobs!r}")
+        raise _core.ParameterError(f"n_jobs is None, a positive number of threads or a negative one as in "
+                                   f"scikit-learn (-1 every CPU, -2 all but one), got {n_jobs!r}")
     return int(n_jobs) if n_jobs > 0 else max(1, cpus + 1 + int(n_jobs))
 
 

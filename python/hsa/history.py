@@ -126,6 +126,8 @@ class History:
     def __init__(self, target: Any) -> None:
         sa = _extras.require("sqlalchemy", "hsa.History")
         self._sa = sa
+        if not isinstance(target, (str, os.PathLike)):
+            raise _core.ParameterError(f"a history is a file path or an SQLAlchemy URL, got {type(target).__name__}")
         target = os.fspath(target)
         self.url = target if "://" in target else f"sqlite:///{os.path.abspath(target)}"
         sqlite = self.url.startswith("sqlite")

@@ -361,7 +361,9 @@ def _join(logs: list[Log]) -> Log:
 
 def resample(log: Log, sample_time: float) -> Log:
     """The log at a slower ``sample_time`` (s), a whole multiple of its own:
-    low-pass filtered (anti-aliased) and decimated. A gap spreads over the
+    low-pass filtered (anti-aliased) and decimated: the command, the
+    position and every extra channel, each cycle on its own (the filter
+    does not run from one cycle into the next). A gap spreads over the
     filter's length (8 new samples either side).
 
     The filter also lowers the measurement noise, which the method's
@@ -377,12 +379,25 @@ def resample(log: Log, sample_time: float) -> Log:
         raise _core.ParameterError(
             f"sample_time {sample_time} s is not a whole multiple of the log's {log.sample_time} s"
         )
-    t = log.t[::factor].copy()
+    whole = (Cycle(id=None, start=0, samples=len(log), start_time=float(log.t[0])),)
+    t, r, y, aux = [], [], [], {name: [] for name in log.aux}
+    cycles, start = [], 0
+    for cycle in log.cycles or whole:  # each cycle on its own: none runs into the next
+        rows = slice(cycle.start, cycle.start + cycle.samples)
+        t.append(log.t[rows][::factor])
+        r.append(_core.decimate(log.r[rows], factor))
+        y.append(_core.decimate(log.y[rows], factor))
+        for name, values in log.aux.items():
+            aux[name].append(_core.decimate(values[rows], factor))
+        cycles.append(replace(cycle, start=start, samples=len(t[-1])))
+        start += len(t[-1])
     return replace(
         log,
-        t=t,
-        r=_core.decimate(log.r, factor),
-        y=_core.decimate(log.y, factor),
+        t=np.concatenate(t),
+        r=np.concatenate(r),
+        y=np.concatenate(y),
+        aux={name: np.concatenate(parts) for name, parts in aux.items()},
+        cycles=tuple(cycles) if log.cycles else (),
         sample_time=log.sample_time * factor,
     )
 
@@ -601,6 +616,10 @@ def _from_frame(
         if array.ndim != 1:
             raise _core.DataError(f"{description}: column {name!r} is not one-dimensional")
         out[name] = array
+    lengths = {name: len(values) for name, values in out.items()}
+    if len(set(lengths.values())) > 1:  # a dict's columns may differ
+        shown = ", ".join(f"{name!r} has {n}" for name, n in lengths.items())
+        raise _core.DataError(f"{description}: the columns differ in length ({shown} rows)")
     return out, epoch
 
 

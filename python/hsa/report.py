@@ -82,8 +82,11 @@ def _page(a: Assessment, title: str, figure: str, log: Any, model: Any, trend: s
     def when(t: float) -> str:
         return format_time(float(t), epoch)
 
+    def where(i: int) -> str:
+        return e(place(a, i, epoch))
+
     assessed = a.status == "assessed"
-    rows: list[tuple[str, str]] = [("spots", f"{len(a)} of {_spot_seconds(a):g} s")]
+    rows: list[tuple[str, str]] = [("spots", _spots_text(a))]
     if log is not None:
         rows.insert(0, ("log", f"{e(str(log.source))}: {len(log)} samples of {log.sample_time:g} s"))
         for gap in log.gaps:
@@ -97,7 +100,7 @@ def _page(a: Assessment, title: str, figure: str, log: Any, model: Any, trend: s
     verdict = "no assessed spot"
     if assessed.any():
         cv = a.cv[assessed]
-        rows.append(("CV (paper)", f"mean {cv.mean():.3f}, min {cv.min():.3f} at t = {when(a.spot_time[assessed][cv.argmin()])}"))
+        rows.append(("CV (paper)", f"mean {cv.mean():.3f}, min {cv.min():.3f} at {where(int(np.flatnonzero(assessed)[cv.argmin()]))}"))
         rows.append(("severity", f"mean {np.nanmean(a.severity):.1f} dB, max {np.nanmax(a.severity):.1f} dB"))
         if a.health is not None and np.isfinite(a.health).any():
             h = a.health
@@ -105,8 +108,8 @@ def _page(a: Assessment, title: str, figure: str, log: Any, model: Any, trend: s
         if a.alarm is not None:
             n = int(a.alarm.sum())
             if n:
-                first = when(a.spot_time[np.argmax(a.alarm)])
-                verdict = f"FAULT: {n} of {int(assessed.sum())} assessed spots in alarm, the first at t = {first}"
+                first = where(int(np.argmax(a.alarm)))
+                verdict = f"FAULT: {n} of {int(assessed.sum())} assessed spots in alarm, the first at {first}"
             else:
                 verdict = f"healthy: no spot of {int(assessed.sum())} in alarm"
         else:
@@ -137,8 +140,25 @@ def _page(a: Assessment, title: str, figure: str, log: Any, model: Any, trend: s
     )
 
 
-def _spot_seconds(a: Assessment) -> float:
-    return float(a.spot_time[1] - a.spot_time[0]) if len(a) > 1 else 0.0
+def place(a: Assessment, i: int, epoch: bool = False) -> str:
+    """Where spot ``i`` is, in words: its time, and its cycle's id where
+    the spots come from several cycles (time restarts at each)."""
+    at = f"t = {format_time(float(a.spot_time[i]), epoch)}"
+    return f"cycle {a.cycle[i]}, {at}" if _cyclic(a) else at
+
+
+def _cyclic(a: Assessment) -> bool:
+    """Whether the spots come from several cycles (time restarts at each)."""
+    return len(np.unique(a.cycle)) > 1
+
+
+def _spots_text(a: Assessment) -> str:
+    """How many spots, and of what: their length, or the cycles they are in."""
+    if _cyclic(a):
+        return f"{len(a)} in {len(np.unique(a.cycle))} cycles"
+    if len(a) > 1:
+        return f"{len(a)} of {float(a.spot_time[1] - a.spot_time[0]):g} s"
+    return f"{len(a)}"
 
 
 def _worst_table(a: Assessment, epoch: bool = False, faults: Any = None) -> str:
@@ -154,8 +174,10 @@ def _worst_table(a: Assessment, epoch: bool = False, faults: Any = None) -> str:
         return "<p>No spot in alarm or with a CV below 0.5.</p>"
     score = a.health if a.health is not None else a.cv
     index = index[np.argsort(score[index], kind="stable")][:WORST]
+    cyclic = _cyclic(a)
     lines = [
-        f"<table class='spots'><tr><th>spot</th><th>{'time' if epoch else 'time, s'}</th><th>CV</th><th>health</th>"
+        f"<table class='spots'><tr><th>spot</th>{'<th>cycle</th>' if cyclic else ''}"
+        f"<th>{'time' if epoch else 'time, s'}</th><th>CV</th><th>health</th>"
         "<th>severity, dB</th><th>alarm</th><th>MD dominated by</th>"
         + ("<th>fault</th>" if faults is not None else "") + "</tr>"
     ]
@@ -166,7 +188,7 @@ def _worst_table(a: Assessment, epoch: bool = False, faults: Any = None) -> str:
         health = f"{a.health[i]:.3f}" if a.health is not None else "–"
         alarm = "yes" if a.alarm is not None and a.alarm[i] else ""
         lines.append(
-            f"<tr><td>{i}</td><td>{format_time(float(a.spot_time[i]), epoch) if epoch else f'{a.spot_time[i]:g}'}</td>"
+            f"<tr><td>{i}</td>{f'<td>{html.escape(str(a.cycle[i]))}</td>' if cyclic else ''}<td>{format_time(float(a.spot_time[i]), epoch) if epoch else f'{a.spot_time[i]:g}'}</td>"
             f"<td>{a.cv[i]:.3f}</td><td>{health}</td>"
             f"<td>{a.severity[i]:.1f}</td><td>{alarm}</td><td>{_feature_text(a.feature_names[j])} ({share:.0%})</td>"
             + (f"<td class='fault'>{html.escape(str(faults[i]))}</td>" if faults is not None else "") + "</tr>"

@@ -140,7 +140,6 @@ impl AssessorConfig {
         recording.check()?;
         let (r, y) = (recording.r, recording.y);
         check_signals(r, y, self.output_scale)?;
-        let envelope = Envelope::of(r, y)?;
         if channel_names.len() != recording.aux.len() {
             return Err(AssessError::Shape {
                 what: "extra channels",
@@ -159,6 +158,8 @@ impl AssessorConfig {
                 got: r.len(),
             });
         }
+        // after the length check: an empty run is too short, not constant
+        let envelope = Envelope::of(r, y)?;
         let features =
             self.order + channels::features_per_channel(self.order) * channel_names.len();
         if layout.spots.len() < features + 1 {
@@ -679,9 +680,50 @@ mod tests {
         assert!(Assessor::from_json(&text[..text.len() / 2]).is_err());
         // version 2 needs the health calibration
         let mut document: serde_json::Value = serde_json::from_str(&text).unwrap();
-        document.as_object_mut().unwrap().remove("health");
+        let file = document.as_object_mut().unwrap();
+        file.remove("health");
+        file["version"] = 2.into();
         let err = Assessor::from_json(&document.to_string()).unwrap_err();
-        assert!(err.to_string().contains("health"), "{err}");
+        assert!(err.to_string().contains("version 2 needs"), "{err}");
+    }
+
+    #[test]
+    fn a_model_too_short_for_the_health_calibration_keeps_its_channel_in_its_file() {
+        // 10 spots of 200 samples: the paper's space with the channel's
+        // features (3 + 5) fits, the health calibration (one feature more,
+        // leave-one-out) does not
+        let (r, y) = run(2000, 0.3);
+        let current: Vec<f64> = (0..r.len())
+            .map(|k| 50.0 * (y[k] - y[k.saturating_sub(1)]) + 0.01 * (k as f64 * 0.7).sin())
+            .collect();
+        let aux: [&[f64]; 1] = [&current];
+        let recording = Recording {
+            aux: &aux,
+            ..Recording::plain(&r, &y)
+        };
+        let config = AssessorConfig {
+            window: 200,
+            ..AssessorConfig::default()
+        };
+        let model = config
+            .fit_recording(&recording, &["current"], &mut |_| ControlFlow::Continue(()))
+            .unwrap()
+            .assessor;
+        assert!(model.health.is_none() && !model.channels.is_empty());
+        assert_eq!(model.file_version(), 3);
+        let back = Assessor::from_json(&model.to_json().unwrap()).unwrap();
+        assert_eq!(back, model);
+        // the same without the channel (5 spots) keeps its envelope
+        let plain = AssessorConfig {
+            window: 400,
+            ..config
+        }
+        .fit(&r, &y)
+        .unwrap()
+        .assessor;
+        assert!(plain.health.is_none() && plain.envelope.is_some());
+        let back = Assessor::from_json(&plain.to_json().unwrap()).unwrap();
+        assert_eq!(back, plain);
     }
 
     #[test]

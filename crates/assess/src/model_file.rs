@@ -89,14 +89,17 @@ impl Assessor {
         .map_err(|e| AssessError::ModelFile(e.to_string()))
     }
 
-    /// The version of the file this model is written as: 1 without a
-    /// health calibration, 2 with the upper severity alarm alone (a model
-    /// read from such a file), else 3.
+    /// The version of the file this model is written as: 1 or 2 for a
+    /// model read from such a file (1: no health calibration, channels or
+    /// envelope; 2: the upper severity alarm alone), else 3. A model fitted
+    /// on a run too short for the health calibration is version 3 without
+    /// a `health` field: it keeps its channels and envelope.
     pub fn file_version(&self) -> u32 {
+        let newer = !self.channels.is_empty() || self.envelope.is_some();
         match &self.health {
-            None => 1,
+            None if !newer => 1,
             Some(h) if h.distance_limit.is_none() && self.channels.is_empty() => 2,
-            Some(_) => VERSION,
+            _ => VERSION,
         }
     }
 
@@ -140,10 +143,10 @@ impl Assessor {
                     "a version-1 file has no \"health\" field".into(),
                 ));
             }
-            (2.., None) => {
-                return Err(AssessError::ModelFile(format!(
-                    "no \"health\" field (version {version} needs one)"
-                )));
+            (2, None) => {
+                return Err(AssessError::ModelFile(
+                    "no \"health\" field (version 2 needs one)".into(),
+                ));
             }
             _ => {}
         }

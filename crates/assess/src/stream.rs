@@ -127,13 +127,17 @@ impl Stream {
         if !model.channels.is_empty() || model.config.whole_cycles {
             return Err(AssessError::InvalidSetting {
                 name: if model.config.whole_cycles {
-                    "whole_cycles"
+                    "spot"
                 } else {
                     "channels"
                 },
-                value: "a model of a cyclic log or with extra channels".into(),
-                reason: "the stream takes (r, y) samples of a plain run: assess such a model's \
-                         logs in batch (Assessor::assess_recording)",
+                value: if model.config.whole_cycles {
+                    "cycle (one spot per cycle)".into()
+                } else {
+                    "extra channels".into()
+                },
+                reason: "the stream takes (r, y) samples of a plain run: assess the logs of a \
+                         model of cycles or extra channels in batch (assess)",
             });
         }
         let c = &model.config;
