@@ -90,6 +90,12 @@ class Assessment:
     def __len__(self) -> int:
         return len(self.cv)
 
+    @property
+    def cyclic(self) -> bool:
+        """Whether the spots come from several cycles (time restarts at
+        each, so a spot is placed by its cycle and its time)."""
+        return len(np.unique(self.cycle)) > 1
+
     def __repr__(self) -> str:
         assessed = self.status == "assessed"
         summary = f"{len(self)} spots"
@@ -150,7 +156,7 @@ class Assessment:
             _extras.check_figure_path(path)
         plt = _extras.pyplot()
         # a cyclic log's spot times restart at each cycle: spots in order
-        cyclic = len(np.unique(self.cycle)) > 1
+        cyclic = self.cyclic
         time = np.arange(len(self), dtype=float) if cyclic else self.spot_time
         fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
         top.plot(time, self.cv, "o-", ms=3, lw=1, color="tab:blue", label="CV (paper, Eq. 17)")

@@ -283,7 +283,6 @@ def _assess(args: argparse.Namespace) -> int:
     if args.plot:
         result.plot(title=", ".join(map(os.path.basename, args.log)), path=args.plot)
     if args.report:
-
         title = f"hsa: {', '.join(map(os.path.basename, args.log))}"
         write_report(args.report, result, title=title, log=log, model=assessor, history=history, axis=args.axis,
                      diagnoser=diagnoser)

@@ -144,17 +144,12 @@ def place(a: Assessment, i: int, epoch: bool = False) -> str:
     """Where spot ``i`` is, in words: its time, and its cycle's id where
     the spots come from several cycles (time restarts at each)."""
     at = f"t = {format_time(float(a.spot_time[i]), epoch)}"
-    return f"cycle {a.cycle[i]}, {at}" if _cyclic(a) else at
-
-
-def _cyclic(a: Assessment) -> bool:
-    """Whether the spots come from several cycles (time restarts at each)."""
-    return len(np.unique(a.cycle)) > 1
+    return f"cycle {a.cycle[i]}, {at}" if a.cyclic else at
 
 
 def _spots_text(a: Assessment) -> str:
     """How many spots, and of what: their length, or the cycles they are in."""
-    if _cyclic(a):
+    if a.cyclic:
         return f"{len(a)} in {len(np.unique(a.cycle))} cycles"
     if len(a) > 1:
         return f"{len(a)} of {float(a.spot_time[1] - a.spot_time[0]):g} s"
@@ -174,7 +169,7 @@ def _worst_table(a: Assessment, epoch: bool = False, faults: Any = None) -> str:
         return "<p>No spot in alarm or with a CV below 0.5.</p>"
     score = a.health if a.health is not None else a.cv
     index = index[np.argsort(score[index], kind="stable")][:WORST]
-    cyclic = _cyclic(a)
+    cyclic = a.cyclic
     lines = [
         f"<table class='spots'><tr><th>spot</th>{'<th>cycle</th>' if cyclic else ''}"
         f"<th>{'time' if epoch else 'time, s'}</th><th>CV</th><th>health</th>"

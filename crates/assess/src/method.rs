@@ -693,22 +693,11 @@ mod tests {
         // features (3 + 5) fits, the health calibration (one feature more,
         // leave-one-out) does not
         let (r, y) = run(2000, 0.3);
-        let current: Vec<f64> = (0..r.len())
-            .map(|k| 50.0 * (y[k] - y[k.saturating_sub(1)]) + 0.01 * (k as f64 * 0.7).sin())
-            .collect();
-        let aux: [&[f64]; 1] = [&current];
-        let recording = Recording {
-            aux: &aux,
-            ..Recording::plain(&r, &y)
-        };
         let config = AssessorConfig {
             window: 200,
             ..AssessorConfig::default()
         };
-        let model = config
-            .fit_recording(&recording, &["current"], &mut |_| ControlFlow::Continue(()))
-            .unwrap()
-            .assessor;
+        let model = fit_with_current(&config, &r, &y).assessor;
         assert!(model.health.is_none() && !model.channels.is_empty());
         assert_eq!(model.file_version(), 3);
         let back = Assessor::from_json(&model.to_json().unwrap()).unwrap();
@@ -724,6 +713,22 @@ mod tests {
         assert!(plain.health.is_none() && plain.envelope.is_some());
         let back = Assessor::from_json(&plain.to_json().unwrap()).unwrap();
         assert_eq!(back, plain);
+    }
+
+    /// `config` fitted on (r, y) with a "current" channel: the velocity
+    /// and a wobble of its own.
+    fn fit_with_current(config: &AssessorConfig, r: &[f64], y: &[f64]) -> Fitted {
+        let current: Vec<f64> = (0..r.len())
+            .map(|k| 50.0 * (y[k] - y[k.saturating_sub(1)]) + 0.01 * (k as f64 * 0.7).sin())
+            .collect();
+        let aux: [&[f64]; 1] = [&current];
+        let recording = Recording {
+            aux: &aux,
+            ..Recording::plain(r, y)
+        };
+        config
+            .fit_recording(&recording, &["current"], &mut |_| ControlFlow::Continue(()))
+            .unwrap()
     }
 
     #[test]
@@ -875,18 +880,7 @@ mod tests {
     #[test]
     fn an_extra_channel_joins_both_spaces() {
         let (r, y) = run(3000, 0.3);
-        // a "current": the velocity and a wobble of its own
-        let current: Vec<f64> = (0..r.len())
-            .map(|k| 50.0 * (y[k] - y[k.saturating_sub(1)]) + 0.01 * (k as f64 * 0.7).sin())
-            .collect();
-        let aux: [&[f64]; 1] = [&current];
-        let recording = Recording {
-            aux: &aux,
-            ..Recording::plain(&r, &y)
-        };
-        let fitted = AssessorConfig::default()
-            .fit_recording(&recording, &["current"], &mut |_| ControlFlow::Continue(()))
-            .unwrap();
+        let fitted = fit_with_current(&AssessorConfig::default(), &r, &y);
         let model = fitted.assessor;
         assert_eq!(model.feature_names().len(), 3 + 5);
         assert_eq!(model.feature_names()[7], "current:level");
