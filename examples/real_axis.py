@@ -9,7 +9,12 @@ spot per move, time restarting at each), assess the normal moves of runs
 condition: the share of its moves in alarm (detection), and the AUC of the
 health index between the held-out normal moves and the condition's.
 
-    python examples/real_axis.py [DATA_DIR] [--aux current | --aux none] [--false-alarm-rate A] [--plot FILE]
+    python examples/real_axis.py [DATA_DIR] [--aux current | --aux none] [--false-alarm-rate A]
+                                 [--no-synchronous] [--plot FILE]
+
+Every move is the same trapezoid, so the model measures each move's
+residuals against the healthy moves' synchronous average (docs/health.md);
+``--no-synchronous`` fits without it.
 
 ``--plot`` draws what limits the detection: per condition, the detection
 at the model's limit, and the best any limit on the health index could
@@ -57,7 +62,8 @@ def auc(healthy: np.ndarray, faulty: np.ndarray) -> float:
     return float(less + 0.5 * ties)
 
 
-def protocol(data_dir: str = DATA, aux: list[str] | None = None, false_alarm_rate: float = 1e-3) -> dict:
+def protocol(data_dir: str = DATA, aux: list[str] | None = None, false_alarm_rate: float = 1e-3,
+             synchronous: bool = True) -> dict:
     """Both halves of the protocol: per condition the detection and the
     health AUC (each the mean over the two halves), and the false alarms
     on the held-out normal moves (over both halves)."""
@@ -70,7 +76,8 @@ def protocol(data_dir: str = DATA, aux: list[str] | None = None, false_alarm_rat
         start = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", hsa.ShortTrainingWarning)  # 25 moves: as the protocol says
-            model = hsa.Assessor(false_alarm_rate=false_alarm_rate).fit(read(data_dir, "normal", train, aux))
+            model = hsa.Assessor(false_alarm_rate=false_alarm_rate, synchronous=synchronous).fit(
+                read(data_dir, "normal", train, aux))
         fit_seconds.append(time.perf_counter() - start)
         normal = model.assess(read(data_dir, "normal", test, aux))
         false_alarms += int(normal.alarm.sum())
@@ -162,11 +169,14 @@ def main() -> None:
     parser.add_argument("data", nargs="?", default=DATA, help="the cranfield-ema-20kg folder")
     parser.add_argument("--aux", default="current", help="extra channels, comma-separated, or 'none'")
     parser.add_argument("--false-alarm-rate", type=float, default=1e-3)
+    parser.add_argument("--no-synchronous", action="store_true",
+                        help="fit without the synchronous average of the moves")
     parser.add_argument("--plot", metavar="FILE", help="draw what limits the detection (needs hsa[plot])")
     args = parser.parse_args()
     aux = [] if args.aux == "none" else args.aux.split(",")
-    result = protocol(args.data, aux, args.false_alarm_rate)
+    result = protocol(args.data, aux, args.false_alarm_rate, synchronous=not args.no_synchronous)
     print(f"extra channels: {', '.join(aux) or 'none'}; false_alarm_rate {args.false_alarm_rate:g}; "
+          f"synchronous average {'off' if args.no_synchronous else 'on'}; "
           f"fit {', '.join(f'{s:.2f}' for s in result['fit_seconds'])} s")
     print(table(result))
     if args.plot:

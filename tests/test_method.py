@@ -307,8 +307,9 @@ def test_init_stores_the_settings(data):
     health_defaults = dict(settle_samples=3, health_level=0.9, false_alarm_rate=1e-3,
                            alarm_confidence=0.9)
     # cyclic logs and extra channels (docs/health.md): each cycle a spot
-    # when the log has cycles, channels trained to the neuron limit
-    real_axis_defaults = dict(spot="auto", channel_goal=0.0)
+    # when the log has cycles, channels trained to the neuron limit, cycles
+    # of one move against their synchronous average
+    real_axis_defaults = dict(spot="auto", channel_goal=0.0, synchronous=True)
     params = hsa.Assessor().get_params()
     assert params.pop("kernel_cache_mb") == 1024
     assert {k: params.pop(k) for k in health_defaults} == health_defaults

@@ -69,12 +69,13 @@ def test_each_cycle_is_one_spot_by_default(training_runs):
     runs = [hsa.simulate("normal", duration=30.0, noise_std=NOISE, seed=50 + i) for i in range(12)]
     log = hsa.read_log(_frame(runs, list(range(12))), cycle="cycle")
     with pytest.warns(hsa.ShortTrainingWarning, match="one per cycle"):
-        model = hsa.Assessor().fit(log)
+        model = hsa.Assessor(synchronous=False).fit(log)
     assert model.spot_ == "cycle" and len(model.training_) == 12
     # the stream takes a plain run's samples: refused in the user's terms
     with pytest.raises(hsa.ParameterError, match=r"`spot` = cycle \(one spot per cycle\).*in batch \(assess\)"):
         model.stream()
-    # cycles of other lengths, one too short for an AR model after settling
+    # cycles of other lengths (without the synchronous average of one move,
+    # test below), one too short for an AR model after settling
     parts = [hsa.simulate("leakage", duration=d, noise_std=NOISE, seed=70) for d in (30.0, 17.3, 0.6)]
     result = model.assess(hsa.read_log(_frame(parts, ["x", "y", "z"]), cycle="cycle"))
     assert list(result.status) == ["assessed", "assessed", "degenerate"]
@@ -335,3 +336,57 @@ def test_resample_takes_every_channel_and_each_cycle_on_its_own(training_runs):
     np.testing.assert_array_equal(slow.aux["pa"][600:], alone.aux["pa"])
     # and the resampled log can be fitted at its rate
     assert hsa.Assessor(sample_time=0.2, spot="window", window=50).fit(slow).training_.md.size > 0
+
+
+def test_cycles_of_one_move_are_measured_against_their_synchronous_average():
+    """docs/health.md, "Synchronous average of cycles of one move", from
+    hsa's own raw residuals (a model with ``synchronous=False`` has the
+    same networks): a training cycle against the average of the other
+    cycles, a new one against the average of all; every feature on that."""
+    runs = [hsa.simulate("normal", duration=30.0, noise_std=NOISE, seed=80 + i) for i in range(14)]
+    log = hsa.read_log(_frame(runs, list(range(14))), cycle="cycle", aux=["pa"])
+    with pytest.warns(hsa.ShortTrainingWarning):
+        plain = hsa.Assessor(synchronous=False).fit(log)
+    with pytest.warns(hsa.ShortTrainingWarning):
+        model = hsa.Assessor().fit(log)
+    assert model.synchronous_ and not plain.synchronous_ and model.model_.file_version == 4
+    raw = {"y": plain.training_.residual.reshape(14, 300), "pa": plain.training_.channel_residuals["pa"].reshape(14, 300)}
+    average = {k: v.mean(axis=0) for k, v in raw.items()}
+    others = {k: (v.sum(axis=0) - v) / 13 for k, v in raw.items()}
+    np.testing.assert_allclose(model.training_.residual.reshape(14, 300), raw["y"] - others["y"], atol=1e-12)
+    tests = [_run("normal", 95, duration=30.0), _run("amplifier", 96, duration=30.0)]
+    new = hsa.read_log(_frame(tests, ["n", "amp"]), cycle="cycle", aux=["pa"])
+    result, base = model.assess(new), plain.assess(new)
+    e = base.residual.reshape(2, 300) - average["y"]
+    c = base.channel_residuals["pa"].reshape(2, 300) - average["pa"]
+    np.testing.assert_array_equal(result.threshold, base.threshold)
+    thr = base.threshold.reshape(2, 300)
+    p0 = float(np.mean(plain.training_.channel_residuals["pa"] ** 2))
+    for i in range(2):
+        want = np.concatenate([ref.burg(e[i], 3)[0] - ref.burg(thr[i], 3)[0], ref.burg(c[i], 3)[0],
+                               [10 * math.log10(np.mean(c[i] ** 2) / p0), np.mean(c[i]) / math.sqrt(p0)]])
+        np.testing.assert_allclose(result.features[i], want, rtol=1e-7, atol=1e-9)
+        settled = slice(3, None)  # each cycle's one spot settles
+        severity = 10 * math.log10(np.mean(e[i, settled] ** 2) / np.mean(thr[i, settled] ** 2))
+        assert result.severity[i] == pytest.approx(severity, rel=1e-9)
+    # a cycle of another move is not measured against the average
+    parts = [_run("normal", 97, duration=30.0), _run("normal", 98, duration=17.3)]
+    other = model.assess(hsa.read_log(_frame(parts, ["a", "b"]), cycle="cycle", aux=["pa"]))
+    assert list(other.status) == ["assessed", "degenerate"]
+    with pytest.raises(hsa.DataError, match="cycle 1 has 173 samples, the training cycles 300"):
+        model.assess(hsa.read_log(_frame(parts, ["a", "b"]), cycle="cycle", aux=["pa"]), strict=True)
+    # saved, loaded and pickled, the same model
+    import pickle
+    back = pickle.loads(pickle.dumps(model))
+    assert back.synchronous_ and np.array_equal(back.assess(new).md, result.md)
+
+
+def test_the_command_line_says_when_cycles_are_measured_against_their_average(tmp_path):
+    pd = pytest.importorskip("pandas")
+    runs = [hsa.simulate("normal", duration=30.0, noise_std=NOISE, seed=120 + i) for i in range(12)]
+    pd.DataFrame(_frame(runs, list(range(12)))).to_csv(tmp_path / "moves.csv", index=False)
+    for flags, said in (((), True), (("--no-synchronous",), False)):
+        done = _cli("fit", str(tmp_path / "moves.csv"), "--cycle", "cycle", "-o", str(tmp_path / "m.json"), *flags)
+        assert done.returncode == 0, done.stderr
+        assert ("each against the synchronous average of 12 training cycles" in done.stdout) == said, done.stdout
+        assert hsa.Assessor.load(tmp_path / "m.json").synchronous_ == said

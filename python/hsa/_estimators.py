@@ -351,7 +351,11 @@ class Assessor(_Estimator):
     default ``output_scale`` of 1000 (targets and residuals are in mm).
     A training run of ``order + 1`` spots, the fewest the paper's method
     needs, is too short for this calibration: its health and alarm are None.
-    See docs/health.md.
+    With ``synchronous`` (the default), a model of whole cycles whose
+    training cycles are all the same move (one length, one command)
+    measures each cycle's residuals against the healthy cycle's average,
+    sample by sample (``synchronous_``); a cycle of another move is then
+    not assessed. See docs/health.md.
     """
 
     def __init__(
@@ -380,6 +384,7 @@ class Assessor(_Estimator):
         spot_seconds: float | None = None,
         spot: str = "auto",
         channel_goal: float = 0.0,
+        synchronous: bool = True,
     ) -> None:
         self.input_lags = input_lags
         self.output_lags = output_lags
@@ -405,6 +410,7 @@ class Assessor(_Estimator):
         self.spot_seconds = spot_seconds
         self.spot = spot
         self.channel_goal = channel_goal
+        self.synchronous = synchronous
 
     def fit(self, r: Any, y: Any = None, progress: bool = False, aux: Any = None) -> "Assessor":
         """Fits the method on a run of the healthy axis.
@@ -500,6 +506,13 @@ class Assessor(_Estimator):
         """How the model cuts spots: "cycle" (each cycle of a cyclic log is
         one spot) or "window" (``window_`` samples), as ``spot`` resolved."""
         return "cycle" if self._settings()["whole_cycles"] else "window"
+
+    @property
+    def synchronous_(self) -> bool:
+        """Whether the model measures each cycle against the healthy
+        cycle's average residual (``synchronous``: a model of whole cycles
+        whose training cycles are all the same move; docs/health.md)."""
+        return self._fitted("model_").synchronous_cycles is not None
 
     @property
     def window_(self) -> int:

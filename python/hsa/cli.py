@@ -163,7 +163,7 @@ def _fit(args: argparse.Namespace) -> int:
     aux = _aux(args.aux)
     if args.by:
         fleet = hsa.Fleet(by=args.by, t=args.t, r=args.r, y=args.y, units=args.units, cycle=args.cycle, aux=aux,
-                          settings={"spot_seconds": args.spot_seconds})
+                          settings={"spot_seconds": args.spot_seconds, "synchronous": not args.no_synchronous})
         fleet.fit(_frame(args))
         fleet.save(args.output)
         if not args.quiet:
@@ -172,7 +172,7 @@ def _fit(args: argparse.Namespace) -> int:
             print(f"wrote {args.output} ({len(fleet)} models, one per {args.by})")
         return 0
     log = _read(args, aux)
-    assessor = hsa.Assessor(spot_seconds=args.spot_seconds)
+    assessor = hsa.Assessor(spot_seconds=args.spot_seconds, synchronous=not args.no_synchronous)
     assessor.fit(log, progress=not args.quiet)
     assessor.save(args.output)
     if not args.quiet:
@@ -184,6 +184,9 @@ def _fit(args: argparse.Namespace) -> int:
 def _summary(assessor: "hsa.Assessor") -> str:
     spots = ("one spot per cycle" if assessor.spot_ == "cycle" else
              f"spots of {assessor.window_} samples ({assessor.window_ * assessor.sample_time_:g} s)")
+    if assessor.synchronous_:
+        spots += f", each against the synchronous average of {assessor.model_.synchronous_cycles} training cycles"
+
     lines = [
         f"sample time {assessor.sample_time_:g} s, {spots}"
         + (f", extra channels {', '.join(assessor.channels_)}" if assessor.channels_ else ""),
@@ -470,6 +473,8 @@ def main(argv: list[str] | None = None) -> int:
                      help="spot length, s (default 5, the paper's; with --cycle each cycle is one spot)")
     fit.add_argument("--aux", action="append", metavar="NAME",
                      help="an extra channel's column (a motor current, a chamber pressure); repeat or comma-separate")
+    fit.add_argument("--no-synchronous", action="store_true",
+                     help="with --cycle: do not measure cycles of one move against their healthy average")
     fit.add_argument("--by", metavar="NAME",
                      help="fit one model per value of this column (an operating condition, an axis): "
                           "a fleet file; hsa assess sends each row to its model")

@@ -3,7 +3,8 @@
 //! ([`rbf`]), Burg AR models ([`ar`]), the Mahalanobis space ([`mts`]) and
 //! the confidence value ([`cv`]), the whole method ([`method`]) and its
 //! sample-by-sample form ([`stream`]); beyond the paper, severity, health
-//! and alarms ([`health`]), the name of the fault ([`diagnosis`]), the time base of logged data ([`sampling`]) and
+//! and alarms ([`health`]), the synchronous average of a cyclic axis
+//! ([`synchronous`]), the name of the fault ([`diagnosis`]), the time base of logged data ([`sampling`]) and
 //! the forecast of when a degrading axis reaches a limit ([`prognosis`]).
 //!
 //! The default feature `train` brings the training code (pulp for the
@@ -44,6 +45,7 @@ pub mod settings;
 pub mod simd;
 pub mod spot;
 pub mod stream;
+pub mod synchronous;
 #[cfg(test)]
 mod test_data;
 

@@ -24,6 +24,7 @@ use crate::mts::MahalanobisSpace;
 use crate::rbf::RbfNetwork;
 pub use crate::settings::{AssessorConfig, MAX_LAGS, MAX_SAMPLE_TIME, MAX_WINDOW};
 use crate::spot::SpotStatus;
+use crate::synchronous::SynchronousAverage;
 
 /// The fitted method: plain data, immutable.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -50,12 +51,18 @@ pub struct Assessor {
     /// still is not scored. `None` in a model file of version 1 or 2.
     #[serde(default)]
     pub envelope: Option<Envelope>,
+    /// The healthy cycle's average residuals ([`crate::synchronous`]): a
+    /// model of whole cycles, all the same move; `None` otherwise.
+    #[serde(default)]
+    pub synchronous: Option<SynchronousAverage>,
 }
 
 /// The result of assessing one run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Assessment {
-    /// eps(k) = y(k) - yhat(k) in output units (Eq. 6), one per sample.
+    /// eps(k) = y(k) - yhat(k) in output units (Eq. 6), one per sample;
+    /// in a synchronous model, less the healthy cycle's average
+    /// ([`crate::synchronous`]): the residual the features are made of.
     pub residual: Vec<f64>,
     /// The adaptive threshold in output units, one per sample.
     pub threshold: Vec<f64>,
@@ -216,6 +223,12 @@ impl AssessorConfig {
                 cycle.clone(),
             )?;
         }
+        let synchronous = (self.synchronous && self.whole_cycles)
+            .then(|| SynchronousAverage::fit(recording, &layout, &signals))
+            .flatten();
+        if let Some(average) = &synchronous {
+            average.subtract_from_training(&layout, &mut signals);
+        }
         let bad_samples = vec![0; layout.spots.len()];
         let spots = SpotFeatures::compute(
             self,
@@ -271,6 +284,7 @@ impl AssessorConfig {
             health,
             channels,
             envelope: Some(envelope),
+            synchronous,
         };
         let training = assessor.finish(signals, spots, &layout, true)?;
         Ok(Fitted { assessor, training })
@@ -450,7 +464,17 @@ impl Assessor {
                 stretch,
             )?;
         }
-        let spots = SpotFeatures::compute(
+        let same_move = match &self.synchronous {
+            Some(average) => {
+                let same = average.subtract(recording, &layout, &mut signals);
+                if let Some(c) = same.iter().position(|s| !s).filter(|_| strict) {
+                    return Err(average.mismatch(c, &r[layout.cycles[c].clone()]));
+                }
+                same
+            }
+            None => vec![true; layout.cycles.len()],
+        };
+        let mut spots = SpotFeatures::compute(
             config,
             &self.channels,
             self.envelope.as_ref(),
@@ -460,6 +484,12 @@ impl Assessor {
             bad_samples,
             strict,
         )?;
+        // a cycle that is not the training move has no synchronous residual
+        for (i, (_, cycle)) in layout.spots.iter().enumerate() {
+            if !same_move[*cycle] && spots.status[i] == SpotStatus::Assessed {
+                spots.not_assessed(i, SpotStatus::Degenerate);
+            }
+        }
         self.finish(signals, spots, &layout, strict)
     }
 
@@ -616,6 +646,12 @@ impl Assessor {
         if let Some(envelope) = &self.envelope {
             envelope.validate()?;
         }
+        if let Some(average) = &self.synchronous {
+            if !self.config.whole_cycles {
+                return bad("synchronous: an average of cycles in a model of windows".into());
+            }
+            average.validate(self.channels.len())?;
+        }
         if !self.shape.is_finite() {
             return bad(format!("shape {} is not finite", self.shape));
         }
@@ -670,12 +706,12 @@ mod tests {
             back.assess(&r2, &y2).unwrap(),
             fitted.assessor.assess(&r2, &y2).unwrap()
         );
-        let wrong = text.replace("\"version\": 3", "\"version\": 4");
+        let wrong = text.replace("\"version\": 3", "\"version\": 5");
         assert!(
             Assessor::from_json(&wrong)
                 .unwrap_err()
                 .to_string()
-                .contains("version 4")
+                .contains("version 5")
         );
         assert!(Assessor::from_json(&text[..text.len() / 2]).is_err());
         // version 2 needs the health calibration
@@ -898,6 +934,155 @@ mod tests {
         let err = model.assess(&r, &y).unwrap_err().to_string();
         assert!(err.contains("current"), "{err}");
         assert!(model.stream().is_err());
+    }
+
+    /// `n` cycles of one move of `len` samples (a half sine out and back),
+    /// y through a first-order lag of `gain` from rest, plus a wobble that
+    /// repeats at the same sample of every cycle and one that does not.
+    fn moves(n: usize, len: usize, gain: f64) -> (Vec<f64>, Vec<f64>, Vec<usize>) {
+        let (mut r, mut y) = (Vec::new(), Vec::new());
+        for c in 0..n {
+            let rc: Vec<f64> = (0..len)
+                .map(|k| 0.1 * (std::f64::consts::PI * k as f64 / len as f64).sin())
+                .collect();
+            let mut yc = vec![0.0; len];
+            for k in 1..len {
+                yc[k] = yc[k - 1] + gain * (rc[k - 1] - yc[k - 1]);
+            }
+            for (k, v) in yc.iter_mut().enumerate() {
+                let global = (c * len + k) as f64;
+                *v += 3e-4 * (k as f64 * 0.9).sin() + 1e-4 * (global * 1.7).sin();
+            }
+            r.extend(rc);
+            y.extend(yc);
+        }
+        (r, y, vec![len; n])
+    }
+
+    #[test]
+    fn cycles_of_one_move_are_measured_against_their_synchronous_average() {
+        let (r, y, cycles) = moves(25, 200, 0.3);
+        let training = Recording {
+            cycles: &cycles,
+            ..Recording::plain(&r, &y)
+        };
+        let fit = |synchronous| {
+            let config = AssessorConfig {
+                whole_cycles: true,
+                synchronous,
+                ..AssessorConfig::default()
+            };
+            config
+                .fit_recording(&training, &[], &mut |_| ControlFlow::Continue(()))
+                .unwrap()
+        };
+        let (with, without) = (fit(true), fit(false));
+        let average = with.assessor.synchronous.as_ref().unwrap();
+        assert!(without.assessor.synchronous.is_none());
+        assert_eq!((average.cycles, average.residual.len()), (25, 200));
+        // the networks are the same: only the residual the features see differs
+        assert_eq!(with.assessor.observer, without.assessor.observer);
+        // a training cycle against the average of the other 24
+        let raw = &without.training.residual;
+        let others: f64 = (1..25).map(|c| raw[c * 200 + 7]).sum::<f64>() / 24.0;
+        assert!((with.training.residual[7] - (raw[7] - others)).abs() < 1e-12);
+        // a new run: its residual less the average of all 25, sample by sample
+        let (r2, y2, _) = moves(3, 200, 0.25);
+        let new = Recording {
+            cycles: &cycles[..3],
+            ..Recording::plain(&r2, &y2)
+        };
+        let a = with.assessor.assess_recording(&new, true).unwrap();
+        let b = without.assessor.assess_recording(&new, true).unwrap();
+        for k in 0..600 {
+            assert_eq!(a.residual[k], b.residual[k] - average.residual[k % 200]);
+        }
+        assert_eq!(a.threshold, b.threshold);
+        // on the healthy axis, the synchronous residual loses the repeating
+        // wobble (what is left: the wobble that does not repeat, and what
+        // the observer makes of it)
+        let (r3, y3, _) = moves(3, 200, 0.3);
+        let healthy = Recording {
+            cycles: &cycles[..3],
+            ..Recording::plain(&r3, &y3)
+        };
+        let power = |m: &Assessor| {
+            let e = m.assess_recording(&healthy, true).unwrap().residual;
+            e.iter().map(|v| v * v).sum::<f64>() / e.len() as f64
+        };
+        let (p_with, p_without) = (power(&with.assessor), power(&without.assessor));
+        assert!(p_with < 0.5 * p_without, "{p_with} {p_without}");
+        // a cycle of another move is not assessed (strictly, an error naming it)
+        let mut other = r2.clone();
+        other[250] += 1e-3;
+        let moved = Recording { r: &other, ..new };
+        let c = with.assessor.assess_recording(&moved, false).unwrap();
+        assert_eq!(
+            c.status,
+            [
+                SpotStatus::Assessed,
+                SpotStatus::Degenerate,
+                SpotStatus::Assessed
+            ]
+        );
+        assert!(c.md[1].is_nan() && c.health.as_ref().unwrap()[1].is_nan());
+        assert_eq!((c.md[0], c.md[2]), (a.md[0], a.md[2]));
+        let err = with.assessor.assess_recording(&moved, true).unwrap_err();
+        assert!(err.to_string().contains("cycle 1"), "{err}");
+        let short = [200, 199, 200];
+        let err = with
+            .assessor
+            .assess_recording(
+                &Recording {
+                    cycles: &short,
+                    r: &r2[..599],
+                    y: &y2[..599],
+                    ..new
+                },
+                true,
+            )
+            .unwrap_err();
+        assert!(err.to_string().contains("cycle 1 has 199 samples"), "{err}");
+    }
+
+    #[test]
+    fn a_synchronous_model_is_version_4_and_an_older_file_has_no_average() {
+        let (r, y, cycles) = moves(25, 200, 0.3);
+        let config = AssessorConfig {
+            whole_cycles: true,
+            ..AssessorConfig::default()
+        };
+        let model = config
+            .fit_recording(
+                &Recording {
+                    cycles: &cycles,
+                    ..Recording::plain(&r, &y)
+                },
+                &[],
+                &mut |_| ControlFlow::Continue(()),
+            )
+            .unwrap()
+            .assessor;
+        assert_eq!(model.file_version(), 4);
+        let text = model.to_json().unwrap();
+        assert_eq!(Assessor::from_json(&text).unwrap(), model);
+        let mut document: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let file = document.as_object_mut().unwrap();
+        let average = file.remove("synchronous").unwrap();
+        let err = Assessor::from_json(&serde_json::to_string(&file).unwrap()).unwrap_err();
+        assert!(err.to_string().contains("version 4 needs"), "{err}");
+        // a version-3 file was fitted without the average
+        file["version"] = 3.into();
+        file["config"]
+            .as_object_mut()
+            .unwrap()
+            .remove("synchronous");
+        let old = Assessor::from_json(&serde_json::to_string(&file).unwrap()).unwrap();
+        assert!(!old.config.synchronous && old.synchronous.is_none());
+        assert_eq!(old.file_version(), 3);
+        file.insert("synchronous".into(), average);
+        let err = Assessor::from_json(&serde_json::to_string(&file).unwrap()).unwrap_err();
+        assert!(err.to_string().contains("no synchronous average"), "{err}");
     }
 
     #[test]

@@ -14,16 +14,20 @@ use crate::health::HealthModel;
 use crate::method::{Assessor, AssessorConfig};
 use crate::mts::MahalanobisSpace;
 use crate::rbf::RbfNetwork;
+use crate::synchronous::SynchronousAverage;
 
 /// Identifies a model file.
 pub const FORMAT: &str = "hsa-assessor";
-/// The model-file version this build writes. Version 3 added the
+/// The model-file version this build writes. Version 4 added the
+/// synchronous average of a model of whole cycles (and the setting
+/// `synchronous`; a version-3 file reads as `synchronous = false`, as it
+/// was fitted), and is written for a model that has one. Version 3 added the
 /// extra channels, cyclic spots, the envelope of the training run and the
 /// alarm on the distance and on both
 /// sides of the severity; version 2 (the alarm on the upper severity limit
 /// alone) and version 1 (the paper's outputs without the health
 /// calibration) are read too, and written for a model that came from one.
-pub const VERSION: u32 = 3;
+pub const VERSION: u32 = 4;
 
 /// The file as written.
 #[derive(Serialize)]
@@ -41,6 +45,8 @@ struct Written<'a> {
     channels: &'a [Channel],
     #[serde(skip_serializing_if = "Option::is_none")]
     envelope: Option<&'a Envelope>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    synchronous: Option<&'a SynchronousAverage>,
 }
 
 /// The file as read: every field named, no other allowed.
@@ -62,6 +68,8 @@ struct Read {
     channels: Vec<Channel>,
     #[serde(default)]
     envelope: Option<Envelope>,
+    #[serde(default)]
+    synchronous: Option<SynchronousAverage>,
 }
 
 #[derive(Deserialize)]
@@ -84,22 +92,25 @@ impl Assessor {
             health: self.health.as_ref(),
             channels: &self.channels,
             // the envelope came with version 3; older files go without
-            envelope: self.envelope.as_ref().filter(|_| self.file_version() == 3),
+            envelope: self.envelope.as_ref().filter(|_| self.file_version() >= 3),
+            synchronous: self.synchronous.as_ref(),
         })
         .map_err(|e| AssessError::ModelFile(e.to_string()))
     }
 
     /// The version of the file this model is written as: 1 or 2 for a
     /// model read from such a file (1: no health calibration, channels or
-    /// envelope; 2: the upper severity alarm alone), else 3. A model fitted
-    /// on a run too short for the health calibration is version 3 without
-    /// a `health` field: it keeps its channels and envelope.
+    /// envelope; 2: the upper severity alarm alone), 4 for a model with a
+    /// synchronous average, else 3. A model fitted on a run too short for
+    /// the health calibration is version 3 (or 4) without a `health`
+    /// field: it keeps its channels, envelope and average.
     pub fn file_version(&self) -> u32 {
         let newer = !self.channels.is_empty() || self.envelope.is_some();
         match &self.health {
+            _ if self.synchronous.is_some() => VERSION,
             None if !newer => 1,
             Some(h) if h.distance_limit.is_none() && self.channels.is_empty() => 2,
-            _ => VERSION,
+            _ => 3,
         }
     }
 
@@ -129,9 +140,17 @@ impl Assessor {
             }
             None => return Err(AssessError::ModelFile("no \"version\" field".into())),
         };
-        let document: serde_json::Value = serde_json::from_str(text)
+        let mut document: serde_json::Value = serde_json::from_str(text)
             .map_err(|e| AssessError::ModelFile(format!("not a JSON model file: {e}")))?;
         check_config(&document, version)?;
+        if version < 4 {
+            // fitted before the synchronous average: without it
+            if let Some(config) = document.get_mut("config").and_then(|c| c.as_object_mut()) {
+                config
+                    .entry("synchronous")
+                    .or_insert(serde_json::Value::Bool(false));
+            }
+        }
         let file: Read = serde_path_to_error::deserialize(document).map_err(
             |e: serde_path_to_error::Error<_>| {
                 AssessError::ModelFile(format!("`{}`: {}", e.path(), e.inner()))
@@ -162,14 +181,25 @@ impl Assessor {
                  severity limit"
             )));
         }
-        if version == 3
+        if version < 4 && file.synchronous.is_some() {
+            return Err(AssessError::ModelFile(format!(
+                "a version-{version} file has no synchronous average"
+            )));
+        }
+        if version == 4 && file.synchronous.is_none() {
+            return Err(AssessError::ModelFile(
+                "no \"synchronous\" field (version 4 needs one)".into(),
+            ));
+        }
+        if version >= 3
             && file
                 .health
                 .as_ref()
                 .is_some_and(|h| h.distance_limit.is_none() || h.severity_low_limit.is_none())
         {
             return Err(AssessError::ModelFile(
-                "health: version 3 needs \"distance_limit\" and \"severity_low_limit\"".into(),
+                "health: versions 3 and 4 need \"distance_limit\" and \"severity_low_limit\""
+                    .into(),
             ));
         }
         let model = Assessor {
@@ -181,6 +211,7 @@ impl Assessor {
             health: file.health,
             channels: file.channels,
             envelope: file.envelope,
+            synchronous: file.synchronous,
         };
         model.validate().map_err(|e| match e {
             AssessError::ModelFile(_) => e,
@@ -219,6 +250,10 @@ const SINCE_VERSION_2: [&str; 5] = [
 /// are a plain run's).
 const SINCE_VERSION_3: [&str; 2] = ["whole_cycles", "channel_goal"];
 
+/// Settings a version-3 file lacks (added with version 4; read as false:
+/// the file was fitted without the synchronous average).
+const SINCE_VERSION_4: [&str; 1] = ["synchronous"];
+
 /// Every setting of the file's version present in `config`, and each one's
 /// value valid for its type: an error names the setting.
 fn check_config(document: &serde_json::Value, version: u32) -> Result<()> {
@@ -232,6 +267,7 @@ fn check_config(document: &serde_json::Value, version: u32) -> Result<()> {
     let optional = |k: &str| {
         (version == 1 && SINCE_VERSION_2.contains(&k))
             || (version <= 2 && SINCE_VERSION_3.contains(&k))
+            || (version <= 3 && SINCE_VERSION_4.contains(&k))
     };
     if let Some(missing) = defaults
         .keys()

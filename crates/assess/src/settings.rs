@@ -60,6 +60,10 @@ pub struct AssessorConfig {
     /// units of the channel's training variance; 0 trains up to the
     /// observer's neuron limit (or the rank rule).
     pub channel_goal: f64,
+    /// In a model of whole cycles whose training cycles are all the same
+    /// move, measure each cycle's residuals against the healthy cycle's
+    /// average ([`crate::synchronous`]).
+    pub synchronous: bool,
 }
 
 impl Default for AssessorConfig {
@@ -88,6 +92,7 @@ impl Default for AssessorConfig {
             alarm_confidence: 0.9,
             whole_cycles: false,
             channel_goal: 0.0,
+            synchronous: true,
         }
     }
 }

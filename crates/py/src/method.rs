@@ -252,6 +252,13 @@ impl PyAssessor {
         self.0.health.as_ref().and_then(|h| h.health_limit())
     }
 
+    /// The training cycles averaged into the synchronous average, None
+    /// for a model without one (hsa_assess::synchronous).
+    #[getter]
+    fn synchronous_cycles(&self) -> Option<usize> {
+        self.0.synchronous.as_ref().map(|s| s.cycles)
+    }
+
     /// The model file's version this model is written as.
     #[getter]
     fn file_version(&self) -> u32 {
