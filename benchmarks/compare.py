@@ -53,6 +53,7 @@ import platform
 import subprocess
 import sys
 import time
+import warnings
 
 import numpy as np
 
@@ -508,10 +509,32 @@ def row_channels(size, repeat, quick):
     rate = len(test.r) / assess_time
     print(f"channels: assess with pa {fmt_s(assess_time)} for {len(test.r)} samples: {rate:.3g} samples/s; "
           f"{int(result.alarm.sum())} of {len(result)} spots in alarm")
+    # cycles of one move (30 s each, one spot per cycle), with the
+    # synchronous average and without it
+    count = 12 if quick else 25
+    moves = hsa.simulate_many([dict(scenario="normal", duration=30.0, noise_std=2e-4, seed=10 + i)
+                               for i in range(count)])
+    log = hsa.read_log({"t": np.concatenate([m.t - m.t[0] for m in moves]),
+                        "r": np.concatenate([m.r for m in moves]), "y": np.concatenate([m.y for m in moves]),
+                        "pa": np.concatenate([m.pa for m in moves]),
+                        "cycle": np.repeat(np.arange(count), len(moves[0].r))}, cycle="cycle", aux=["pa"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", hsa.ShortTrainingWarning)
+        (plain_cycles, _), (sync_time, cyclic) = best_of_interleaved(
+            repeat, lambda: hsa.Assessor(synchronous=False).fit(log), lambda: hsa.Assessor().fit(log))
+    assert cyclic.synchronous_
+    cycle_time, _ = best_of(max(repeat, 20), lambda: cyclic.assess(log))
+    cycle_rate = len(log) / cycle_time
+    print(f"channels: {count} cycles of one move with pa: fit {fmt_s(sync_time)} with the synchronous average, "
+          f"{fmt_s(plain_cycles)} without; assess {cycle_rate:.3g} samples/s")
     return [
         (f"fit with one extra channel (pa), {duration:g} s run", fmt_s(aux_time), f"plain fit {fmt_s(plain_time)}",
          ratio(aux_time, plain_time), "<= 2"),
         (f"assess with one extra channel, {duration:g} s run", f"{rate:.3g} samples/s", "—", "—", ">= 2e6 samples/s"),
+        (f"fit of {count} cycles of one move with pa, synchronous average", fmt_s(sync_time),
+         f"without {fmt_s(plain_cycles)}", ratio(sync_time, plain_cycles), "—"),
+        (f"assess {count} cycles of one move with pa, synchronous average", f"{cycle_rate:.3g} samples/s", "—", "—",
+         ">= 2e6 samples/s"),
     ]
 
 
