@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import hsa
+from reference import health as ref_health
 from reference import method as ref
 
 NOISE = 2e-4
@@ -351,9 +352,11 @@ def test_cycles_of_one_move_are_measured_against_their_synchronous_average():
         model = hsa.Assessor().fit(log)
     assert model.synchronous_ and not plain.synchronous_ and model.model_.file_version == 4
     raw = {"y": plain.training_.residual.reshape(14, 300), "pa": plain.training_.channel_residuals["pa"].reshape(14, 300)}
-    average = {k: v.mean(axis=0) for k, v in raw.items()}
-    others = {k: (v.sum(axis=0) - v) / 13 for k, v in raw.items()}
-    np.testing.assert_allclose(model.training_.residual.reshape(14, 300), raw["y"] - others["y"], atol=1e-12)
+    average = {k: ref_health.synchronous_average(v) for k, v in raw.items()}
+    np.testing.assert_allclose(model.training_.residual.reshape(14, 300),
+                               ref_health.synchronous_training_residuals(raw["y"]), atol=1e-12)
+    np.testing.assert_allclose(model.training_.channel_residuals["pa"].reshape(14, 300),
+                               ref_health.synchronous_training_residuals(raw["pa"]), atol=1e-12)
     tests = [_run("normal", 95, duration=30.0), _run("amplifier", 96, duration=30.0)]
     new = hsa.read_log(_frame(tests, ["n", "amp"]), cycle="cycle", aux=["pa"])
     result, base = model.assess(new), plain.assess(new)

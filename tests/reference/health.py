@@ -114,3 +114,21 @@ def alarm(model, inputs):
     return (sev > model["alarm_limit"]) | (sev < model["severity_low_limit"]) | (
         distance(model, inputs) > model["distance_limit"]
     )
+
+
+def synchronous_average(cycles):
+    """docs/health.md, "Synchronous average of cycles of one move": the
+    training cycles' residuals (cycles x samples) averaged sample by sample."""
+    cycles = np.asarray(cycles, dtype=float)
+    return cycles.sum(axis=0) / cycles.shape[0]
+
+
+def synchronous_training_residuals(cycles):
+    """Each training cycle less the average of the other n - 1."""
+    cycles = np.asarray(cycles, dtype=float)
+    n = cycles.shape[0]
+    out = np.empty_like(cycles)
+    for c in range(n):
+        others = [cycles[j] for j in range(n) if j != c]
+        out[c] = cycles[c] - np.mean(others, axis=0)
+    return out
