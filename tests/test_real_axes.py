@@ -9,6 +9,7 @@ and a cyclic log against the same cycles assessed as separate runs.
 """
 
 import math
+import warnings
 
 import numpy as np
 import pytest
@@ -163,11 +164,11 @@ def test_a_model_with_channels_needs_them(channel_model, tmp_path):
         channel_model.assess(run.r, run.y, aux={"pa": run.pa, "pb": run.pb, "force": run.force})
     with pytest.raises(hsa.HsaError, match="stream"):
         channel_model.stream()
-    # the model file keeps the channels, version 3
+    # the model file keeps the channels, version 4
     path = tmp_path / "m.json"
     channel_model.save(path)
     back = hsa.Assessor.load(path)
-    assert back.channels_ == ["pa", "pb"] and back.model_.file_version == 3
+    assert back.channels_ == ["pa", "pb"] and back.model_.file_version == 4
     aux = {"pa": run.pa, "pb": run.pb}
     np.testing.assert_array_equal(back.assess(run.r, run.y, aux=aux).health,
                                   channel_model.assess(run.r, run.y, aux=aux).health)
@@ -233,7 +234,10 @@ def test_the_command_line_takes_cyclic_logs_channels_and_conditions(tmp_path, tr
                 "-o", str(model), "--quiet")
     assert done.returncode == 0, done.stderr
     info = _cli("info", str(model))
-    assert "one spot per cycle, extra channels pa, pb" in info.stdout, info.stdout
+    # moves of the runs' different stretches: not one move, no average
+    assert "fitted without the synchronous average" in done.stderr, done.stderr
+    assert ("one spot per cycle, no synchronous average (the training cycles were not all one move), "
+            "extra channels pa, pb") in info.stdout, info.stdout
     leak = hsa.simulate("leakage", duration=200.0, noise_std=NOISE, seed=90)
     pd.DataFrame(_moves([leak], 7)).to_csv(tmp_path / "leak.csv", index=False)
     done = _cli("assess", str(model), str(tmp_path / "leak.csv"), "--cycle", "cycle", "-o", str(tmp_path / "s.csv"),
@@ -259,7 +263,7 @@ def test_the_command_line_takes_cyclic_logs_channels_and_conditions(tmp_path, tr
     info = _cli("info", str(fleet))
     assert info.returncode == 0, info.stderr
     assert "hsa fleet file, one model per load (2)" in info.stdout, info.stdout
-    assert "load 20: sample time 0.1 s, one spot per cycle, extra channels pa" in info.stdout, info.stdout
+    assert "load 20: sample time 0.1 s, one spot per cycle, no synchronous average" in info.stdout, info.stdout
     assert "load 40: " in info.stdout, info.stdout
     done = _cli("assess", str(fleet), str(tmp_path / "b.csv"), "-o", str(tmp_path / "f.csv"))
     assert done.returncode == 0, done.stderr
@@ -375,9 +379,21 @@ def test_cycles_of_one_move_are_measured_against_their_synchronous_average():
     # a cycle of another move is not measured against the average
     parts = [_run("normal", 97, duration=30.0), _run("normal", 98, duration=17.3)]
     other = model.assess(hsa.read_log(_frame(parts, ["a", "b"]), cycle="cycle", aux=["pa"]))
-    assert list(other.status) == ["assessed", "degenerate"]
-    with pytest.raises(hsa.DataError, match="cycle 1 has 173 samples, the training cycles 300"):
+    assert list(other.status) == ["assessed", "unmatched"] and np.isnan(other.health[1])
+    assert "1 not assessed (1 unmatched)" in repr(other)
+    with pytest.raises(hsa.DataError, match=r"cycle 1 \(counting from 0\) is not the training move: it has 173 "
+                                            r"samples, the training move 300.*synchronous=False"):
         model.assess(hsa.read_log(_frame(parts, ["a", "b"]), cycle="cycle", aux=["pa"]), strict=True)
+    # training cycles that are not all one move: a model without the average,
+    # and a warning naming the cycle
+    short = hsa.read_log(_frame(runs[:13] + parts[1:], list(range(14))), cycle="cycle", aux=["pa"])
+    with pytest.warns(hsa.NotSynchronousWarning, match=r"training cycle 13 \(counting from 0\) has 173 samples"):
+        without = hsa.Assessor().fit(short)
+    assert not without.synchronous_ and without.model_.file_version == 4
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", hsa.NotSynchronousWarning)
+        warnings.simplefilter("ignore", hsa.ShortTrainingWarning)
+        assert not hsa.Assessor(synchronous=False).fit(short).synchronous_
     # saved, loaded and pickled, the same model
     import pickle
     back = pickle.loads(pickle.dumps(model))
@@ -393,3 +409,18 @@ def test_the_command_line_says_when_cycles_are_measured_against_their_average(tm
         assert done.returncode == 0, done.stderr
         assert ("each against the synchronous average of 12 training cycles" in done.stdout) == said, done.stdout
         assert hsa.Assessor.load(tmp_path / "m.json").synchronous_ == said
+    # a move cut short in training: fitted without the average, and said so
+    frame = pd.read_csv(tmp_path / "moves.csv")
+    frame.iloc[:-20].to_csv(tmp_path / "cut.csv", index=False)
+    done = _cli("fit", str(tmp_path / "cut.csv"), "--cycle", "cycle", "-o", str(tmp_path / "m.json"))
+    assert done.returncode == 0, done.stderr
+    assert "training cycle 11 (counting from 0) has 280 samples" in done.stderr, done.stderr
+    info = _cli("info", str(tmp_path / "m.json"))
+    assert "no synchronous average (the training cycles were not all one move)" in info.stdout, info.stdout
+    # the whole moves fit one with the average: the cut move is unmatched
+    done = _cli("fit", str(tmp_path / "moves.csv"), "--cycle", "cycle", "-o", str(tmp_path / "m.json"))
+    assert done.returncode == 0, done.stderr
+    done = _cli("assess", str(tmp_path / "m.json"), str(tmp_path / "cut.csv"), "--cycle", "cycle")
+    assert done.returncode == 0, done.stderr
+    assert "1 not assessed (1 unmatched)" in done.stdout, done.stdout
+    assert "1 cycles are not the training move" in done.stdout, done.stdout

@@ -324,11 +324,13 @@ def fit_assessor(
     channels: Sequence[ArrayLike] | None = None,
     cycles: Sequence[int] | None = None,
     **settings: Any,
-) -> tuple[Assessor, dict[str, Any]]:
+) -> tuple[Assessor, dict[str, Any], str | None]:
     """Fits the whole method on a normal run (docs/method.md section 7); GIL
     released; ``progress(neurons)`` after every neuron of any network.
     ``channel_names``/``channels``: extra channels; ``cycles``: the cycles'
-    lengths (each starts at rest)."""
+    lengths (each starts at rest). Returns the model, the training run's
+    assessment and why the model has no synchronous average though the
+    settings ask for one (None if it has one or was not asked)."""
 
 def write_atomically(path: str | os.PathLike[str], data: str | bytes) -> None:
     """Writes ``text`` to ``path`` atomically (temporary file, fsync, rename)."""
@@ -376,7 +378,7 @@ class Spot:
     severity: float
     health: float | None
     alarm: bool | None
-    status: Literal["assessed", "invalid", "degenerate", "standing"]
+    status: Literal["assessed", "invalid", "degenerate", "standing", "unmatched"]
     bad_samples: int
     #: The fault a stream with a diagnoser names the spot with (a label or
     #: "unknown"); None without one or for a spot it does not name.

@@ -29,6 +29,12 @@ SPEC_SAMPLE_TIME = 0.1
 MIN_TRAINING_SPOTS = 30
 
 
+class NotSynchronousWarning(UserWarning):
+    """A model of whole cycles fitted without the synchronous average its
+    settings ask for: the training cycles are not all one move (one length,
+    one command; docs/health.md). The message says which cycle differs."""
+
+
 class ShortTrainingWarning(UserWarning):
     """A training run too short for a meaningful Mahalanobis space."""
 
@@ -450,7 +456,11 @@ class Assessor(_Estimator):
 
         A training run of fewer than 30 spots warns (``ShortTrainingWarning``):
         the Mahalanobis space and the CV's calibration are then unreliable
-        (the paper's training run has 120).
+        (the paper's training run has 120). A model of whole cycles whose
+        training cycles are not all one move warns
+        (``NotSynchronousWarning``, naming the cycle) that it is fitted
+        without the synchronous average (``synchronous=False`` fits so
+        without the warning).
         """
         data = r
         names, channels = _channels(data, aux, None, "fit")
@@ -467,18 +477,26 @@ class Assessor(_Estimator):
 
             neurons = bar(params["observer_neurons"] + params["threshold_neurons"], "fit", "neuron")
             try:
-                model, training = _core.fit_assessor(r, y, progress=_NeuronCount(neurons), **params)
+                model, training, not_synchronous = _core.fit_assessor(
+                    r, y, progress=_NeuronCount(neurons), **params)
                 neurons.total = neurons.n  # a fit that met its goal early ends here
             finally:
                 neurons.close()
         else:
-            model, training = _core.fit_assessor(r, y, **params)
+            model, training, not_synchronous = _core.fit_assessor(r, y, **params)
         self.model_, self._training = model, _result(training, data, model)
+        if not_synchronous is not None:
+            warnings.warn(
+                f"fitted without the synchronous average: {not_synchronous}; "
+                "synchronous=False (hsa fit --no-synchronous) fits so without this warning",
+                NotSynchronousWarning,
+                stacklevel=2,
+            )
         spots = len(self._training)
         if spots < MIN_TRAINING_SPOTS:
-            size = "one per cycle" if params["whole_cycles"] else f"of {params['window']} samples"
+            size = ", one per cycle" if params["whole_cycles"] else f" of {params['window']} samples"
             warnings.warn(
-                f"the training run has {spots} spots {size}; the Mahalanobis "
+                f"the training run has {spots} spots{size}; the Mahalanobis "
                 f"space needs about {MIN_TRAINING_SPOTS} to be meaningful (the paper trains on 120)",
                 ShortTrainingWarning,
                 stacklevel=2,

@@ -31,7 +31,10 @@ class Assessment:
     and the spot after one starts clean, as at the start of a run;
     ``"degenerate"`` spots had a window where Burg's recursion breaks down;
     ``"standing"`` spots are where the axis stood still (the command
-    constant, the position only noise: nothing to assess).
+    constant, the position only noise: nothing to assess); ``"unmatched"``
+    spots are cycles that are not the training move of a model with a
+    synchronous average (another length or command; their residuals stay
+    the observer's).
     """
 
     #: y(k) - yhat(k), the observer's residual (Eq. 6), in output units
@@ -50,7 +53,7 @@ class Assessment:
     spot_time: np.ndarray
     #: Per spot and feature, the feature's term of the MD; a row sums to md.
     contributions: np.ndarray
-    #: Per spot, "assessed", "invalid", "degenerate" or "standing".
+    #: Per spot, "assessed", "invalid", "degenerate", "standing" or "unmatched".
     status: np.ndarray
     #: Per spot, the number of non-finite samples.
     bad_samples: np.ndarray
@@ -110,10 +113,17 @@ class Assessment:
                 summary += f", {int(self.alarm.sum())} in alarm"
         other = len(self) - int(assessed.sum())
         if other:
-            summary += f", {other} not assessed"
+            summary += f", {other} not assessed ({self.not_assessed_text()})"
         if self.tail_samples:
             summary += f", last {self.tail_samples} samples less than a spot"
         return f"Assessment({summary})"
+
+    def not_assessed_text(self) -> str:
+        """The spots not assessed, counted by status ("2 invalid, 1
+        unmatched"), in the order of the statuses' first appearance."""
+        statuses, first, counts = np.unique(self.status[self.status != "assessed"], return_index=True,
+                                            return_counts=True)
+        return ", ".join(f"{counts[i]} {statuses[i]}" for i in np.argsort(first))
 
     def spot_columns(self) -> dict[str, np.ndarray]:
         """One array per spot output, by name: the ``SPOT_COLUMNS``, then

@@ -186,6 +186,8 @@ def _summary(assessor: "hsa.Assessor") -> str:
              f"spots of {assessor.window_} samples ({assessor.window_ * assessor.sample_time_:g} s)")
     if assessor.synchronous_:
         spots += f", each against the synchronous average of {assessor.model_.synchronous_cycles} training cycles"
+    elif assessor.spot_ == "cycle" and assessor.synchronous:
+        spots += ", no synchronous average (the training cycles were not all one move)"
 
     lines = [
         f"sample time {assessor.sample_time_:g} s, {spots}"
@@ -293,6 +295,10 @@ def _assess(args: argparse.Namespace) -> int:
         print(repr(result))
         if result.tail_samples:
             print(f"  the last {result.tail_samples} samples are less than a spot: not assessed")
+        unmatched = int((result.status == "unmatched").sum())
+        if unmatched:
+            print(f"  {unmatched} cycles are not the training move (another length or command): not assessed; "
+                  "a model fitted with --no-synchronous assesses cycles of different moves")
         if result.alarm is not None and result.alarm.any():
             where = place(result, int(np.argmax(result.alarm)), log.epoch)
             print(f"  ALARM: {int(result.alarm.sum())} spots, the first at {where}"

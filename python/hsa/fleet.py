@@ -184,7 +184,7 @@ class Fleet:
         return axis in self._models()
 
     def __repr__(self) -> str:
-        fitted = f", {len(self.models_)} axes" if "models_" in self.__dict__ else ""
+        fitted = f", {len(self.models_)} models" if "models_" in self.__dict__ else ""
         return f"Fleet(by={self.by!r}{fitted})"
 
     def save(self, path: str | os.PathLike[str]) -> None:

@@ -94,7 +94,10 @@ def _page(a: Assessment, title: str, figure: str, log: Any, model: Any, trend: s
     not_assessed = int((~assessed).sum())
     if not_assessed:
         spots = "spot" if not_assessed == 1 else "spots"
-        rows.append(("not assessed", f"{not_assessed} {spots} (gaps, non-finite or degenerate windows, the axis standing still)"))
+        why = "gaps, non-finite or degenerate windows, the axis standing still"
+        if (a.status == "unmatched").any():
+            why += "; unmatched: cycles that are not the training move (fit with synchronous=False for different moves)"
+        rows.append(("not assessed", f"{not_assessed} {spots}: {e(a.not_assessed_text())} ({why})"))
     if a.tail_samples:
         rows.append(("tail", f"the last {a.tail_samples} samples are less than a spot and were not assessed"))
     verdict = "no assessed spot"
@@ -210,9 +213,12 @@ so it grades how large a fault is. <b>Health</b> (0 to 1) combines both:
 <b>Alarm</b> is the decision: the health below, or the severity outside,
 limits set from the training run so that a healthy spot is in alarm at
 most at the stated false-alarm rate.</p>
-<p><b>MD dominated by</b> names the paper's feature (the difference of
-an AR coefficient between the residual and the threshold) that contributes
-most to the spot's Mahalanobis distance, with its share of the distance.
+<p><b>MD dominated by</b> names the feature that contributes most to the
+spot's Mahalanobis distance, with its share of the distance: one of the
+paper's (phi1, phi2, &hellip;: the difference of an AR coefficient between
+the residual and the threshold) or an extra channel's (current:phi1,
+&hellip;, current:power, current:level: its residual's AR coefficients,
+power and level).
 <b>Fault</b> (with a diagnoser) is the fault signature closest to the
 direction in which the spot left the healthy range, or "unknown" when it is
 far from every signature the diagnoser knows.</p>

@@ -111,6 +111,10 @@ pub struct Assessment {
 pub struct Fitted {
     pub assessor: Assessor,
     pub training: Assessment,
+    /// Why the model has no synchronous average though its settings ask
+    /// for one (a model of whole cycles with `synchronous`): its training
+    /// cycles are not all one move ([`crate::synchronous`]).
+    pub not_synchronous: Option<String>,
 }
 
 impl AssessorConfig {
@@ -223,9 +227,14 @@ impl AssessorConfig {
                 cycle.clone(),
             )?;
         }
-        let synchronous = (self.synchronous && self.whole_cycles)
-            .then(|| SynchronousAverage::fit(recording, &layout, &signals))
-            .flatten();
+        let (synchronous, not_synchronous) = if self.synchronous && self.whole_cycles {
+            match SynchronousAverage::fit(recording, &layout, &signals) {
+                Ok(average) => (Some(average), None),
+                Err(why) => (None, Some(why)),
+            }
+        } else {
+            (None, None)
+        };
         if let Some(average) = &synchronous {
             average.subtract_from_training(&layout, &mut signals);
         }
@@ -287,7 +296,11 @@ impl AssessorConfig {
             synchronous,
         };
         let training = assessor.finish(signals, spots, &layout, true)?;
-        Ok(Fitted { assessor, training })
+        Ok(Fitted {
+            assessor,
+            training,
+            not_synchronous,
+        })
     }
 
     /// The observer's regressors of every cycle, each starting at rest.
@@ -387,7 +400,10 @@ impl Assessor {
     /// does) and the model's extra channels, in the model's order. A plain
     /// recording is [`Self::assess`] (or, `strict`, [`Self::assess_strict`]).
     /// A spot too short for an AR model after settling (a short cycle) is
-    /// [`SpotStatus::Degenerate`], or an error if `strict`.
+    /// [`SpotStatus::Degenerate`], or an error if `strict`; in a model with
+    /// a synchronous average, a cycle that is not the training move is
+    /// [`SpotStatus::Unmatched`] (its residuals stay the observer's), or an
+    /// error if `strict`.
     pub fn assess_recording(&self, recording: &Recording<'_>, strict: bool) -> Result<Assessment> {
         recording.check()?;
         let (r, y) = (recording.r, recording.y);
@@ -487,7 +503,7 @@ impl Assessor {
         // a cycle that is not the training move has no synchronous residual
         for (i, (_, cycle)) in layout.spots.iter().enumerate() {
             if !same_move[*cycle] && spots.status[i] == SpotStatus::Assessed {
-                spots.not_assessed(i, SpotStatus::Degenerate);
+                spots.not_assessed(i, SpotStatus::Unmatched);
             }
         }
         self.finish(signals, spots, &layout, strict)
@@ -706,7 +722,7 @@ mod tests {
             back.assess(&r2, &y2).unwrap(),
             fitted.assessor.assess(&r2, &y2).unwrap()
         );
-        let wrong = text.replace("\"version\": 3", "\"version\": 5");
+        let wrong = text.replace("\"version\": 4", "\"version\": 5");
         assert!(
             Assessor::from_json(&wrong)
                 .unwrap_err()
@@ -735,7 +751,7 @@ mod tests {
         };
         let model = fit_with_current(&config, &r, &y).assessor;
         assert!(model.health.is_none() && !model.channels.is_empty());
-        assert_eq!(model.file_version(), 3);
+        assert_eq!(model.file_version(), 4);
         let back = Assessor::from_json(&model.to_json().unwrap()).unwrap();
         assert_eq!(back, model);
         // the same without the channel (5 spots) keeps its envelope
@@ -929,7 +945,7 @@ mod tests {
         // the model file keeps the channel
         let back = Assessor::from_json(&model.to_json().unwrap()).unwrap();
         assert_eq!(back, model);
-        assert_eq!(back.file_version(), 3);
+        assert_eq!(back.file_version(), 4);
         // without the channel, an assessment is an error naming it
         let err = model.assess(&r, &y).unwrap_err().to_string();
         assert!(err.contains("current"), "{err}");
@@ -1021,7 +1037,7 @@ mod tests {
             c.status,
             [
                 SpotStatus::Assessed,
-                SpotStatus::Degenerate,
+                SpotStatus::Unmatched,
                 SpotStatus::Assessed
             ]
         );
@@ -1042,7 +1058,11 @@ mod tests {
                 true,
             )
             .unwrap_err();
-        assert!(err.to_string().contains("cycle 1 has 199 samples"), "{err}");
+        assert!(
+            err.to_string()
+                .contains("cycle 1 (counting from 0) is not the training move: it has 199 samples"),
+            "{err}"
+        );
     }
 
     #[test]
@@ -1068,10 +1088,12 @@ mod tests {
         assert_eq!(Assessor::from_json(&text).unwrap(), model);
         let mut document: serde_json::Value = serde_json::from_str(&text).unwrap();
         let file = document.as_object_mut().unwrap();
-        let average = file.remove("synchronous").unwrap();
+        // an average in a model fitted without one is refused
+        file["config"]["synchronous"] = false.into();
         let err = Assessor::from_json(&serde_json::to_string(&file).unwrap()).unwrap_err();
-        assert!(err.to_string().contains("version 4 needs"), "{err}");
-        // a version-3 file was fitted without the average
+        assert!(err.to_string().contains("`synchronous` false"), "{err}");
+        // a version-3 model of whole cycles was fitted without the average
+        let average = file.remove("synchronous").unwrap();
         file["version"] = 3.into();
         file["config"]
             .as_object_mut()
@@ -1079,10 +1101,28 @@ mod tests {
             .remove("synchronous");
         let old = Assessor::from_json(&serde_json::to_string(&file).unwrap()).unwrap();
         assert!(!old.config.synchronous && old.synchronous.is_none());
-        assert_eq!(old.file_version(), 3);
         file.insert("synchronous".into(), average);
         let err = Assessor::from_json(&serde_json::to_string(&file).unwrap()).unwrap_err();
         assert!(err.to_string().contains("no synchronous average"), "{err}");
+        // a version-3 model of windows reads with the setting's default
+        let (r, y) = run(2000, 0.3);
+        let plain = AssessorConfig::default().fit(&r, &y).unwrap().assessor;
+        let mut document: serde_json::Value =
+            serde_json::from_str(&plain.to_json().unwrap()).unwrap();
+        document["version"] = 3.into();
+        document["config"]
+            .as_object_mut()
+            .unwrap()
+            .remove("synchronous");
+        assert_eq!(Assessor::from_json(&document.to_string()).unwrap(), plain);
+        let off = AssessorConfig {
+            synchronous: false,
+            ..AssessorConfig::default()
+        }
+        .fit(&r, &y)
+        .unwrap()
+        .assessor;
+        assert_eq!(Assessor::from_json(&off.to_json().unwrap()).unwrap(), off);
     }
 
     #[test]

@@ -18,10 +18,10 @@ use crate::synchronous::SynchronousAverage;
 
 /// Identifies a model file.
 pub const FORMAT: &str = "hsa-assessor";
-/// The model-file version this build writes. Version 4 added the
-/// synchronous average of a model of whole cycles (and the setting
-/// `synchronous`; a version-3 file reads as `synchronous = false`, as it
-/// was fitted), and is written for a model that has one. Version 3 added the
+/// The model-file version this build writes. Version 4 added the setting
+/// `synchronous` and the synchronous average of a model of whole cycles
+/// (a version-3 model of whole cycles reads as `synchronous = false`: it
+/// was fitted without). Version 3 added the
 /// extra channels, cyclic spots, the envelope of the training run and the
 /// alarm on the distance and on both
 /// sides of the severity; version 2 (the alarm on the upper severity limit
@@ -81,9 +81,10 @@ struct Header {
 impl Assessor {
     /// The versioned JSON model file.
     pub fn to_json(&self) -> Result<String> {
+        let version = self.file_version();
         serde_json::to_string_pretty(&Written {
             format: FORMAT,
-            version: self.file_version(),
+            version,
             config: &self.config,
             observer: &self.observer,
             threshold: &self.threshold,
@@ -92,7 +93,7 @@ impl Assessor {
             health: self.health.as_ref(),
             channels: &self.channels,
             // the envelope came with version 3; older files go without
-            envelope: self.envelope.as_ref().filter(|_| self.file_version() >= 3),
+            envelope: self.envelope.as_ref().filter(|_| version >= 3),
             synchronous: self.synchronous.as_ref(),
         })
         .map_err(|e| AssessError::ModelFile(e.to_string()))
@@ -100,17 +101,18 @@ impl Assessor {
 
     /// The version of the file this model is written as: 1 or 2 for a
     /// model read from such a file (1: no health calibration, channels or
-    /// envelope; 2: the upper severity alarm alone), 4 for a model with a
-    /// synchronous average, else 3. A model fitted on a run too short for
-    /// the health calibration is version 3 (or 4) without a `health`
+    /// envelope; 2: the upper severity alarm alone), else 4. A model fitted
+    /// on a run too short for the health calibration has no `health`
     /// field: it keeps its channels, envelope and average.
     pub fn file_version(&self) -> u32 {
-        let newer = !self.channels.is_empty() || self.envelope.is_some();
+        let newer = !self.channels.is_empty()
+            || self.envelope.is_some()
+            || self.synchronous.is_some()
+            || self.config.whole_cycles;
         match &self.health {
-            _ if self.synchronous.is_some() => VERSION,
             None if !newer => 1,
-            Some(h) if h.distance_limit.is_none() && self.channels.is_empty() => 2,
-            _ => 3,
+            Some(h) if h.distance_limit.is_none() && !newer => 2,
+            _ => VERSION,
         }
     }
 
@@ -144,11 +146,14 @@ impl Assessor {
             .map_err(|e| AssessError::ModelFile(format!("not a JSON model file: {e}")))?;
         check_config(&document, version)?;
         if version < 4 {
-            // fitted before the synchronous average: without it
+            // a model of whole cycles fitted before the synchronous average
+            // was fitted without it
             if let Some(config) = document.get_mut("config").and_then(|c| c.as_object_mut()) {
-                config
-                    .entry("synchronous")
-                    .or_insert(serde_json::Value::Bool(false));
+                if config.get("whole_cycles") == Some(&serde_json::Value::Bool(true)) {
+                    config
+                        .entry("synchronous")
+                        .or_insert(serde_json::Value::Bool(false));
+                }
             }
         }
         let file: Read = serde_path_to_error::deserialize(document).map_err(
@@ -186,9 +191,9 @@ impl Assessor {
                 "a version-{version} file has no synchronous average"
             )));
         }
-        if version == 4 && file.synchronous.is_none() {
+        if file.synchronous.is_some() && !file.config.synchronous {
             return Err(AssessError::ModelFile(
-                "no \"synchronous\" field (version 4 needs one)".into(),
+                "a synchronous average in a model fitted with `synchronous` false".into(),
             ));
         }
         if version >= 3
@@ -250,8 +255,8 @@ const SINCE_VERSION_2: [&str; 5] = [
 /// are a plain run's).
 const SINCE_VERSION_3: [&str; 2] = ["whole_cycles", "channel_goal"];
 
-/// Settings a version-3 file lacks (added with version 4; read as false:
-/// the file was fitted without the synchronous average).
+/// Settings a version-3 file lacks (added with version 4; read as false in
+/// a model of whole cycles: it was fitted without the synchronous average).
 const SINCE_VERSION_4: [&str; 1] = ["synchronous"];
 
 /// Every setting of the file's version present in `config`, and each one's

@@ -17,16 +17,21 @@ pub enum SpotStatus {
     /// The command stood still and the position with it
     /// ([`crate::envelope`]): nothing excites the axis, no value.
     Standing,
+    /// A cycle that is not the training move of a model with a synchronous
+    /// average (another length or command, [`crate::synchronous`]): it
+    /// cannot be measured against the average, no value.
+    Unmatched,
 }
 
 impl SpotStatus {
-    /// "assessed", "invalid", "degenerate" or "standing".
+    /// "assessed", "invalid", "degenerate", "standing" or "unmatched".
     pub fn name(self) -> &'static str {
         match self {
             SpotStatus::Assessed => "assessed",
             SpotStatus::Invalid => "invalid",
             SpotStatus::Degenerate => "degenerate",
             SpotStatus::Standing => "standing",
+            SpotStatus::Unmatched => "unmatched",
         }
     }
 }

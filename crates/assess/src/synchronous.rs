@@ -58,18 +58,24 @@ pub struct SynchronousAverage {
 
 impl SynchronousAverage {
     /// The average of the training cycles' residuals in `signals`, if
-    /// there are at least two cycles and all are the same move; `None`
-    /// otherwise (the model then goes without).
+    /// there are at least two cycles and all are the same move; otherwise
+    /// why not, in the user's terms (the model then goes without).
     #[cfg(feature = "train")]
     pub(crate) fn fit(
         recording: &Recording<'_>,
         layout: &Layout,
         signals: &Signals,
-    ) -> Option<Self> {
+    ) -> std::result::Result<Self, String> {
         let cycles = &layout.cycles;
-        let length = cycles.first()?.len();
-        if cycles.len() < 2 || cycles.iter().any(|c| c.len() != length) {
-            return None;
+        if cycles.len() < 2 {
+            return Err("the training run has one cycle".into());
+        }
+        let length = cycles[0].len();
+        if let Some(i) = cycles.iter().position(|c| c.len() != length) {
+            return Err(format!(
+                "training cycle {i} (counting from 0) has {} samples, cycle 0 {length}",
+                cycles[i].len()
+            ));
         }
         let n = cycles.len() as f64;
         let average = |values: &[f64]| -> Vec<f64> {
@@ -82,19 +88,23 @@ impl SynchronousAverage {
             sum.iter().map(|s| s / n).collect()
         };
         let command = average(recording.r);
-        let (low, high) = command
+        let range = command
             .iter()
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
                 (l.min(v), h.max(v))
             });
-        let tolerance = COMMAND_TOLERANCE * (high - low);
-        let same_move = cycles
+        let tolerance = COMMAND_TOLERANCE * (range.1 - range.0);
+        if let Some(i) = cycles
             .iter()
-            .all(|c| deviation(&recording.r[c.clone()], &command) <= tolerance);
-        if !same_move {
-            return None;
+            .position(|c| deviation(&recording.r[c.clone()], &command) > tolerance)
+        {
+            return Err(format!(
+                "the command of training cycle {i} (counting from 0) differs from the training \
+                 cycles' average command by {} of its range",
+                share(deviation(&recording.r[cycles[i].clone()], &command), range)
+            ));
         }
-        Some(Self {
+        Ok(Self {
             tolerance,
             cycles: cycles.len(),
             residual: average(&signals.residual),
@@ -160,55 +170,87 @@ impl SynchronousAverage {
     /// Why cycle `index` (command `r`) is not the training move, for an
     /// error.
     pub fn mismatch(&self, index: usize, r: &[f64]) -> AssessError {
-        if r.len() != self.command.len() {
-            return AssessError::Shape {
-                what: "cycle (a model of synchronous cycles measures each against the training move)",
-                detail: format!(
-                    "cycle {index} has {} samples, the training cycles {} (fit with \
-                     synchronous = false for cycles of different moves)",
-                    r.len(),
-                    self.command.len()
-                ),
-            };
-        }
-        AssessError::OutOfRange {
-            what: "cycle command",
-            position: format!("cycle {index}"),
-            value: deviation(r, &self.command),
-            reason: format!(
-                "its command differs from the training move's by more than {:e} (fit with \
-                 synchronous = false for cycles of different moves)",
-                self.tolerance
+        let what = if r.len() != self.command.len() {
+            format!(
+                "it has {} samples, the training move {}",
+                r.len(),
+                self.command.len()
+            )
+        } else {
+            let range = self
+                .command
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+                    (l.min(v), h.max(v))
+                });
+            format!(
+                "its command differs from the training move's by {} of the move's range \
+                 (more than {COMMAND_TOLERANCE:e})",
+                share(deviation(r, &self.command), range)
+            )
+        };
+        AssessError::Shape {
+            what: "cycle",
+            detail: format!(
+                "cycle {index} (counting from 0) is not the training move: {what}. This model \
+                 measures each cycle against the training cycles' average, so a cycle cut short \
+                 or another move cannot be assessed; fit with synchronous=False (hsa fit \
+                 --no-synchronous) for cycles of different moves"
             ),
         }
     }
 
     /// Checks an average read from a model file against the model's
-    /// channels.
+    /// channels: an error names the part that is wrong.
     pub fn validate(&self, channels: usize) -> Result<()> {
+        let bad = |what: String| Err(AssessError::ModelFile(format!("synchronous: {what}")));
         let length = self.command.len();
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
-        if length == 0
-            || self.cycles < 2
-            || self.residual.len() != length
-            || self.channels.len() != channels
-            || self.channels.iter().any(|c| c.len() != length)
-            || !(self.tolerance.is_finite() && self.tolerance >= 0.0)
-            || !finite(&self.command)
-            || !finite(&self.residual)
-            || !self.channels.iter().all(|c| finite(c))
-        {
-            return Err(AssessError::ModelFile(format!(
-                "synchronous: {length} command samples, {} residual samples, {} channels for \
-                 the model's {channels}, {} cycles (at least 2), tolerance {}: every part one \
-                 value per sample of the cycle, finite",
-                self.residual.len(),
-                self.channels.len(),
-                self.cycles,
+        if length == 0 || !finite(&self.command) {
+            return bad("`command` must be a non-empty list of finite numbers".into());
+        }
+        if self.cycles < 2 {
+            return bad(format!("`cycles` is {}, at least 2", self.cycles));
+        }
+        if !(self.tolerance.is_finite() && self.tolerance >= 0.0) {
+            return bad(format!(
+                "`tolerance` {} is not finite and >= 0",
                 self.tolerance
-            )));
+            ));
+        }
+        if self.residual.len() != length || !finite(&self.residual) {
+            return bad(format!(
+                "`residual` has {} values, `command` {length}: one finite value per sample",
+                self.residual.len()
+            ));
+        }
+        if self.channels.len() != channels {
+            return bad(format!(
+                "`channels` has {} averages for the model's {channels} channels",
+                self.channels.len()
+            ));
+        }
+        if let Some(c) = self
+            .channels
+            .iter()
+            .position(|c| c.len() != length || !finite(c))
+        {
+            return bad(format!(
+                "`channels[{c}]` has {} values, `command` {length}: one finite value per sample",
+                self.channels[c].len()
+            ));
         }
         Ok(())
+    }
+}
+
+/// A difference as a share of `range` (low, high), for messages.
+fn share(difference: f64, range: (f64, f64)) -> String {
+    let width = range.1 - range.0;
+    if width > 0.0 && difference.is_finite() {
+        format!("{:.3}", difference / width)
+    } else {
+        format!("{difference:e} (SI)")
     }
 }
 
@@ -274,16 +316,23 @@ mod tests {
             };
             SynchronousAverage::fit(&recording, &Layout::new(&recording, 50, true), &s)
         };
-        assert!(average(&[3, 3]).is_some());
-        assert!(average(&[3, 4]).is_none(), "another length");
-        assert!(average(&[3]).is_none(), "one cycle");
+        assert!(average(&[3, 3]).is_ok());
+        let err = average(&[3, 4]).unwrap_err();
+        assert!(
+            err.contains("cycle 1 (counting from 0) has 4 samples"),
+            "{err}"
+        );
+        assert!(average(&[3]).unwrap_err().contains("one cycle"));
         let other = [0.0, 1.0, 2.0, 0.0, 1.0, 2.1];
         let recording = Recording {
             cycles: &[3, 3],
             ..Recording::plain(&other, &other)
         };
+        let err = SynchronousAverage::fit(&recording, &Layout::new(&recording, 50, true), &s)
+            .unwrap_err();
         assert!(
-            SynchronousAverage::fit(&recording, &Layout::new(&recording, 50, true), &s).is_none()
+            err.contains("cycle 0 (counting from 0) differs from the training cycles' average command by 0.024"),
+            "{err}"
         );
     }
 }

@@ -308,8 +308,10 @@ impl PyAssessor {
     }
 }
 
-/// Fits the method on a normal run; returns the fitted assessor and the
-/// assessment of the training run (a dict, see `assess`). GIL released;
+/// Fits the method on a normal run; returns the fitted assessor, the
+/// assessment of the training run (a dict, see `assess`) and why the model
+/// has no synchronous average though its settings ask for one (or None).
+/// GIL released;
 /// `progress(neurons)` is called after every neuron of any network.
 /// `channel_names` and `channels`: the extra channels' names and samples;
 /// `cycles`: the cycles' lengths.
@@ -325,7 +327,7 @@ pub fn fit_assessor<'py>(
     channels: Option<&Bound<'py, PyAny>>,
     cycles: Option<&Bound<'py, PyAny>>,
     settings: Option<&Bound<'py, PyDict>>,
-) -> PyResult<(PyAssessor, Bound<'py, PyDict>)> {
+) -> PyResult<(PyAssessor, Bound<'py, PyDict>, Option<String>)> {
     let config: AssessorConfig = with_overrides("Assessor", &AssessorConfig::default(), settings)?;
     let (r, y) = (signal(r, "r")?, signal(y, "y")?);
     let (aux, cycles) = channels_and_cycles(channels, cycles)?;
@@ -345,6 +347,7 @@ pub fn fit_assessor<'py>(
     Ok((
         PyAssessor(fitted.assessor),
         assessment_dict(py, fitted.training)?,
+        fitted.not_synchronous,
     ))
 }
 
