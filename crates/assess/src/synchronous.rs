@@ -88,11 +88,7 @@ impl SynchronousAverage {
             sum.iter().map(|s| s / n).collect()
         };
         let command = average(recording.r);
-        let range = command
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
-                (l.min(v), h.max(v))
-            });
+        let range = range(&command);
         let tolerance = COMMAND_TOLERANCE * (range.1 - range.0);
         if let Some(i) = cycles
             .iter()
@@ -177,16 +173,10 @@ impl SynchronousAverage {
                 self.command.len()
             )
         } else {
-            let range = self
-                .command
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
-                    (l.min(v), h.max(v))
-                });
             format!(
                 "its command differs from the training move's by {} of the move's range \
                  (more than {COMMAND_TOLERANCE:e})",
-                share(deviation(r, &self.command), range)
+                share(deviation(r, &self.command), range(&self.command))
             )
         };
         AssessError::Shape {
@@ -242,6 +232,15 @@ impl SynchronousAverage {
         }
         Ok(())
     }
+}
+
+/// The lowest and the highest of `values`.
+fn range(values: &[f64]) -> (f64, f64) {
+    values
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+            (l.min(v), h.max(v))
+        })
 }
 
 /// A difference as a share of `range` (low, high), for messages.
