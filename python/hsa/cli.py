@@ -188,7 +188,6 @@ def _summary(assessor: "hsa.Assessor") -> str:
         spots += f", each against the synchronous average of {assessor.model_.synchronous_cycles} training cycles"
     elif assessor.spot_ == "cycle" and assessor.synchronous:
         spots += ", no synchronous average (the training cycles were not all one move)"
-
     lines = [
         f"sample time {assessor.sample_time_:g} s, {spots}"
         + (f", extra channels {', '.join(assessor.channels_)}" if assessor.channels_ else ""),

@@ -194,14 +194,6 @@ impl SpotFeatures {
         })
     }
 
-    /// Spot i is not assessed after all: `status`, its features and
-    /// health input NaN.
-    pub fn not_assessed(&mut self, i: usize, status: SpotStatus) {
-        self.status[i] = status;
-        self.features.row_mut(i).fill(f64::NAN);
-        self.health_inputs.row_mut(i).fill(f64::NAN);
-    }
-
     /// The features and health inputs of the assessed spots alone (what
     /// the fit's spaces are made of).
     #[cfg(feature = "train")]

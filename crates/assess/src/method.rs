@@ -501,9 +501,10 @@ impl Assessor {
             strict,
         )?;
         // a cycle that is not the training move has no synchronous residual
+        // (`finish` gives a spot not assessed no value)
         for (i, (_, cycle)) in layout.spots.iter().enumerate() {
             if !same_move[*cycle] && spots.status[i] == SpotStatus::Assessed {
-                spots.not_assessed(i, SpotStatus::Unmatched);
+                spots.status[i] = SpotStatus::Unmatched;
             }
         }
         self.finish(signals, spots, &layout, strict)
@@ -975,6 +976,18 @@ mod tests {
         (r, y, vec![len; n])
     }
 
+    /// A model of whole cycles fitted on `training`, with or without the
+    /// synchronous average.
+    fn fit_moves(training: &Recording<'_>, synchronous: bool) -> Fitted {
+        AssessorConfig {
+            whole_cycles: true,
+            synchronous,
+            ..AssessorConfig::default()
+        }
+        .fit_recording(training, &[], &mut |_| ControlFlow::Continue(()))
+        .unwrap()
+    }
+
     #[test]
     fn cycles_of_one_move_are_measured_against_their_synchronous_average() {
         let (r, y, cycles) = moves(25, 200, 0.3);
@@ -982,17 +995,7 @@ mod tests {
             cycles: &cycles,
             ..Recording::plain(&r, &y)
         };
-        let fit = |synchronous| {
-            let config = AssessorConfig {
-                whole_cycles: true,
-                synchronous,
-                ..AssessorConfig::default()
-            };
-            config
-                .fit_recording(&training, &[], &mut |_| ControlFlow::Continue(()))
-                .unwrap()
-        };
-        let (with, without) = (fit(true), fit(false));
+        let (with, without) = (fit_moves(&training, true), fit_moves(&training, false));
         let average = with.assessor.synchronous.as_ref().unwrap();
         assert!(without.assessor.synchronous.is_none());
         assert_eq!((average.cycles, average.residual.len()), (25, 200));
@@ -1068,21 +1071,11 @@ mod tests {
     #[test]
     fn a_synchronous_model_is_version_4_and_an_older_file_has_no_average() {
         let (r, y, cycles) = moves(25, 200, 0.3);
-        let config = AssessorConfig {
-            whole_cycles: true,
-            ..AssessorConfig::default()
+        let training = Recording {
+            cycles: &cycles,
+            ..Recording::plain(&r, &y)
         };
-        let model = config
-            .fit_recording(
-                &Recording {
-                    cycles: &cycles,
-                    ..Recording::plain(&r, &y)
-                },
-                &[],
-                &mut |_| ControlFlow::Continue(()),
-            )
-            .unwrap()
-            .assessor;
+        let model = fit_moves(&training, true).assessor;
         assert_eq!(model.file_version(), 4);
         let text = model.to_json().unwrap();
         assert_eq!(Assessor::from_json(&text).unwrap(), model);

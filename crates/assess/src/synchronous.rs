@@ -114,17 +114,13 @@ impl SynchronousAverage {
     #[cfg(feature = "train")]
     pub(crate) fn subtract_from_training(&self, layout: &Layout, signals: &mut Signals) {
         let n = self.cycles as f64;
-        let leave_out = |values: &mut [f64], average: &[f64]| {
+        self.each_residual(signals, |values, average| {
             for cycle in &layout.cycles {
                 for (v, a) in values[cycle.clone()].iter_mut().zip(average) {
                     *v -= (n * a - *v) / (n - 1.0);
                 }
             }
-        };
-        leave_out(&mut signals.residual, &self.residual);
-        for (values, average) in signals.channels.iter_mut().zip(&self.channels) {
-            leave_out(values, average);
-        }
+        });
     }
 
     /// Measures every cycle of `signals` that is the training move against
@@ -142,19 +138,24 @@ impl SynchronousAverage {
             .map(|cycle| {
                 let same = self.is_same_move(&recording.r[cycle.clone()]);
                 if same {
-                    let subtract = |values: &mut [f64], average: &[f64]| {
+                    self.each_residual(signals, |values, average| {
                         for (v, a) in values[cycle.clone()].iter_mut().zip(average) {
                             *v -= a;
                         }
-                    };
-                    subtract(&mut signals.residual, &self.residual);
-                    for (values, average) in signals.channels.iter_mut().zip(&self.channels) {
-                        subtract(values, average);
-                    }
+                    });
                 }
                 same
             })
             .collect()
+    }
+
+    /// `apply(residual, its average)` to the position's residual and to
+    /// each channel's.
+    fn each_residual(&self, signals: &mut Signals, mut apply: impl FnMut(&mut [f64], &[f64])) {
+        apply(&mut signals.residual, &self.residual);
+        for (values, average) in signals.channels.iter_mut().zip(&self.channels) {
+            apply(values, average);
+        }
     }
 
     /// Whether a cycle's command `r` is the training move: its length, and
