@@ -46,13 +46,13 @@ HALVES = ((1, 2, 3, 4, 5), (6, 7, 8, 9, 10))
 
 
 def read(data_dir: str, condition: str, runs: tuple[int, ...], aux: list[str]) -> hsa.Log:
-    """The moves of ``runs`` of one condition as a cyclic log (position =
-    set point - position error, mm)."""
+    """The moves of ``runs`` of one condition as a cyclic log (the position
+    is the set point less the logged position error, mm)."""
     import pandas
 
     frame = pandas.read_csv(os.path.join(data_dir, f"{condition}.csv"))
-    frame = frame[frame["run"].isin(runs)].assign(y=frame["set_point"] - frame["position_error"])
-    return hsa.read_log(frame, t="time", r="set_point", y="y", units="mm", cycle="group", aux=aux)
+    return hsa.read_log(frame[frame["run"].isin(runs)], t="time", r="set_point", error="position_error",
+                        units="mm", cycle="group", aux=aux)
 
 
 def auc(healthy: np.ndarray, faulty: np.ndarray) -> float:

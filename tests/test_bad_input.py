@@ -1072,7 +1072,7 @@ MODEL_BAD = [
     ("missing shape", lambda d: d.pop("shape"), ["shape"]),
     ("shape null", lambda d: d.update(shape=None), ["null"]),
     ("missing config.window", lambda d: d["config"].pop("window"), ["window"]),
-    ("version 5", lambda d: d.update(version=5), ["version"]),
+    ("version 6", lambda d: d.update(version=6), ["version"]),
     ("version 2 with the version-3 limits", lambda d: d.update(version=2), ["version-2"]),
     ("version 1 with health", lambda d: d.update(version=1), ["version-1", "health"]),
     ("version 2 without health", lambda d: (d.pop("health"), d.update(version=2)), ["version 2 needs", "health"]),
@@ -1115,7 +1115,7 @@ def test_model_file_not_utf8(tmp_path):
 
 
 def test_model_file_version_message_is_plain(model_text, tmp_path):
-    path = _edit(model_text, tmp_path, lambda d: d.update(version=5))
+    path = _edit(model_text, tmp_path, lambda d: d.update(version=6))
     message = expect(DataError, lambda: hsa.Assessor.load(path), "version")
     assert "Some(" not in message, message
 

@@ -93,8 +93,9 @@ def test_the_diagnoser_is_the_reference(plain, all_spots):
 
 
 def test_faults_are_named_between_the_severities_learnt(hydraulic):
-    """Measured (README): 0.99 of the alarmed spots named right for four
-    faults, 0.67 for the sensor gain (named valve flow), 0.93 balanced."""
+    """Measured (README): 0.98-0.99 of the alarmed spots named right for
+    four faults, 0.63 for the sensor gain (named valve flow), 0.91
+    balanced."""
     _, library, named = hydraulic
     result = example.confusion(hsa.Diagnoser().fit(*library), *named)
     for fault in ("amplifier", "leakage", "supply_pressure", "valve_flow"):
@@ -107,8 +108,8 @@ def test_faults_are_named_between_the_severities_learnt(hydraulic):
 
 
 def test_a_fault_left_out_of_the_library_is_unknown(hydraulic):
-    """Measured: supply pressure 1.00, leakage 0.72, amplifier 0.40; the
-    sensor gain and the valve flow stand in for each other (0.11, 0.15)."""
+    """Measured: supply pressure 1.00, leakage 0.85, amplifier 0.20; the
+    sensor gain and the valve flow stand in for each other (0.11, 0.12)."""
     _, library, named = hydraulic
     share = example.left_out_unknown(library, named)
     assert share["supply_pressure"] >= 0.95 and share["leakage"] >= 0.5, share

@@ -2,6 +2,7 @@
 results as a loop of Assessor.assess, on a local Dask cluster too (and when
 a worker dies mid-run), and clear errors for bad frames."""
 
+import json
 import os
 import pickle
 
@@ -105,6 +106,31 @@ def test_a_fleet_pickles_and_saves(fleet, today, tmp_path):
     fleet[1].save(path)  # one axis's model file
     with pytest.raises(hsa.FileError, match=r"its format is 'hsa-assessor'.*hsa.Assessor.load"):
         hsa.Fleet.load(path)
+    # a damaged model inside names its axis
+    fleet.save(path)
+    document = json.loads(path.read_text())
+    document["axes"][4][1]["version"] = 99
+    path.write_text(json.dumps(document))
+    with pytest.raises(hsa.FileError, match=r"the model of axis 4: .*99"):
+        hsa.Fleet.load(path)
+
+
+def test_a_fleet_reads_a_tracking_error_in_place_of_y(runs, tmp_path):
+    frame = long_frame(runs, [2, 5], seed=1)
+    frame = frame.assign(e=frame["r"] - frame["y"]).drop(columns="y")
+    tracking = hsa.Fleet(error="e").fit(frame)
+    # y is r - e: the same models as from that y column
+    plain = hsa.Fleet().fit(frame.assign(y=frame["r"] - frame["e"]))
+    for axis in (2, 5):
+        assert tracking[axis].model_.to_json() == plain[axis].model_.to_json()
+    tracking.save(tmp_path / "fleet.json")
+    again = hsa.Fleet.load(tmp_path / "fleet.json")
+    assert again.error == "e" and again.y is None
+    pd.testing.assert_frame_equal(again.assess(frame), plain.assess(frame.assign(y=frame["r"] - frame["e"])))
+    with pytest.raises(hsa.DataError, match=r"no column 'y'.*error="):
+        hsa.Fleet().fit(frame)
+    with pytest.raises(hsa.ParameterError, match="not both"):
+        hsa.Fleet(y="r", error="e").fit(frame)
 
 
 def test_unknown_axes_are_an_error_or_listed(fleet, runs):

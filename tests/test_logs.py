@@ -71,6 +71,20 @@ def test_units_and_time_units_are_converted(run, tmp_path):
     assert log.sample_time == pytest.approx(DT)
 
 
+def test_a_tracking_error_gives_the_position(run):
+    # a drive logs the following error e = r - y: y is r - e, in its units
+    r, y = run.r[:500] * 1e3, run.y[:500] * 1e3
+    log = hsa.read_log({"t": run.t[:500], "r": r, "e": r - y, "y": np.zeros(500)}, error="e", units="mm")
+    np.testing.assert_array_equal(log.y, (r - (r - y)) * 1e-3)
+    np.testing.assert_allclose(log.y, run.y[:500], rtol=1e-12, atol=1e-15)
+    with pytest.raises(hsa.ParameterError, match=r"\(y='y'\) or the tracking error's \(error='e'.*not both"):
+        hsa.read_log({"t": run.t, "r": run.r, "e": run.r - run.y}, y="y", error="e")
+    with pytest.raises(hsa.ParameterError, match="given as both r and error"):
+        hsa.read_log({"t": run.t, "r": run.r}, error="r")
+    with pytest.raises(hsa.DataError, match='column "e": not in the header'):
+        hsa.read_log({"t": run.t, "r": run.r, "y": run.y}, error="e")
+
+
 def test_millimetres_read_as_metres_get_a_hint(run, tmp_path):
     path = write_csv(tmp_path / "mm.csv", run.t, run.r, run.y, scale=1e3)
     # the paper's axis moves +-10 mm; as metres that spans 20 m

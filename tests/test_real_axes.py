@@ -164,11 +164,11 @@ def test_a_model_with_channels_needs_them(channel_model, tmp_path):
         channel_model.assess(run.r, run.y, aux={"pa": run.pa, "pb": run.pb, "force": run.force})
     with pytest.raises(hsa.HsaError, match="stream"):
         channel_model.stream()
-    # the model file keeps the channels, version 4
+    # the model file keeps the channels, version 5
     path = tmp_path / "m.json"
     channel_model.save(path)
     back = hsa.Assessor.load(path)
-    assert back.channels_ == ["pa", "pb"] and back.model_.file_version == 4
+    assert back.channels_ == ["pa", "pb"] and back.model_.file_version == 5
     aux = {"pa": run.pa, "pb": run.pb}
     np.testing.assert_array_equal(back.assess(run.r, run.y, aux=aux).health,
                                   channel_model.assess(run.r, run.y, aux=aux).health)
@@ -354,7 +354,7 @@ def test_cycles_of_one_move_are_measured_against_their_synchronous_average():
         plain = hsa.Assessor(synchronous=False).fit(log)
     with pytest.warns(hsa.ShortTrainingWarning):
         model = hsa.Assessor().fit(log)
-    assert model.synchronous_ and not plain.synchronous_ and model.model_.file_version == 4
+    assert model.synchronous_ and not plain.synchronous_ and model.model_.file_version == 5
     raw = {"y": plain.training_.residual.reshape(14, 300), "pa": plain.training_.channel_residuals["pa"].reshape(14, 300)}
     average = {k: ref_health.synchronous_average(v) for k, v in raw.items()}
     np.testing.assert_allclose(model.training_.residual.reshape(14, 300),
@@ -376,6 +376,23 @@ def test_cycles_of_one_move_are_measured_against_their_synchronous_average():
         settled = slice(3, None)  # each cycle's one spot settles
         severity = 10 * math.log10(np.mean(e[i, settled] ** 2) / np.mean(thr[i, settled] ** 2))
         assert result.severity[i] == pytest.approx(severity, rel=1e-9)
+    # the health: z of the position's and the channel's reflection
+    # coefficients, the severity, the channel's power and level, on each
+    # cycle's settled window, in the space of the training cycles' (each
+    # against the average of the others)
+    def health_input(e, thr, c):
+        e, thr, c = e[3:], thr[3:], c[3:]
+        return np.concatenate([ref_health.fisher_z(e, 3) - ref_health.fisher_z(thr, 3),
+                               [ref_health.severity(e, thr)], ref_health.channel_health_features(c, p0)])
+
+    loo = {k: ref_health.synchronous_training_residuals(v) for k, v in raw.items()}
+    train_thr = plain.training_.threshold.reshape(14, 300)
+    reference = ref_health.fit_with_severity(
+        np.array([health_input(loo["y"][j], train_thr[j], loo["pa"][j]) for j in range(14)]), severity_column=3)
+    want = ref_health.health(reference, np.array([health_input(e[i], thr[i], c[i]) for i in range(2)]))
+    np.testing.assert_allclose(result.health, want, rtol=1e-6)
+    assert model.health_feature_names_ == ["z1", "z2", "z3", "severity", "pa:z1", "pa:z2", "pa:z3", "pa:power",
+                                           "pa:level"]
     # a cycle of another move is not measured against the average
     parts = [_run("normal", 97, duration=30.0), _run("normal", 98, duration=17.3)]
     other = model.assess(hsa.read_log(_frame(parts, ["a", "b"]), cycle="cycle", aux=["pa"]))
@@ -389,7 +406,7 @@ def test_cycles_of_one_move_are_measured_against_their_synchronous_average():
     short = hsa.read_log(_frame(runs[:13] + parts[1:], list(range(14))), cycle="cycle", aux=["pa"])
     with pytest.warns(hsa.NotSynchronousWarning, match=r"training cycle 13 \(counting from 0\) has 173 samples"):
         without = hsa.Assessor().fit(short)
-    assert not without.synchronous_ and without.model_.file_version == 4
+    assert not without.synchronous_ and without.model_.file_version == 5
     with warnings.catch_warnings():
         warnings.simplefilter("error", hsa.NotSynchronousWarning)
         warnings.simplefilter("ignore", hsa.ShortTrainingWarning)

@@ -700,6 +700,14 @@ class Assessor(_Estimator):
         return list(self._fitted("model_").feature_names)
 
     @property
+    def health_feature_names_(self) -> list[str]:
+        """The names of the health inputs (``Assessment.deviation``'s
+        columns): z1 .. zp (Fisher's z of the reflection coefficients;
+        phi1 .. phip for a model file before version 5), severity, then
+        each extra channel's (docs/health.md)."""
+        return list(self._fitted("model_").health_feature_names)
+
+    @property
     def channels_(self) -> list[str]:
         """The extra channels' names, in order."""
         return list(self._fitted("model_").channel_names)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import csv
 import io
 import os
 import sys
@@ -80,7 +81,9 @@ def _log_arguments(parser: argparse.ArgumentParser) -> None:
                         "several logs are several runs")
     parser.add_argument("--t", default="t", metavar="NAME", help="time column, s (default t)")
     parser.add_argument("--r", default="r", metavar="NAME", help="command column (default r)")
-    parser.add_argument("--y", default="y", metavar="NAME", help="measured position column (default y)")
+    parser.add_argument("--y", metavar="NAME", help="measured position column (default y)")
+    parser.add_argument("--error", metavar="NAME", help="tracking error column (r - y, a drive's following error), "
+                        "for a log that has it in place of the position")
     parser.add_argument("--units", default="m", choices=sorted(UNITS), help="unit of r and y (default m)")
     parser.add_argument("--time-units", default="s", choices=sorted(TIME_UNITS), help="unit of t (default s)")
     parser.add_argument("--jitter", type=float, default=DEFAULT_JITTER, metavar="SAMPLES",
@@ -94,8 +97,8 @@ def _log_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _read(args: argparse.Namespace, aux: list[str] | tuple[str, ...] = ()) -> "hsa.Log":
     source = args.log if len(args.log) > 1 else args.log[0]
-    log = hsa.read_log(source, t=args.t, r=args.r, y=args.y, units=args.units, time_units=args.time_units,
-                       jitter=args.jitter, cycle=args.cycle, aux=aux)
+    log = hsa.read_log(source, t=args.t, r=args.r, y=args.y, error=args.error, units=args.units,
+                       time_units=args.time_units, jitter=args.jitter, cycle=args.cycle, aux=aux)
     if not args.quiet:
         print(repr(log))
         if log.jitter > _core.REPORTED_JITTER:
@@ -162,7 +165,8 @@ def _fit(args: argparse.Namespace) -> int:
     _check_outputs(args, _logs(args))
     aux = _aux(args.aux)
     if args.by:
-        fleet = hsa.Fleet(by=args.by, t=args.t, r=args.r, y=args.y, units=args.units, cycle=args.cycle, aux=aux,
+        fleet = hsa.Fleet(by=args.by, t=args.t, r=args.r, y=args.y, error=args.error, units=args.units,
+                          cycle=args.cycle, aux=aux,
                           settings={"spot_seconds": args.spot_seconds, "synchronous": not args.no_synchronous})
         fleet.fit(_frame(args))
         fleet.save(args.output)
@@ -236,7 +240,8 @@ def _assess_fleet(args: argparse.Namespace) -> int:
     diagnoser = hsa.Diagnoser.load(args.diagnoser) if args.diagnoser else None
     table = fleet.assess(_frame(args), history=args.history, at=args.at, diagnoser=diagnoser)
     if args.output:
-        write_file(args.output, table.to_csv(index=False))
+        _write_spots(args.output, {name: table[name].to_numpy() for name in table.columns}, tuple(table.columns),
+                     len(table))
     if not args.quiet:
         assessed = table[table.status == "assessed"]
         for group, rows in assessed.groupby(fleet.by, sort=True):
@@ -357,8 +362,14 @@ def _write_results(result: "hsa.Assessment", path: str, faults: Any = None) -> N
     if faults is not None:
         columns["fault"] = faults
         names = (*SPOT_COLUMNS, "fault")
+    _write_spots(path, columns, names, len(result))
+
+
+def _write_spots(path: str, columns: dict, names: tuple, rows: int) -> None:
+    """The CSV of ``hsa assess -o``, a single model's or a fleet's: the
+    columns ``names``, an alarm as 1 or 0, numbers as Python writes them."""
     # spot times to the nanosecond: 15.0, not 15.000000000000002
-    columns["time_s"] = np.round(columns["time_s"], 9)
+    columns = {**columns, "time_s": np.round(np.asarray(columns["time_s"], dtype=float), 9)}
 
     def text(value: object) -> str:
         if isinstance(value, (bool, np.bool_)):
@@ -367,9 +378,11 @@ def _write_results(result: "hsa.Assessment", path: str, faults: Any = None) -> N
             return str(value)
         return repr(float(value))
 
-    lines = [",".join(names)]
-    lines += [",".join(text(columns[name][i]) for name in names) for i in range(len(result))]
-    write_file(path, "\n".join(lines) + "\n")
+    out = io.StringIO()
+    writer = csv.writer(out, lineterminator="\n")  # a label with a comma is quoted
+    writer.writerow(names)
+    writer.writerows([text(columns[name][i]) for name in names] for i in range(rows))
+    write_file(path, out.getvalue())
 
 
 def _learned_examples(args: argparse.Namespace, assessor: "hsa.Assessor") -> tuple[list, list[str]]:
@@ -514,8 +527,10 @@ def main(argv: list[str] | None = None) -> int:
     sig.add_argument("--unknown-rate", type=float, default=0.01,
                      help="probability that a known fault's spot is named unknown (default 0.01)")
     sig.add_argument("--all-spots", action="store_true", help="learn from every spot, not only those in alarm")
-    for option in ("--t", "--r", "--y"):
+    for option in ("--t", "--r"):
         sig.add_argument(option, default=option[2:], metavar="NAME", help=f"{option[2:]} column of the --learn logs")
+    sig.add_argument("--y", metavar="NAME", help="y column of the --learn logs (default y)")
+    sig.add_argument("--error", metavar="NAME", help="tracking error column (r - y) of the --learn logs, in place of y")
     sig.add_argument("--units", default="m", choices=sorted(UNITS), help="unit of r and y of the --learn logs")
     sig.add_argument("--time-units", default="s", choices=sorted(TIME_UNITS), help="unit of t of the --learn logs")
     sig.add_argument("--jitter", type=float, default=DEFAULT_JITTER, help=argparse.SUPPRESS)

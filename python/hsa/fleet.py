@@ -47,9 +47,10 @@ class Fleet:
     ----------
     by : str
         The axis-id column of the frames (default ``"axis"``).
-    t, r, y, units, cycle, aux
+    t, r, y, units, cycle, aux, error
         The log columns and unit, as for ``hsa.read_log`` (``cycle``: the
-        column naming each row's cycle; ``aux``: extra channels).
+        column naming each row's cycle; ``aux``: extra channels;
+        ``error``: a tracking error r - y in place of y).
     settings : dict
         ``hsa.Assessor`` settings for every axis (default: the Assessor's,
         with ``spot_seconds=5.0``, the paper's spot length at any rate).
@@ -72,18 +73,20 @@ class Fleet:
         by: str = "axis",
         t: str = "t",
         r: str = "r",
-        y: str = "y",
+        y: str | None = None,
         units: str = "m",
         settings: dict[str, Any] | None = None,
         n_jobs: int | None = None,
         cycle: str | None = None,
         aux: Any = (),
+        error: str | None = None,
     ) -> None:
         self.by, self.t, self.r, self.y, self.units = by, t, r, y, units
         self.settings = settings
         self.n_jobs = n_jobs
         self.cycle = cycle
         self.aux = aux
+        self.error = error
 
     # -- fitting -----------------------------------------------------------
 
@@ -195,7 +198,7 @@ class Fleet:
             "format": FORMAT,
             "version": VERSION,
             "columns": {"by": self.by, "t": self.t, "r": self.r, "y": self.y, "units": self.units,
-                        "cycle": self.cycle, "aux": list(_aux(self.aux))},
+                        "cycle": self.cycle, "aux": list(_aux(self.aux)), "error": self.error},
             "settings": self.settings,
             "axes": [[_axis_json(axis), json.loads(m.model_.to_json())] for axis, m in models.items()],
         }
@@ -223,12 +226,15 @@ class Fleet:
             )
         try:
             fleet = cls(**document["columns"], settings=document["settings"])
-            fleet.models_ = {
-                axis: Assessor._from_model(_core.Assessor(json.dumps(model)))
-                for axis, model in document["axes"]
-            }
+            axes = [(axis, model) for axis, model in document["axes"]]
         except (KeyError, TypeError, ValueError) as err:
             raise _core.FileError(f"{os.fspath(path)!r}: invalid fleet file: {err}") from None
+        fleet.models_ = {}
+        for axis, model in axes:
+            try:
+                fleet.models_[axis] = Assessor._from_model(_core.Assessor(json.dumps(model)))
+            except (TypeError, ValueError) as err:
+                raise _core.FileError(f"{os.fspath(path)!r}: the model of {fleet.by} {axis!r}: {err}") from None
         return fleet
 
     # -- helpers -----------------------------------------------------------
@@ -236,7 +242,7 @@ class Fleet:
     def _unfitted(self, n_jobs: int | None = None) -> "Fleet":
         """A new unfitted fleet with these settings (``n_jobs`` if given)."""
         return Fleet(self.by, self.t, self.r, self.y, self.units, self.settings,
-                     self.n_jobs if n_jobs is None else n_jobs, self.cycle, self.aux)
+                     self.n_jobs if n_jobs is None else n_jobs, self.cycle, self.aux, self.error)
 
     def _models(self) -> dict[Any, Assessor]:
         try:
@@ -248,12 +254,13 @@ class Fleet:
         """(axis, rows) per axis, axes sorted, rows in time order."""
         if not hasattr(frame, "groupby") or not hasattr(frame, "columns"):
             raise _core.ParameterError(f"a fleet frame is a pandas DataFrame, got {type(frame).__name__}")
-        wanted = (self.by, self.t, self.r, self.y, *([self.cycle] if self.cycle else []), *_aux(self.aux))
+        measured = self.error if self.error is not None else (self.y or "y")
+        wanted = (self.by, self.t, self.r, measured, *([self.cycle] if self.cycle else []), *_aux(self.aux))
         missing = [c for c in wanted if c not in frame.columns]
         if missing:
             raise _core.DataError(
                 f"the frame has no column {', '.join(map(repr, missing))} (columns: "
-                f"{', '.join(map(str, frame.columns))}); name them with by=, t=, r=, y=, cycle=, aux="
+                f"{', '.join(map(str, frame.columns))}); name them with by=, t=, r=, y= (or error=), cycle=, aux="
             )
         unlabelled = int(frame[self.by].isna().sum())
         if unlabelled:
@@ -267,7 +274,8 @@ class Fleet:
         ]
 
     def _log(self, rows: Any) -> Any:
-        return read_log(rows, t=self.t, r=self.r, y=self.y, units=self.units, cycle=self.cycle, aux=self.aux)
+        return read_log(rows, t=self.t, r=self.r, y=self.y, units=self.units, cycle=self.cycle, aux=self.aux,
+                        error=self.error)
 
     def _map(self, work: Any, items: list[Any]) -> list[Any]:
         jobs = _jobs(self.n_jobs)

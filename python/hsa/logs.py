@@ -158,12 +158,13 @@ def read_log(
     *,
     t: str = "t",
     r: str = "r",
-    y: str = "y",
+    y: str | None = None,
     units: str = "m",
     time_units: str = "s",
     jitter: float = DEFAULT_JITTER,
     cycle: str | None = None,
     aux: Any = (),
+    error: str | None = None,
 ) -> Log:
     """Reads a logged run and checks its sampling.
 
@@ -177,7 +178,8 @@ def read_log(
         pandas or polars DataFrame, or a dict of arrays.
     t, r, y
         Column names of the time stamps, the command and the measured
-        position. ``hsa simulate --csv`` writes ``t,r,y,...``.
+        position (default ``t``, ``r``, ``y``). ``hsa simulate --csv``
+        writes ``t,r,y,...``.
     units
         Unit of r and y: ``"m"`` (default), ``"mm"`` or ``"um"``.
     time_units
@@ -195,6 +197,10 @@ def read_log(
         Extra channels to read (a column name or a list of them: a motor
         current, chamber pressures), kept as logged (no unit conversion).
         Each gets an observer of its own in ``Assessor.fit``.
+    error
+        The column of the tracking error ``r - y`` (a drive's following
+        error), for a log that has it in place of the position: then ``y``
+        is ``r - error``, in the same units, and no ``y`` column is read.
 
     A list of sources is several runs: each file is one cycle (or its
     cycles, with ``cycle``), their ids prefixed with the file's name.
@@ -224,24 +230,30 @@ def read_log(
         raise _core.ParameterError(f"units must be one of {', '.join(UNITS)}, got {units!r}")
     if time_units not in TIME_UNITS:
         raise _core.ParameterError(f"time_units must be one of {', '.join(TIME_UNITS)}, got {time_units!r}")
-    for role, name in (("t", t), ("r", r), ("y", y), ("cycle", cycle)):
+    if y is not None and error is not None:
+        raise _core.ParameterError(f"give the position's column (y={y!r}) or the tracking error's (error={error!r}: "
+                                   "y = r - error), not both")
+    measured = ("error", error) if error is not None else ("y", "y" if y is None else y)
+    for role, name in (("t", t), ("r", r), measured, ("cycle", cycle)):
         if not (isinstance(name, str) and name) and not (role == "cycle" and name is None):
             raise _core.ParameterError(f"{role} names a column (a non-empty str; an integer name is written "
                                        f"as text, t='0'), got {name!r}")
     aux = _aux_names(aux)
-    options = dict(t=t, r=r, y=y, units=units, time_units=time_units, jitter=jitter, cycle=cycle, aux=aux)
+    options = dict(t=t, r=r, y=y, units=units, time_units=time_units, jitter=jitter, cycle=cycle, aux=aux, error=error)
     if isinstance(source, (list, tuple)):
         if not source:
             raise _core.ParameterError("read_log takes a source or a non-empty list of them, got an empty list")
         return _join([read_log(part, **options) for part in source])
-    roles = {"t": t, "r": r, "y": y, **{f"aux {name!r}": name for name in aux}}
+    role, column = measured
+    roles = {"t": t, "r": r, role: column, **{f"aux {name!r}": name for name in aux}}
     if cycle is not None:
         roles["cycle"] = cycle
     _distinct(roles)
-    numeric = [t, r, y, *aux]
+    numeric = [t, r, column, *aux]
     columns, description, epoch = _columns(source, numeric, labels=cycle, time=t)
     tt = columns[t] if epoch else columns[t] * TIME_UNITS[time_units]
-    rr, yy = columns[r] * UNITS[units], columns[y] * UNITS[units]
+    position = columns[r] - columns[column] if error is not None else columns[column]
+    rr, yy = columns[r] * UNITS[units], position * UNITS[units]
     if len(tt) == 0:
         raise _core.DataError(f"{description}: no samples (only a header?)")
     signals = [rr, yy, *(columns[name] for name in aux)]

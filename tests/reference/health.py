@@ -26,15 +26,30 @@ def severity(residual, threshold):
     return 10.0 * math.log10(float(np.sum(e * e)) / float(np.sum(t * t)))
 
 
+def fisher_z(x, order):
+    """Fisher's z of the window's Burg reflection coefficients, atanh k_m."""
+    return np.arctanh(ref.burg_reflection(x, order))
+
+
 def health_inputs(residual, threshold, window=50, order=3, settle=3, starts=(0,)):
-    """Per spot [phi(eps_W) - phi(tau_W), severity_W] over the spot's window W."""
+    """Per spot [z(eps_W) - z(tau_W), severity_W] over the spot's window W
+    (z: ``fisher_z``)."""
     n_spots = len(residual) // window
     rows = []
     for w in spot_windows(n_spots, window, settle, set(starts)):
         e, t = np.asarray(residual)[list(w)], np.asarray(threshold)[list(w)]
-        feature = ref.burg(e, order)[0] - ref.burg(t, order)[0]
+        feature = fisher_z(e, order) - fisher_z(t, order)
         rows.append(np.concatenate([feature, [severity(e, t)]]))
     return np.array(rows)
+
+
+def channel_health_features(residual, training_power, order=3):
+    """A channel's health features over a window of its residual: z of its
+    Burg reflection coefficients, its power against the training residual's
+    mean square (dB), its level."""
+    e = np.asarray(residual, dtype=float)
+    return np.concatenate([fisher_z(e, order), [10.0 * math.log10(np.mean(e * e) / training_power),
+                                                 np.mean(e) / math.sqrt(training_power)]])
 
 
 def tolerance_factor(n, alpha, confidence):

@@ -28,6 +28,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::ar::BurgWorkspace;
 use crate::error::{AssessError, Result};
+use crate::health::{self, ArFeature};
 use crate::matrix::{Matrix, zeros};
 use crate::method::AssessorConfig;
 use crate::rbf::RbfNetwork;
@@ -55,10 +56,11 @@ pub fn features_per_channel(order: usize) -> usize {
     order + 2
 }
 
-/// The names of a channel's features, as contributions name them.
-pub fn feature_names(name: &str, order: usize) -> Vec<String> {
+/// The names of a channel's features, as contributions name them (its AR
+/// features as `ar` names them).
+pub fn feature_names(name: &str, order: usize, ar: ArFeature) -> Vec<String> {
     (1..=order)
-        .map(|i| format!("{name}:phi{i}"))
+        .map(|i| format!("{name}:{}", ar.name(i)))
         .chain([format!("{name}:power"), format!("{name}:level")])
         .collect()
 }
@@ -170,14 +172,24 @@ impl Channel {
         burg: &mut BurgWorkspace,
         residual: &[f64],
         spot: usize,
+        ar: ArFeature,
         out: &mut [f64],
     ) -> Result<()> {
         let p = out.len() - 2;
         burg.fit(residual, || {
             format!("channel {:?} residual window {spot}", self.name)
         })?;
-        for (o, phi) in out[..p].iter_mut().zip(burg.coefficients()) {
-            *o = phi;
+        match ar {
+            ArFeature::Coefficients => {
+                for (o, phi) in out[..p].iter_mut().zip(burg.coefficients()) {
+                    *o = phi;
+                }
+            }
+            ArFeature::FisherZ => {
+                for (o, k) in out[..p].iter_mut().zip(burg.reflection()) {
+                    *o = health::fisher_z(*k);
+                }
+            }
         }
         let n = residual.len() as f64;
         let square = residual.iter().map(|e| e * e).sum::<f64>() / n;

@@ -11,7 +11,7 @@ use crate::channels::{self, Channel};
 use crate::cycles::{Layout, Recording};
 use crate::envelope::Envelope;
 use crate::error::{AssessError, Result};
-use crate::health;
+use crate::health::{self, ArFeature};
 use crate::matrix::{Matrix, zeros};
 use crate::method::AssessorConfig;
 use crate::rbf::RbfNetwork;
@@ -84,8 +84,9 @@ pub(crate) struct SpotFeatures {
     /// phi(residual window) - phi(threshold window), then each channel's
     /// features; NaN if not assessed.
     pub features: Matrix,
-    /// [settled paper features, severity, settled channel features] per
-    /// spot ([`health_input`]), NaN if not assessed.
+    /// [settled AR features, severity, settled channel features] per
+    /// spot ([`health_input`], by the `ar` of [`SpotFeatures::compute`]),
+    /// NaN if not assessed.
     pub health_inputs: Matrix,
     pub status: Vec<SpotStatus>,
     pub bad_samples: Vec<usize>,
@@ -95,7 +96,8 @@ impl SpotFeatures {
     /// Spots with bad samples are invalid; a spot where the axis stands
     /// still (by the model's `envelope`, if it has one) is standing; a
     /// window where Burg breaks down, or too short for an AR model after
-    /// settling, is degenerate, or an error if `strict`.
+    /// settling, is degenerate, or an error if `strict`. The health inputs'
+    /// AR part is `ar`'s.
     #[allow(clippy::too_many_arguments)]
     pub fn compute(
         config: &AssessorConfig,
@@ -106,6 +108,7 @@ impl SpotFeatures {
         layout: &Layout,
         bad_samples: Vec<usize>,
         strict: bool,
+        ar: ArFeature,
     ) -> Result<Self> {
         let p = config.order;
         let per_channel = channels::features_per_channel(p);
@@ -168,13 +171,14 @@ impl SpotFeatures {
                 &signals.threshold[window.clone()],
                 i,
                 settle,
+                ar,
                 &mut psi,
                 &feature[..p],
                 paper,
             );
             if done.is_ok() {
-                done = if settle > 0 {
-                    channel_features(&mut burg, channels, signals, settled, i, rest)
+                done = if settle > 0 || ar != ArFeature::Coefficients {
+                    channel_features(&mut burg, channels, signals, settled, i, ar, rest)
                 } else {
                     rest.copy_from_slice(&feature[p..]);
                     Ok(())
@@ -233,16 +237,26 @@ fn spot_features(
         psi,
         paper,
     )?;
-    channel_features(burg, channels, signals, window, index, rest)
+    channel_features(
+        burg,
+        channels,
+        signals,
+        window,
+        index,
+        ArFeature::Coefficients,
+        rest,
+    )
 }
 
-/// Each channel's features over `window` into `out`, one block per channel.
+/// Each channel's features over `window` into `out`, one block per channel,
+/// its AR model as `ar` gives it.
 fn channel_features(
     burg: &mut BurgWorkspace,
     channels: &[Channel],
     signals: &Signals,
     window: Range<usize>,
     index: usize,
+    ar: ArFeature,
     out: &mut [f64],
 ) -> Result<()> {
     if channels.is_empty() {
@@ -254,15 +268,16 @@ fn channel_features(
         .zip(&signals.channels)
         .zip(out.chunks_exact_mut(per_channel))
     {
-        channel.features_into(burg, &residual[window.clone()], index, block)?;
+        channel.features_into(burg, &residual[window.clone()], index, ar, block)?;
     }
     Ok(())
 }
 
-/// A spot's health input `[features, severity]` into `out` (p + 1 values):
-/// on the window less its first `settle` samples (the first spot after a
-/// start), else the paper's `feature` as it is and the whole window's
-/// severity. No allocation but on error; batch and stream go through here.
+/// A spot's health input `[AR features, severity]` into `out` (p + 1
+/// values) on the window less its first `settle` samples (the first spot
+/// after a start): with `ar` the coefficients, the paper's `feature` as it
+/// is when nothing settles; Fisher's z ([`fisher_z_feature`]) else. No
+/// allocation but on error; batch and stream go through here.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn health_input(
     burg: &mut BurgWorkspace,
@@ -270,16 +285,21 @@ pub(crate) fn health_input(
     threshold: &[f64],
     index: usize,
     settle: usize,
+    ar: ArFeature,
     psi: &mut [f64],
     feature: &[f64],
     out: &mut [f64],
 ) -> Result<()> {
     let p = feature.len();
     let (residual, threshold) = (&residual[settle..], &threshold[settle..]);
-    if settle > 0 {
-        spot_feature(burg, residual, threshold, index, psi, &mut out[..p])?;
-    } else {
-        out[..p].copy_from_slice(feature);
+    match ar {
+        ArFeature::FisherZ => {
+            fisher_z_feature(burg, residual, threshold, index, psi, &mut out[..p])?
+        }
+        ArFeature::Coefficients if settle > 0 => {
+            spot_feature(burg, residual, threshold, index, psi, &mut out[..p])?
+        }
+        ArFeature::Coefficients => out[..p].copy_from_slice(feature),
     }
     out[p] = health::severity(residual, threshold);
     if out[p].is_finite() {
@@ -315,4 +335,35 @@ pub(crate) fn spot_feature(
         *f = phi - psi;
     }
     Ok(())
+}
+
+/// Spot `index`'s health feature `atanh k(residual window) - atanh
+/// k(threshold window)` ([`ArFeature::FisherZ`]: Fisher's z of Burg's
+/// reflection coefficients) into `feature`, `z` as scratch. An exactly
+/// predictable window (|k| = 1) is an error, as Burg's breakdown is.
+pub(crate) fn fisher_z_feature(
+    burg: &mut BurgWorkspace,
+    residual: &[f64],
+    threshold: &[f64],
+    index: usize,
+    z: &mut [f64],
+    feature: &mut [f64],
+) -> Result<()> {
+    burg.fit(threshold, || format!("threshold window {index}"))?;
+    for (z, k) in z.iter_mut().zip(burg.reflection()) {
+        *z = health::fisher_z(*k);
+    }
+    burg.fit(residual, || format!("residual window {index}"))?;
+    for ((f, k), z) in feature.iter_mut().zip(burg.reflection()).zip(z.iter()) {
+        *f = health::fisher_z(*k) - z;
+    }
+    match feature.iter().position(|f| !f.is_finite()) {
+        None => Ok(()),
+        Some(m) => Err(AssessError::OutOfRange {
+            what: "health feature",
+            position: format!("spot {index}, z{}", m + 1),
+            value: feature[m],
+            reason: "a reflection coefficient of +-1: the window is exactly predictable".into(),
+        }),
+    }
 }

@@ -103,12 +103,63 @@ pub fn monotonicity(values: &[f64]) -> Result<f64> {
     Ok((up - down).abs() as f64 / (values.len() - 1) as f64)
 }
 
+/// How a window's AR model enters the health input.
+///
+/// The paper's feature is the coefficient difference `phi(eps) - phi(tau)`
+/// (Eq. 13), and its MD and CV stay so. The coefficients of a stable AR
+/// model fill a curved region (the stability domain), and in its narrow
+/// directions a spot's coefficients scatter with heavy tails: on the
+/// simulator's healthy spots the MD of `[phi, severity]` has twice the
+/// Gaussian kurtosis's excess there and 21 spots in 10 000 beyond the
+/// Gaussian 0.9995 limit. Burg's reflection coefficients `k_m` are partial
+/// autocorrelations, each in (-1, 1) and asymptotically independent with
+/// variance `(1 - k_m^2) / N`; Fisher's z, `atanh k_m` (the variance-
+/// stabilising transform of a correlation coefficient; a log-area ratio up
+/// to the factor -2), makes them nearly Gaussian with a variance that does
+/// not depend on k (measured: no spot beyond that limit, the kurtosis
+/// Gaussian). The health space takes `atanh k(eps) - atanh k(tau)`, and a
+/// channel's `atanh k(eps_c)` (docs/health.md).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ArFeature {
+    /// The AR coefficients phi (model files of version 4 and older).
+    #[default]
+    Coefficients,
+    /// Fisher's z of the reflection coefficients, `atanh k` (version 5).
+    FisherZ,
+}
+
+impl ArFeature {
+    /// The name of the m-th (from 1) AR feature, `phi1` or `z1`.
+    pub fn name(self, m: usize) -> String {
+        match self {
+            Self::Coefficients => format!("phi{m}"),
+            Self::FisherZ => format!("z{m}"),
+        }
+    }
+
+    /// Whether this is the default (not written to a model file).
+    pub fn is_coefficients(&self) -> bool {
+        *self == Self::Coefficients
+    }
+}
+
+/// Fisher's z of a reflection coefficient, `atanh k = ln((1 + k) / (1 - k)) / 2`
+/// (infinite at |k| = 1, an exactly predictable window).
+pub fn fisher_z(k: f64) -> f64 {
+    0.5 * (hsa_math::ln(1.0 + k) - hsa_math::ln(1.0 - k))
+}
+
 /// The calibrated health index and alarm of a fitted assessor.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HealthModel {
-    /// Mahalanobis space of the health inputs `[phi(eps) - phi(tau),
-    /// severity, channel features]` over the training spots.
+    /// How the AR models enter the health inputs (model file version 5:
+    /// Fisher's z; older files: the coefficients).
+    #[serde(default, skip_serializing_if = "ArFeature::is_coefficients")]
+    pub ar_feature: ArFeature,
+    /// Mahalanobis space of the health inputs `[z(eps) - z(tau), severity,
+    /// channel features]` over the training spots ([`ArFeature`]).
     pub space: MahalanobisSpace,
     /// D at which health is 1/2.
     pub half_distance: f64,
@@ -203,6 +254,7 @@ impl HealthModel {
         let (log_mean, log_std) = mean_std(&log_loo);
         let log_limit = log_mean + tolerance_factor(n, alpha / 2.0, confidence)? * log_std;
         let model = Self {
+            ar_feature: ArFeature::FisherZ,
             space,
             half_distance,
             severity_mean: mean,

@@ -18,7 +18,7 @@ use crate::error::{AssessError, Result, check_finite};
 #[cfg(feature = "train")]
 use crate::features::threshold_inputs;
 use crate::features::{Signals, SpotFeatures};
-use crate::health::HealthModel;
+use crate::health::{ArFeature, HealthModel};
 use crate::matrix::Matrix;
 use crate::mts::MahalanobisSpace;
 use crate::rbf::RbfNetwork;
@@ -248,6 +248,7 @@ impl AssessorConfig {
             &layout,
             bad_samples,
             true,
+            ArFeature::FisherZ,
         )?;
         // the spaces are fitted on the spots where the axis moves
         let (features, health_inputs) = spots.assessed()?;
@@ -499,6 +500,7 @@ impl Assessor {
             &layout,
             bad_samples,
             strict,
+            self.health_ar_feature(),
         )?;
         // a cycle that is not the training move has no synchronous residual
         // (`finish` gives a spot not assessed no value)
@@ -514,24 +516,36 @@ impl Assessor {
     /// `contributions`: `phi1 .. phip` (the paper's), then each channel's
     /// ([`channels::feature_names`]).
     pub fn feature_names(&self) -> Vec<String> {
-        let p = self.config.order;
-        (1..=p)
-            .map(|i| format!("phi{i}"))
-            .chain(
-                self.channels
-                    .iter()
-                    .flat_map(|c| channels::feature_names(&c.name, p)),
-            )
-            .collect()
+        self.names(ArFeature::Coefficients)
     }
 
     /// The names of the health features (the columns of
-    /// `Assessment::deviation`): the paper's, `severity`, then each
-    /// channel's.
+    /// `Assessment::deviation`): the AR features (`z1 .. zp`, Fisher's z of
+    /// the reflection coefficients; `phi1 .. phip` for a model of file
+    /// version 4 or older), `severity`, then each channel's.
     pub fn health_feature_names(&self) -> Vec<String> {
-        let mut names = self.feature_names();
+        let mut names = self.names(self.health_ar_feature());
         names.insert(self.config.order, "severity".into());
         names
+    }
+
+    /// How the AR models enter the health inputs ([`ArFeature`]).
+    pub(crate) fn health_ar_feature(&self) -> ArFeature {
+        self.health
+            .as_ref()
+            .map_or(ArFeature::FisherZ, |h| h.ar_feature)
+    }
+
+    fn names(&self, ar: ArFeature) -> Vec<String> {
+        let p = self.config.order;
+        (1..=p)
+            .map(|i| ar.name(i))
+            .chain(
+                self.channels
+                    .iter()
+                    .flat_map(|c| channels::feature_names(&c.name, p, ar)),
+            )
+            .collect()
     }
 
     /// The extra channels' names, in order.
@@ -723,12 +737,12 @@ mod tests {
             back.assess(&r2, &y2).unwrap(),
             fitted.assessor.assess(&r2, &y2).unwrap()
         );
-        let wrong = text.replace("\"version\": 4", "\"version\": 5");
+        let wrong = text.replace("\"version\": 5", "\"version\": 6");
         assert!(
             Assessor::from_json(&wrong)
                 .unwrap_err()
                 .to_string()
-                .contains("version 5")
+                .contains("version 6")
         );
         assert!(Assessor::from_json(&text[..text.len() / 2]).is_err());
         // version 2 needs the health calibration
@@ -752,7 +766,7 @@ mod tests {
         };
         let model = fit_with_current(&config, &r, &y).assessor;
         assert!(model.health.is_none() && !model.channels.is_empty());
-        assert_eq!(model.file_version(), 4);
+        assert_eq!(model.file_version(), 5);
         let back = Assessor::from_json(&model.to_json().unwrap()).unwrap();
         assert_eq!(back, model);
         // the same without the channel (5 spots) keeps its envelope
@@ -835,6 +849,11 @@ mod tests {
             serde_json::from_str(&fitted.assessor.to_json().unwrap()).unwrap();
         let file = document.as_object_mut().unwrap();
         file["version"] = 2.into();
+        file["health"]
+            .as_object_mut()
+            .unwrap()
+            .remove("ar_feature")
+            .unwrap();
         assert!(file.remove("envelope").is_some());
         let config = file["config"].as_object_mut().unwrap();
         config.remove("whole_cycles").unwrap();
@@ -853,10 +872,68 @@ mod tests {
             fitted.assessor.assess(&r2, &y2).unwrap(),
             old.assess(&r2, &y2).unwrap(),
         );
-        assert_eq!((&old_result.md, &old_result.health), (&new.md, &new.health));
+        assert_eq!(old_result.md, new.md);
         let limit = old.health.as_ref().unwrap().alarm_limit;
         let expected: Vec<bool> = old_result.severity.iter().map(|s| *s > limit).collect();
         assert_eq!(old_result.alarm.unwrap(), expected);
+    }
+
+    #[test]
+    fn the_health_inputs_are_fisher_z_and_a_version_4_file_keeps_the_coefficients() {
+        let (r, y) = run(2000, 0.3);
+        let model = AssessorConfig::default().fit(&r, &y).unwrap().assessor;
+        let health = model.health.as_ref().unwrap();
+        assert_eq!(health.ar_feature, ArFeature::FisherZ);
+        assert_eq!(model.health_feature_names(), ["z1", "z2", "z3", "severity"]);
+        let (r2, y2) = run(1000, 0.2);
+        let a = model.assess(&r2, &y2).unwrap();
+        let (w, p) = (model.config.window, model.config.order);
+        // spot 2 (nothing settles): atanh k(eps) - atanh k(tau), severity
+        let window = 2 * w..3 * w;
+        let ke = crate::ar::reflection(&a.residual[window.clone()], p).unwrap();
+        let kt = crate::ar::reflection(&a.threshold[window], p).unwrap();
+        let mut input: Vec<f64> = ke
+            .iter()
+            .zip(&kt)
+            .map(|(e, t)| e.atanh() - t.atanh())
+            .collect();
+        input.push(a.severity[2]);
+        let expected = health.health(&input).unwrap();
+        assert!((a.health.as_ref().unwrap()[2] - expected).abs() < 1e-9);
+        // the same file as version 4: the health inputs are the paper's
+        // features and the severity, the paper's outputs unchanged
+        let mut document: serde_json::Value =
+            serde_json::from_str(&model.to_json().unwrap()).unwrap();
+        document["version"] = 4.into();
+        let err = Assessor::from_json(&document.to_string()).unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("version-4 file has no \"ar_feature\""),
+            "{err}"
+        );
+        document["health"]
+            .as_object_mut()
+            .unwrap()
+            .remove("ar_feature");
+        let old = Assessor::from_json(&document.to_string()).unwrap();
+        assert_eq!(old.file_version(), 4);
+        assert!(old.to_json().unwrap().contains("\"version\": 4"));
+        assert_eq!(
+            old.health_feature_names(),
+            ["phi1", "phi2", "phi3", "severity"]
+        );
+        let b = old.assess(&r2, &y2).unwrap();
+        assert_eq!((&b.md, &b.cv, &b.severity), (&a.md, &a.cv, &a.severity));
+        let mut input: Vec<f64> = b.features.row(2).to_vec();
+        input.push(b.severity[2]);
+        assert_eq!(
+            b.health.as_ref().unwrap()[2],
+            health.health(&input).unwrap()
+        );
+        // and version 5 without it is refused
+        document["version"] = 5.into();
+        let err = Assessor::from_json(&document.to_string()).unwrap_err();
+        assert!(err.to_string().contains("version 5 needs"), "{err}");
     }
 
     #[test]
@@ -946,7 +1023,7 @@ mod tests {
         // the model file keeps the channel
         let back = Assessor::from_json(&model.to_json().unwrap()).unwrap();
         assert_eq!(back, model);
-        assert_eq!(back.file_version(), 4);
+        assert_eq!(back.file_version(), 5);
         // without the channel, an assessment is an error naming it
         let err = model.assess(&r, &y).unwrap_err().to_string();
         assert!(err.contains("current"), "{err}");
@@ -1069,14 +1146,14 @@ mod tests {
     }
 
     #[test]
-    fn a_synchronous_model_is_version_4_and_an_older_file_has_no_average() {
+    fn a_synchronous_model_is_version_5_and_an_older_file_has_no_average() {
         let (r, y, cycles) = moves(25, 200, 0.3);
         let training = Recording {
             cycles: &cycles,
             ..Recording::plain(&r, &y)
         };
         let model = fit_moves(&training, true).assessor;
-        assert_eq!(model.file_version(), 4);
+        assert_eq!(model.file_version(), 5);
         let text = model.to_json().unwrap();
         assert_eq!(Assessor::from_json(&text).unwrap(), model);
         let mut document: serde_json::Value = serde_json::from_str(&text).unwrap();
@@ -1088,6 +1165,11 @@ mod tests {
         // a version-3 model of whole cycles was fitted without the average
         let average = file.remove("synchronous").unwrap();
         file["version"] = 3.into();
+        file["health"]
+            .as_object_mut()
+            .unwrap()
+            .remove("ar_feature")
+            .unwrap();
         file["config"]
             .as_object_mut()
             .unwrap()
@@ -1107,7 +1189,17 @@ mod tests {
             .as_object_mut()
             .unwrap()
             .remove("synchronous");
-        assert_eq!(Assessor::from_json(&document.to_string()).unwrap(), plain);
+        document["health"]
+            .as_object_mut()
+            .unwrap()
+            .remove("ar_feature")
+            .unwrap();
+        let mut expected = plain.clone();
+        expected.health.as_mut().unwrap().ar_feature = ArFeature::Coefficients;
+        assert_eq!(
+            Assessor::from_json(&document.to_string()).unwrap(),
+            expected
+        );
         let off = AssessorConfig {
             synchronous: false,
             ..AssessorConfig::default()

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 use crate::channels::Channel;
 use crate::envelope::Envelope;
 use crate::error::{AssessError, Result};
-use crate::health::HealthModel;
+use crate::health::{ArFeature, HealthModel};
 use crate::method::{Assessor, AssessorConfig};
 use crate::mts::MahalanobisSpace;
 use crate::rbf::RbfNetwork;
@@ -18,7 +18,10 @@ use crate::synchronous::SynchronousAverage;
 
 /// Identifies a model file.
 pub const FORMAT: &str = "hsa-assessor";
-/// The model-file version this build writes. Version 4 added the setting
+/// The model-file version this build writes. Version 5 takes the health
+/// inputs' AR part as Fisher's z of the reflection coefficients
+/// (`health.ar_feature = "fisher_z"`, [`crate::health::ArFeature`]; a
+/// version-4 or older model keeps its coefficients). Version 4 added the setting
 /// `synchronous` and the synchronous average of a model of whole cycles
 /// (a version-3 model of whole cycles reads as `synchronous = false`: it
 /// was fitted without). Version 3 added the
@@ -27,7 +30,7 @@ pub const FORMAT: &str = "hsa-assessor";
 /// sides of the severity; version 2 (the alarm on the upper severity limit
 /// alone) and version 1 (the paper's outputs without the health
 /// calibration) are read too, and written for a model that came from one.
-pub const VERSION: u32 = 4;
+pub const VERSION: u32 = 5;
 
 /// The file as written.
 #[derive(Serialize)]
@@ -99,11 +102,12 @@ impl Assessor {
         .map_err(|e| AssessError::ModelFile(e.to_string()))
     }
 
-    /// The version of the file this model is written as: 1 or 2 for a
+    /// The version of the file this model is written as: 1, 2 or 4 for a
     /// model read from such a file (1: no health calibration, channels or
-    /// envelope; 2: the upper severity alarm alone), else 4. A model fitted
-    /// on a run too short for the health calibration has no `health`
-    /// field: it keeps its channels, envelope and average.
+    /// envelope; 2: the upper severity alarm alone; 4: the health inputs'
+    /// AR coefficients), else 5. A model fitted on a run too short for the
+    /// health calibration has no `health` field: it keeps its channels,
+    /// envelope and average.
     pub fn file_version(&self) -> u32 {
         let newer = !self.channels.is_empty()
             || self.envelope.is_some()
@@ -112,6 +116,7 @@ impl Assessor {
         match &self.health {
             None if !newer => 1,
             Some(h) if h.distance_limit.is_none() && !newer => 2,
+            Some(h) if h.ar_feature == ArFeature::Coefficients => 4,
             _ => VERSION,
         }
     }
@@ -203,9 +208,22 @@ impl Assessor {
                 .is_some_and(|h| h.distance_limit.is_none() || h.severity_low_limit.is_none())
         {
             return Err(AssessError::ModelFile(
-                "health: versions 3 and 4 need \"distance_limit\" and \"severity_low_limit\""
-                    .into(),
+                "health: versions 3 to 5 need \"distance_limit\" and \"severity_low_limit\"".into(),
             ));
+        }
+        match (version, file.health.as_ref().map(|h| h.ar_feature)) {
+            (5, Some(ArFeature::Coefficients)) => {
+                return Err(AssessError::ModelFile(
+                    "health: version 5 needs \"ar_feature\": \"fisher_z\"".into(),
+                ));
+            }
+            (1..=4, Some(ArFeature::FisherZ)) => {
+                return Err(AssessError::ModelFile(format!(
+                    "health: a version-{version} file has no \"ar_feature\" (its health inputs \
+                     are the AR coefficients)"
+                )));
+            }
+            _ => {}
         }
         let model = Assessor {
             config: file.config,

@@ -103,7 +103,8 @@ pub fn find_column<S: AsRef<str>>(header: &[S], name: &str) -> Result<usize> {
             name: name.to_string(),
             detail: format!(
                 "not in the header (columns: {}); name the columns with t=, r=, y= \
-                 (hsa fit/assess and the stream example: --t, --r, --y)",
+                 (or error=, a tracking error r - y, in place of y; hsa fit/assess: --t, --r, \
+                 --y or --error; the stream example: --t, --r, --y)",
                 names()
             ),
         }),

@@ -309,6 +309,7 @@ impl Stream {
             &self.threshold,
             self.spot,
             settle,
+            self.model.health_ar_feature(),
             &mut self.psi,
             &self.feature,
             &mut self.health_input,

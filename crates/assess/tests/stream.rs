@@ -171,7 +171,7 @@ fn malformed_model_files_are_errors() {
         ),
         (
             "wrong version",
-            good.replacen("\"version\": 4", "\"version\": 7", 1),
+            good.replacen("\"version\": 5", "\"version\": 7", 1),
         ),
         (
             "wrong format",
