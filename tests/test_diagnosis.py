@@ -268,3 +268,29 @@ def test_a_version_1_model_has_no_deviation(plain):
     diagnoser = hsa.Diagnoser().fit(assessments, labels)
     with pytest.raises(hsa.DataError, match="no deviations"):
         diagnoser.predict(result)
+
+
+def test_a_diagnoser_names_only_through_a_model_of_its_health_features(plain):
+    """A version-4 model file's health inputs are the AR coefficients, a
+    version-5 model's Fisher's z of the reflection coefficients: a
+    diagnoser learnt through one does not name through the other."""
+    model, (assessments, labels) = plain
+    document = json.loads(model.model_.to_json())
+    document["version"] = 4
+    del document["health"]["ar_feature"]
+    old = hsa.Assessor._from_model(_core.Assessor(json.dumps(document)))
+    assert old.health_feature_names_ == ["phi1", "phi2", "phi3", "severity"]
+    assert model.health_feature_names_ == ["z1", "z2", "z3", "severity"]
+    run = hsa.simulate("leakage", duration=300.0, noise_std=2e-4, seed=4)
+    new_result, old_result = model.assess(run.r, run.y), old.assess(run.r, run.y)
+    assert old_result.health_feature_names == ("phi1", "phi2", "phi3", "severity")
+    diagnoser = hsa.Diagnoser().fit(assessments, labels)
+    assert diagnoser.feature_names_ == ["z1", "z2", "z3"]
+    assert (diagnoser.predict(new_result) == "leakage").sum() > 0
+    with pytest.raises(hsa.DataError, match=r"\[z1, z2, z3\].*\[phi1, phi2, phi3\].*learn the signatures"):
+        diagnoser.predict(old_result)
+    # learnt through the old model, it names through it (a diagnoser file of
+    # version 1 kept exactly these names)
+    old_diagnoser = hsa.Diagnoser(all_spots=True).fit([old_result], ["leakage"])
+    assert old_diagnoser.feature_names_ == ["phi1", "phi2", "phi3"]
+    assert set(old_diagnoser.predict(old_result, all_spots=True)) <= {"leakage", "unknown", "normal", ""}

@@ -115,7 +115,8 @@ def _result(values: dict, data: Any, model: "_core.Assessor") -> Assessment:
             times = times + float(data.t[0])
     residuals = dict(zip(model.channel_names, values["channel_residuals"]))
     return Assessment._from_core({**values, "spot_time": times, "cycle": ids, "channel_residuals": residuals,
-                                  "feature_names": tuple(model.feature_names)})
+                                  "feature_names": tuple(model.feature_names),
+                                  "health_feature_names": tuple(model.health_feature_names)})
 
 
 def _window(spot_seconds: Any, sample_time: float) -> int:

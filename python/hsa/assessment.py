@@ -89,6 +89,10 @@ class Assessment:
     channel_residuals: dict
     #: The names of the columns of ``features`` and ``contributions``.
     feature_names: tuple
+    #: The names of the columns of ``deviation``, the health features: z1 ..
+    #: zp (Fisher's z of the reflection coefficients; phi1 .. phip for a
+    #: model file before version 5), severity, each channel's.
+    health_feature_names: tuple = ()
 
     def __len__(self) -> int:
         return len(self.cv)

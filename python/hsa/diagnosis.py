@@ -88,11 +88,11 @@ class Diagnoser(_Estimator):
         if not assessments:
             raise _core.DataError("no assessments to learn from")
         deviations = [_deviation(a, f"assessment {i}") for i, a in enumerate(assessments)]
-        names = list(assessments[0].feature_names)
+        names = list(assessments[0].health_feature_names)
         for i, a in enumerate(assessments):
-            if list(a.feature_names) != names:
+            if list(a.health_feature_names) != names:
                 raise _core.DataError(
-                    f"assessment {i} has features {list(a.feature_names)}, assessment 0 has {names}: "
+                    f"assessment {i} has features {list(a.health_feature_names)}, assessment 0 has {names}: "
                     "a diagnoser learns from models with the same features"
                 )
         self.model_ = _core.fit_diagnoser(
@@ -109,7 +109,7 @@ class Diagnoser(_Estimator):
     def _named(self, assessment: Assessment, all_spots: bool | None) -> tuple[list[str], np.ndarray, str | None]:
         model = self._fitted("model_")
         deviation = _deviation(assessment, "the assessment")
-        model.check_features(list(assessment.feature_names))
+        model.check_features(list(assessment.health_feature_names))
         return model.name(deviation, assessment.alarm, all_spots)
 
     def predict(self, assessment: Assessment, all_spots: bool | None = None) -> np.ndarray:

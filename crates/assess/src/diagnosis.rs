@@ -349,8 +349,9 @@ impl Default for DiagnoserConfig {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Diagnoser {
     pub config: DiagnoserConfig,
-    /// The names of the Assessments' features (their models' features):
-    /// a spot is named only through a model with the same ones.
+    /// The names of the Assessments' health features but the severity
+    /// (their models' `health_feature_names`): a spot is named only
+    /// through a model with the same ones.
     pub feature_names: Vec<String>,
     /// One per label, in the labels' order.
     signatures: Vec<Signature>,
@@ -434,9 +435,16 @@ impl DiagnoserConfig {
     }
 
     /// Learns a signature per label from `examples`: the directions of the
-    /// spots in alarm (every spot with a deviation if `all_spots`).
-    pub fn fit(&self, feature_names: Vec<String>, examples: &[Example<'_>]) -> Result<Diagnoser> {
+    /// spots in alarm (every spot with a deviation if `all_spots`), their
+    /// models' health features `health_feature_names`
+    /// ([`crate::Assessor::health_feature_names`]).
+    pub fn fit(
+        &self,
+        health_feature_names: Vec<String>,
+        examples: &[Example<'_>],
+    ) -> Result<Diagnoser> {
         self.validate()?;
+        let feature_names = without_severity(&health_feature_names);
         let k = feature_names.len() + 1;
         // per label, per example: the directions and sizes of its spots
         let mut spots: BTreeMap<&str, Vec<Directions>> = BTreeMap::new();
@@ -582,6 +590,17 @@ fn check_label(label: &str) -> Result<()> {
     Ok(())
 }
 
+/// A model's health features but the severity: what a diagnoser keeps
+/// (a diagnoser file of version 1 kept the paper's features, which are
+/// those of a model file of version 4 or older).
+fn without_severity(health_feature_names: &[String]) -> Vec<String> {
+    health_feature_names
+        .iter()
+        .filter(|name| *name != "severity")
+        .cloned()
+        .collect()
+}
+
 impl Diagnoser {
     fn new(
         config: DiagnoserConfig,
@@ -628,15 +647,20 @@ impl Diagnoser {
         self.feature_names.len() + 1
     }
 
-    /// Checks that spots of a model with these features can be named.
-    pub fn check_features(&self, feature_names: &[String]) -> Result<()> {
-        if feature_names != self.feature_names.as_slice() {
+    /// Checks that spots of a model with these health features
+    /// ([`crate::Assessor::health_feature_names`]) can be named: a
+    /// signature is a direction among them.
+    pub fn check_features(&self, health_feature_names: &[String]) -> Result<()> {
+        let names = without_severity(health_feature_names);
+        if names != self.feature_names {
             return Err(AssessError::Shape {
                 what: "diagnosis",
                 detail: format!(
-                    "the diagnoser was learnt on features [{}], the assessment has [{}]",
+                    "the diagnoser was learnt through a model with the features [{}] beside the \
+                     severity, the assessment's has [{}]; learn the signatures through this \
+                     model (hsa signatures)",
                     self.feature_names.join(", "),
-                    feature_names.join(", ")
+                    names.join(", ")
                 ),
             });
         }
@@ -1237,5 +1261,25 @@ mod tests {
             ..Default::default()
         };
         assert!(rate.fit(names(), &[example("wear")]).is_err());
+        // learnt through a model's health features (the severity aside), a
+        // diagnoser names only through a model with the same ones: a
+        // version-4 model's AR coefficients are not a version-5 model's z
+        let health: Vec<String> = ["z1", "z2", "z3", "severity"].map(String::from).to_vec();
+        let d = all.fit(health.clone(), &[example("wear")]).unwrap();
+        assert_eq!(d.feature_names, ["z1", "z2", "z3"]);
+        assert_eq!(d.n_features(), 4);
+        assert!(d.check_features(&health).is_ok());
+        let old: Vec<String> = ["phi1", "phi2", "phi3", "severity"]
+            .map(String::from)
+            .to_vec();
+        let err = d.check_features(&old).unwrap_err().to_string();
+        assert!(
+            err.contains("[z1, z2, z3]") && err.contains("[phi1, phi2, phi3]"),
+            "{err}"
+        );
+        assert!(
+            err.contains("learn the signatures through this model"),
+            "{err}"
+        );
     }
 }

@@ -178,7 +178,7 @@ impl Stream {
             value: "a model without a health calibration".into(),
             reason: "naming faults needs the health space (a model file of version 2 or later)",
         })?;
-        diagnoser.check_features(&model.feature_names())?;
+        diagnoser.check_features(&model.health_feature_names())?;
         let k = diagnoser.n_features();
         stream.diagnosis = Some(Diagnosis {
             diagnoser: diagnoser.clone(),

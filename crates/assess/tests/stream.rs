@@ -67,7 +67,7 @@ fn a_stream_with_a_diagnoser_names_spots_as_the_batch() {
         })
         .collect();
     let diagnoser = DiagnoserConfig::default()
-        .fit(model().feature_names(), &examples)
+        .fit(model().health_feature_names(), &examples)
         .unwrap();
     let run = simulate(Scenario::Leakage, 22);
     let batch = model().assess(&run.r, &run.y).unwrap();

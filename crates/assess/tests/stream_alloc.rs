@@ -51,7 +51,7 @@ fn push_allocates_nothing() {
     };
     let diagnoser = config
         .fit(
-            model.feature_names(),
+            model.health_feature_names(),
             &[Example {
                 label: "healthy",
                 deviation: deviation.view(),

@@ -69,7 +69,7 @@ impl PyDiagnoser {
         Ok((labels, to_pyarray2(py, &probabilities)?, verdict))
     }
 
-    /// Checks that assessments with these features can be named.
+    /// Checks that assessments with these health features can be named.
     fn check_features(&self, feature_names: Vec<String>) -> PyResult<()> {
         self.0.check_features(&feature_names).map_err(assess_error)
     }
@@ -80,7 +80,7 @@ impl PyDiagnoser {
         self.0.labels().into_iter().map(str::to_owned).collect()
     }
 
-    /// The features of the assessments it names.
+    /// The health features of the assessments it names, the severity aside.
     #[getter]
     fn feature_names(&self) -> Vec<String> {
         self.0.feature_names.clone()
@@ -154,7 +154,8 @@ impl PyDiagnoser {
 
 /// Learns a diagnoser: `labels[i]` names the fault of the assessment whose
 /// deviations are `deviations[i]` and alarms `alarms[i]`; `feature_names`
-/// are the assessments' features. GIL released.
+/// are the assessments' health features (their models'
+/// `health_feature_names`). GIL released.
 #[pyfunction]
 #[pyo3(signature = (feature_names, labels, deviations, alarms, *, unknown_rate = None, confidence = None, all_spots = None))]
 #[allow(clippy::too_many_arguments)]
