@@ -12,8 +12,9 @@
 //!   the residual's RMS is the threshold's; a healthy axis sits near -4 dB,
 //!   the paper's leakage faults at 22, 24 and 26 dB). No calibration.
 //! - **health** in [0, 1]: the Mahalanobis distance `D = sqrt(z' C^-1 z)`
-//!   of `[phi(eps) - phi(tau), severity]` (the paper's features and the
-//!   severity) to the training spots, mapped by `D_half / (D_half + D)` with
+//!   of `[z(eps) - z(tau), severity]` (Fisher's z of the reflection
+//!   coefficients, [`ArFeature`], and the severity) to the training spots,
+//!   mapped by `D_half / (D_half + D)` with
 //!   `D_half = 9 median(D_train)`: the median training spot has health 0.9,
 //!   health 1/2 is 9 times as far, and it decays like 1/D without
 //!   saturating (Eq. 17 on a 4-feature MD collapses every leakage to ~0.02).

@@ -64,7 +64,8 @@ def _health_report(result: "Reproduction", rows: list[dict[str, Any]]) -> list[s
         "",
         "Severity: 10 log10 of the residual's power over the adaptive threshold's in a spot's window"
         " (dB; 0 dB: the residual's RMS is the threshold's). Health: the Mahalanobis distance of the"
-        " paper's features and the severity to the training spots, mapped into [0, 1] so that the"
+        " residual's AR model (Fisher's z of its reflection coefficients, less the threshold's) and the"
+        " severity to the training spots, mapped into [0, 1] so that the"
         " median training spot has 0.9. Alarm: health below, or severity outside, the limits set from"
         " the training spots (the distance's out of sample, by leave-one-out) for a false-alarm"
         " probability per spot of at most the `false_alarm_rate` setting (1e-3)."
