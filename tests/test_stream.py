@@ -65,7 +65,7 @@ def test_stream_before_fit_is_not_fitted_error():
         hsa.Assessor().stream()
 
 
-def test_stream_example_on_a_small_model(model, tmp_path):
+def test_stream_example_on_a_small_model(model, stream_exe, tmp_path):
     run = hsa.simulate("leakage", duration=30.0, start_time=140.0, noise_std=2e-4, seed=9,
                        initial_state=hsa.simulate("leakage", duration=140.1).final_state)
     path = tmp_path / "model.json"
@@ -73,11 +73,7 @@ def test_stream_example_on_a_small_model(model, tmp_path):
     lines = ["r,y"] + [f"{float(r)!r},{float(y)!r}" for r, y in zip(run.r, run.y)]
     lines.insert(76, "0.1,not-a-number")  # line 77 of the file: malformed, skipped
     samples = "\n".join(lines) + "\n"
-    proc = subprocess.run(
-        ["cargo", "run", "--release", "-q", "-p", "hsa-assess", "--no-default-features",
-         "--example", "stream", "--", str(path)],
-        input=samples, capture_output=True, text=True, cwd=ROOT, timeout=900,
-    )
+    proc = subprocess.run([stream_exe, str(path)], input=samples, capture_output=True, text=True, timeout=60)
     assert proc.returncode == 0, proc.stderr
     assert "line 77" in proc.stderr
     out = proc.stdout.strip().splitlines()
@@ -95,12 +91,16 @@ def test_stream_example_on_a_small_model(model, tmp_path):
 
 @pytest.fixture(scope="module")
 def stream_exe():
-    """The stream example, built as the README builds it (lean, release)."""
+    """The stream example, lean (no training code) as the README builds it,
+    optimised in cargo's test profile: the README's test command has built
+    the dependencies in it already, where a release build (LTO, criterion)
+    took 80 s of CI."""
     subprocess.run(
-        ["cargo", "build", "--release", "-q", "-p", "hsa-assess", "--no-default-features", "--example", "stream"],
+        ["cargo", "build", "--profile", "test", "-q", "-p", "hsa-assess", "--no-default-features",
+         "--example", "stream"],
         cwd=ROOT, check=True, timeout=900,
     )
-    return os.path.join(ROOT, "target", "release", "examples", "stream")
+    return os.path.join(ROOT, "target", "debug", "examples", "stream")
 
 
 def test_stream_example_reads_the_packages_own_csv(model, stream_exe, tmp_path):

@@ -28,7 +28,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::ar::BurgWorkspace;
 use crate::error::{AssessError, Result};
-use crate::health::{self, ArFeature};
+use crate::health::ArFeature;
 use crate::matrix::{Matrix, zeros};
 use crate::method::AssessorConfig;
 use crate::rbf::RbfNetwork;
@@ -179,18 +179,7 @@ impl Channel {
         burg.fit(residual, || {
             format!("channel {:?} residual window {spot}", self.name)
         })?;
-        match ar {
-            ArFeature::Coefficients => {
-                for (o, phi) in out[..p].iter_mut().zip(burg.coefficients()) {
-                    *o = phi;
-                }
-            }
-            ArFeature::FisherZ => {
-                for (o, k) in out[..p].iter_mut().zip(burg.reflection()) {
-                    *o = health::fisher_z(*k);
-                }
-            }
-        }
+        ar.of_fit_into(burg, &mut out[..p]);
         let n = residual.len() as f64;
         let square = residual.iter().map(|e| e * e).sum::<f64>() / n;
         out[p] = DB_PER_NEPER * (hsa_math::ln(square) - hsa_math::ln(self.power));

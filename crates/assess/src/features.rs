@@ -234,6 +234,7 @@ fn spot_features(
         &signals.residual[window.clone()],
         &signals.threshold[window.clone()],
         index,
+        ArFeature::Coefficients,
         psi,
         paper,
     )?;
@@ -276,7 +277,7 @@ fn channel_features(
 /// A spot's health input `[AR features, severity]` into `out` (p + 1
 /// values) on the window less its first `settle` samples (the first spot
 /// after a start): with `ar` the coefficients, the paper's `feature` as it
-/// is when nothing settles; Fisher's z ([`fisher_z_feature`]) else. No
+/// is when nothing settles; Fisher's z or a settled window through [`spot_feature`]. No
 /// allocation but on error; batch and stream go through here.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn health_input(
@@ -293,13 +294,8 @@ pub(crate) fn health_input(
     let p = feature.len();
     let (residual, threshold) = (&residual[settle..], &threshold[settle..]);
     match ar {
-        ArFeature::FisherZ => {
-            fisher_z_feature(burg, residual, threshold, index, psi, &mut out[..p])?
-        }
-        ArFeature::Coefficients if settle > 0 => {
-            spot_feature(burg, residual, threshold, index, psi, &mut out[..p])?
-        }
-        ArFeature::Coefficients => out[..p].copy_from_slice(feature),
+        ArFeature::Coefficients if settle == 0 => out[..p].copy_from_slice(feature),
+        _ => spot_feature(burg, residual, threshold, index, ar, psi, &mut out[..p])?,
     }
     out[p] = health::severity(residual, threshold);
     if out[p].is_finite() {
@@ -314,54 +310,35 @@ pub(crate) fn health_input(
     }
 }
 
-/// Spot `index`'s feature `phi(residual window) - phi(threshold window)`
-/// (spec section 5) into `feature`, with `psi` as scratch for the
-/// threshold's coefficients. No allocation but on error; the batch method
-/// and the stream both go through here.
+/// Spot `index`'s AR feature, `phi(residual window) - phi(threshold
+/// window)` (the paper's, spec section 5) or `atanh k(residual window) -
+/// atanh k(threshold window)` (the health input's, [`ArFeature::FisherZ`]),
+/// into `feature`, with `scratch` for the threshold's. No allocation but on
+/// error; the batch method and the stream both go through here. An exactly
+/// predictable window (|k| = 1) is an error for Fisher's z, as Burg's
+/// breakdown is.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn spot_feature(
     burg: &mut BurgWorkspace,
     residual: &[f64],
     threshold: &[f64],
     index: usize,
-    psi: &mut [f64],
+    ar: ArFeature,
+    scratch: &mut [f64],
     feature: &mut [f64],
 ) -> Result<()> {
     burg.fit(threshold, || format!("threshold window {index}"))?;
-    for (psi, phi) in psi.iter_mut().zip(burg.coefficients()) {
-        *psi = phi;
-    }
+    ar.of_fit_into(burg, scratch);
     burg.fit(residual, || format!("residual window {index}"))?;
-    for ((f, phi), psi) in feature.iter_mut().zip(burg.coefficients()).zip(psi.iter()) {
-        *f = phi - psi;
-    }
-    Ok(())
-}
-
-/// Spot `index`'s health feature `atanh k(residual window) - atanh
-/// k(threshold window)` ([`ArFeature::FisherZ`]: Fisher's z of Burg's
-/// reflection coefficients) into `feature`, `z` as scratch. An exactly
-/// predictable window (|k| = 1) is an error, as Burg's breakdown is.
-pub(crate) fn fisher_z_feature(
-    burg: &mut BurgWorkspace,
-    residual: &[f64],
-    threshold: &[f64],
-    index: usize,
-    z: &mut [f64],
-    feature: &mut [f64],
-) -> Result<()> {
-    burg.fit(threshold, || format!("threshold window {index}"))?;
-    for (z, k) in z.iter_mut().zip(burg.reflection()) {
-        *z = health::fisher_z(*k);
-    }
-    burg.fit(residual, || format!("residual window {index}"))?;
-    for ((f, k), z) in feature.iter_mut().zip(burg.reflection()).zip(z.iter()) {
-        *f = health::fisher_z(*k) - z;
+    ar.of_fit_into(burg, feature);
+    for (f, s) in feature.iter_mut().zip(scratch.iter()) {
+        *f -= s;
     }
     match feature.iter().position(|f| !f.is_finite()) {
         None => Ok(()),
         Some(m) => Err(AssessError::OutOfRange {
-            what: "health feature",
-            position: format!("spot {index}, z{}", m + 1),
+            what: "AR feature",
+            position: format!("spot {index}, {}", ar.name(m + 1)),
             value: feature[m],
             reason: "a reflection coefficient of +-1: the window is exactly predictable".into(),
         }),

@@ -36,6 +36,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::ar::BurgWorkspace;
 use crate::error::{AssessError, Result, check_finite};
 #[cfg(feature = "train")]
 use crate::matrix::Matrix;
@@ -142,6 +143,24 @@ impl ArFeature {
     /// Whether this is the default (not written to a model file).
     pub fn is_coefficients(&self) -> bool {
         *self == Self::Coefficients
+    }
+
+    /// These AR features of `burg`'s last fit into `out` (its order's
+    /// length): the coefficients phi, or Fisher's z of the reflection
+    /// coefficients (infinite for |k| = 1; the callers check).
+    pub(crate) fn of_fit_into(self, burg: &BurgWorkspace, out: &mut [f64]) {
+        match self {
+            Self::Coefficients => {
+                for (o, phi) in out.iter_mut().zip(burg.coefficients()) {
+                    *o = phi;
+                }
+            }
+            Self::FisherZ => {
+                for (o, k) in out.iter_mut().zip(burg.reflection()) {
+                    *o = fisher_z(*k);
+                }
+            }
+        }
     }
 }
 

@@ -22,6 +22,7 @@ use crate::diagnosis::{Diagnoser, Fault, Whitening};
 use crate::envelope::{EMPTY, span, widen};
 use crate::error::{AssessError, Result};
 use crate::features::{health_input, spot_feature};
+use crate::health::ArFeature;
 use crate::method::Assessor;
 use crate::spot::SpotStatus;
 
@@ -357,6 +358,7 @@ impl Stream {
             &self.residual,
             &self.threshold,
             self.spot,
+            ArFeature::Coefficients,
             &mut self.psi,
             &mut self.feature,
         )
