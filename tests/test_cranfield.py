@@ -84,7 +84,7 @@ def test_the_current_channel_lifts_health(with_current, position_only):
     position = np.mean(list(position_only["auc"].values()))
     assert current >= 0.93 and current > position + 0.03, (current, position)
     # the alarm sees more than the position alone gives it (measured: 0.66
-    # against 0.28; AUC 0.987 against 0.953)
+    # against 0.27; AUC 0.987 against 0.953)
     detection = {k: np.mean(list(r["detection"].values())) for k, r in (("c", with_current), ("y", position_only))}
     assert detection["c"] > detection["y"] + 0.1, detection
 

@@ -241,11 +241,29 @@ def test_bad_health_settings_are_parameter_errors(runs, setting, value):
         hsa.Assessor(**{setting: value}).fit(runs["train"].r[:2000], runs["train"].y[:2000])
 
 
-def test_at_most_one_false_alarm_per_1000_healthy_spots_over_20_runs(assessor):
-    # the alarm's three rules together, out of sample: 20 healthy runs of
-    # 120 spots (other seeds than the training run's)
-    healthy = hsa.simulate_many([dict(scenario="normal", noise_std=NOISE, seed=300 + i) for i in range(20)])
-    results = assessor.assess_many(healthy)
+@pytest.fixture(scope="module")
+def healthy_runs():
+    """20 healthy runs of 120 spots (other seeds than the training runs')."""
+    return hsa.simulate_many([dict(scenario="normal", noise_std=NOISE, seed=300 + i) for i in range(20)])
+
+
+def test_at_most_one_false_alarm_per_1000_healthy_spots_over_20_runs(assessor, healthy_runs):
+    # the alarm's three rules together, out of sample
+    results = assessor.assess_many(healthy_runs)
     spots = sum(len(r) for r in results)
     alarms = sum(int(r.alarm.sum()) for r in results)
     assert spots == 2400 and alarms <= spots / 1000, alarms
+
+
+def test_the_lower_severity_limit_leaves_room_for_the_heavier_lower_tail(healthy_runs):
+    # a training run whose severities spread less than the healthy runs'
+    # (seed 5): with limits mean -+ k sd on the dB values its lower limit
+    # sat at -6.87 dB and 7 of the 2400 healthy spots fell below it; set
+    # on the power ratio's cube root (docs/health.md) it sits at -7.16 dB
+    # (measured: 2 below, over 24 training seeds 7 false alarms in all)
+    train = hsa.simulate("normal", noise_std=NOISE, seed=5)
+    assessor = hsa.Assessor().fit(train.r, train.y)
+    results = assessor.assess_many(healthy_runs)
+    low = sum(int(np.sum(r.severity < assessor.severity_low_limit_)) for r in results)
+    alarms = sum(int(r.alarm.sum()) for r in results)
+    assert low <= 3 and alarms <= 2400 / 1000, (low, alarms)

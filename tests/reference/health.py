@@ -79,6 +79,19 @@ def leave_one_out_squared_distances(inputs):
     return np.array(out)
 
 
+def severity_limits(severity, alpha, confidence):
+    """docs/health.md, "Alarm": each limit the wider of the tolerance
+    bounds on the dB values and on the power ratio's cube root 10^(s/30)
+    (back in dB; a bound not above 0: the smallest positive double)."""
+    s = np.asarray(severity, dtype=float)
+    k = tolerance_factor(len(s), alpha, confidence)
+    root = 10.0 ** (s / 30.0)
+    low = max(root.mean() - k * root.std(ddof=1), np.finfo(float).tiny)
+    high = root.mean() + k * root.std(ddof=1)
+    return (float(min(s.mean() - k * s.std(ddof=1), 30.0 * np.log10(low))),
+            float(max(s.mean() + k * s.std(ddof=1), 30.0 * np.log10(high))))
+
+
 def fit(inputs, level=0.9, alpha=1e-3, confidence=0.9):
     """The calibration on the training spots' health inputs (severity in
     column ``order``: here the inputs' last column when there are no
@@ -92,16 +105,15 @@ def fit_with_severity(inputs, severity_column, level=0.9, alpha=1e-3, confidence
     space = ref.mahalanobis_fit(inputs)
     distances = np.sqrt(k * ref.mahalanobis_distance(space, inputs))
     sev = inputs[:, severity_column]
-    mean, std = sev.mean(), sev.std(ddof=1)
-    side = tolerance_factor(n, alpha / 4.0, confidence)
+    low, high = severity_limits(sev, alpha / 4.0, confidence)
     log_loo = np.log(leave_one_out_squared_distances(inputs))
     log_limit = log_loo.mean() + tolerance_factor(n, alpha / 2.0, confidence) * log_loo.std(ddof=1)
     return {
         "space": space,
         "severity_column": severity_column,
         "half_distance": level / (1.0 - level) * float(np.median(distances)),
-        "alarm_limit": float(mean + side * std),
-        "severity_low_limit": float(mean - side * std),
+        "alarm_limit": high,
+        "severity_low_limit": low,
         "distance_limit": float(np.sqrt(np.exp(log_limit))),
     }
 

@@ -221,6 +221,35 @@ pub fn leave_one_out_distance(d2: f64, n: usize) -> Option<f64> {
     Some(nf * nf * (nf - 2.0) * d2 / ((nf - 1.0) * room))
 }
 
+/// The severity limits `(low, high)`, dB, each for a rate `alpha` with
+/// confidence `confidence` over training runs (docs/health.md, "Alarm").
+///
+/// A severity is `10 log10` of a ratio of mean squares, close to a scaled
+/// F or chi-square ratio: in dB its lower tail is the heavier (the log of a
+/// small mean square), and the cube root of the power ratio, `w =
+/// 10^(s/30)`, is close to normal (Wilson and Hilferty 1931). A healthy
+/// severity's skew lies between the two, so each limit is the wider of the
+/// one-sided normal tolerance bounds ([`tolerance_factor`]) on the two
+/// scales: `mean -+ k sd` of the dB values and `mean(w) -+ k sd(w)` given
+/// back in dB (the cube root's is the lower on both sides). A bound on w
+/// not above 0 is taken at the smallest positive double (-9200 dB).
+#[cfg(feature = "train")]
+pub fn severity_limits(severity: &[f64], alpha: f64, confidence: f64) -> Result<(f64, f64)> {
+    const DB_PER_ROOT_NEPER: f64 = 3.0 * DB_PER_NEPER;
+    let k = tolerance_factor(severity.len(), alpha, confidence)?;
+    let (mean, std) = mean_std(severity);
+    let roots: Vec<f64> = severity
+        .iter()
+        .map(|s| hsa_math::exp(s / DB_PER_ROOT_NEPER))
+        .collect();
+    let (root_mean, root_std) = mean_std(&roots);
+    let db = |w: f64| DB_PER_ROOT_NEPER * hsa_math::ln(w.max(f64::MIN_POSITIVE));
+    Ok((
+        (mean - k * std).min(db(root_mean - k * root_std)),
+        (mean + k * std).max(db(root_mean + k * root_std)),
+    ))
+}
+
 impl HealthModel {
     /// Calibrates on the training spots' health inputs (n x k: the settled
     /// features, the severity in column `severity_column`, the channels'
@@ -228,8 +257,8 @@ impl HealthModel {
     ///
     /// The alarm is the union of three one-sided rules, each at a share of
     /// `alpha` (so that a healthy spot is in alarm with probability at most
-    /// `alpha`): severity above `mean + k sd` or below `mean - k sd`
-    /// (alpha / 4 each: a fault can lower the tracking error as well as
+    /// `alpha`): severity above or below its limits ([`severity_limits`],
+    /// alpha / 4 each: a fault can lower the tracking error as well as
     /// raise it), and the distance D above its limit (alpha / 2). The
     /// distance limit is set out of sample: the exact leave-one-out
     /// distances of the training spots ([`leave_one_out_distance`]), on
@@ -256,7 +285,7 @@ impl HealthModel {
         let half_distance = level / (1.0 - level) * median;
         let severity: Vec<f64> = (0..n).map(|i| inputs.get(i, severity_column)).collect();
         let (mean, std) = mean_std(&severity);
-        let two_sided = tolerance_factor(n, alpha / 4.0, confidence)?;
+        let (low, high) = severity_limits(&severity, alpha / 4.0, confidence)?;
         let log_loo = squared
             .iter()
             .map(|&d2| {
@@ -279,8 +308,8 @@ impl HealthModel {
             half_distance,
             severity_mean: mean,
             severity_std: std,
-            alarm_limit: mean + two_sided * std,
-            severity_low_limit: Some(mean - two_sided * std),
+            alarm_limit: high,
+            severity_low_limit: Some(low),
             distance_limit: Some(hsa_math::exp(0.5 * log_limit)),
         };
         model.validate(k)?;
@@ -370,6 +399,34 @@ fn mean_std(values: &[f64]) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[cfg(feature = "train")]
+    #[test]
+    fn severity_limits_are_the_wider_of_the_db_and_the_cube_root_bounds() {
+        // severities whose cube roots w = 10^(s/30) are 0.3 .. 0.7: below,
+        // the cube root's bound is the wider; above, the dB values'
+        let roots: Vec<f64> = (0..41).map(|j| 0.3 + j as f64 / 100.0).collect();
+        let severity: Vec<f64> = roots.iter().map(|w| 30.0 * w.log10()).collect();
+        let (low, high) = severity_limits(&severity, 1e-3, 0.9).unwrap();
+        let k = tolerance_factor(41, 1e-3, 0.9).unwrap();
+        let (mean, sd) = mean_std(&roots);
+        assert!(
+            (10f64.powf(low / 30.0) - (mean - k * sd)).abs() < 1e-12,
+            "{low}"
+        );
+        let (mean, sd) = mean_std(&severity);
+        assert!((high - (mean + k * sd)).abs() < 1e-12, "{high}");
+        // a spread too wide for a bound on w above 0: the smallest double
+        let wide: Vec<f64> = [0.01, 1.0, 0.02, 0.9, 0.5]
+            .iter()
+            .map(|w: &f64| 30.0 * w.log10())
+            .collect();
+        let (low, _) = severity_limits(&wide, 1e-3, 0.9).unwrap();
+        assert!(
+            (low - 30.0 * f64::MIN_POSITIVE.log10()).abs() < 1e-9,
+            "{low}"
+        );
+    }
 
     #[test]
     fn severity_is_the_power_ratio_in_db() {
