@@ -260,7 +260,7 @@ def test_the_lower_severity_limit_leaves_room_for_the_heavier_lower_tail(healthy
     # (seed 5): with limits mean -+ k sd on the dB values its lower limit
     # sat at -6.87 dB and 7 of the 2400 healthy spots fell below it; set
     # on the power ratio's cube root (docs/health.md) it sits at -7.16 dB
-    # (measured: 2 below, over 24 training seeds 7 false alarms in all)
+    # (measured: 2 below; over 24 training seeds 5 false alarms in all)
     train = hsa.simulate("normal", noise_std=NOISE, seed=5)
     assessor = hsa.Assessor().fit(train.r, train.y)
     results = assessor.assess_many(healthy_runs)
