@@ -277,8 +277,9 @@ fn channel_features(
 /// A spot's health input `[AR features, severity]` into `out` (p + 1
 /// values) on the window less its first `settle` samples (the first spot
 /// after a start): with `ar` the coefficients, the paper's `feature` as it
-/// is when nothing settles; Fisher's z or a settled window through [`spot_feature`]. No
-/// allocation but on error; batch and stream go through here.
+/// is when nothing settles; else (Fisher's z, or a settled window) through
+/// [`spot_feature`]. No allocation but on error; batch and stream go
+/// through here.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn health_input(
     burg: &mut BurgWorkspace,
