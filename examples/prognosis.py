@@ -2,13 +2,14 @@
 when its median health reaches 0.35, made each day from the runs so far.
 
 The model is fitted on a healthy run; then one short run a day (60 s) with
-the piston's clearance rising steadily from 0.2 mm (0.005 mm a day). The
-truth is the first day whose median health is at or below the limit. From
-the middle of the life on, each day's forecast is scored by the alpha-lambda
-rule (alpha = 0.3, at least one day: the runs' spacing) and by whether its
+the piston's clearance rising steadily from 0.2 mm (0.005 mm a day: the
+median health reaches 0.35 near 0.83 mm, about day 127). The truth is the
+first day whose median health is at or below the limit. From the middle of
+the life on, each day's forecast is scored by the alpha-lambda rule
+(alpha = 0.3, at least one day: the runs' spacing) and by whether its
 interval holds the true day.
 
-    python examples/prognosis.py [--plot prognosis.png] [--days 60] [--rate 0.005] [--seed 1]
+    python examples/prognosis.py [--plot prognosis.png] [--days 150] [--rate 0.005] [--seed 1]
 """
 
 from __future__ import annotations
@@ -43,6 +44,9 @@ def growing_leak(days: int, rate_mm: float = 0.005, seed: int = 1) -> tuple[hsa.
 
 def score(history: hsa.History, health: np.ndarray, alpha: float = 0.3, limit: float = 0.35) -> dict:
     """Each day's forecast from the middle of life on, against the truth."""
+    if not (health <= limit).any():
+        raise SystemExit(f"the median health stays above {limit} for the {len(health)} days simulated "
+                         f"(lowest {health.min():.3f}): simulate more days (--days) or a faster leak (--rate)")
     true_day = int(np.argmax(health <= limit))
     trend = history.trend("leak")
     rows = []
@@ -61,7 +65,7 @@ def score(history: hsa.History, health: np.ndarray, alpha: float = 0.3, limit: f
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--days", type=int, default=60, help="days simulated (past the limit)")
+    parser.add_argument("--days", type=int, default=150, help="days simulated (past the limit)")
     parser.add_argument("--rate", type=float, default=0.005, help="clearance growth, mm a day")
     parser.add_argument("--seed", type=int, default=1, help="the healthy training run's seed")
     parser.add_argument("--plot", metavar="PNG")

@@ -1,5 +1,6 @@
 """The history (hsa.History, hsa trend) and the forecast (docs/prognosis.md)."""
 
+import datetime
 import os
 import signal
 import sqlite3
@@ -74,16 +75,17 @@ def test_the_forecast_is_the_reference_on_noisy_histories():
 
 def test_the_interval_holds_the_trends_crossing_at_its_stated_rate():
     # histories drawn from the model itself, its power from its prior (the
-    # grid on [0, 1]): the true line's crossing of the limit lies in the
-    # 80 % interval for 80 % of them (binomial, 500 draws: 0.80 +- 0.054 at
-    # three standard errors). At one end of the grid alone (a purely
-    # exponential or linear axis) the rate is lower, 0.6-0.7: docs/prognosis.md.
+    # grid on [0, 2]; S from 0.8, where S^2 stays 6 noise sds above 0): the
+    # true line's crossing of the limit lies in the 80 % interval (of the
+    # later six runs' lines) for 80 % of them (binomial, 500 draws: 0.80 +-
+    # 0.054 at three standard errors). With 24 runs the rate is 0.72, and
+    # at one end of the grid alone lower: docs/prognosis.md.
     rng = np.random.default_rng(11)
     days = np.arange(12, dtype=float)
     inside = 0
     for _ in range(500):
         power = rng.choice(ref.POWERS)
-        start, end = ref.box_cox(np.log(0.3), power), ref.box_cox(np.log(1.5), power)
+        start, end = ref.box_cox(np.log(0.8), power), ref.box_cox(np.log(1.5), power)
         slope = (end - start) / days[-1]
         y = start + slope * days + rng.normal(0, 0.1 * (end - start) / 1.6, len(days))
         log_s = np.log1p(power * y) / power if power > 0 else y
@@ -93,6 +95,24 @@ def test_the_interval_holds_the_trends_crossing_at_its_stated_rate():
         high = f.high if f.high is not None else np.inf
         inside += f.time is not None and low <= truth <= high
     assert 0.746 <= inside / 500 <= 0.854
+
+
+def test_a_growing_leak_is_forecast_within_30_percent_from_mid_life():
+    # examples/prognosis.py at a fast leak (0.02 mm a day: median health 0.35
+    # about day 32), a seed the docs' table does not use: the prognosis
+    # issue's target, >= 0.8 of the days from mid-life within alpha = 0.3
+    # (the whole history's lines scored 0.0 here: the young leak's healthy
+    # scatter bent them)
+    import importlib.util
+
+    path = os.path.join(os.path.dirname(__file__), "..", "examples", "prognosis.py")
+    spec = importlib.util.spec_from_file_location("prognosis_example", path)
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    history, health = example.growing_leak(40, rate_mm=0.02, seed=2)
+    result = example.score(history, health)
+    assert 25 <= result["true_day"] <= 39
+    assert result["accuracy"] >= 0.8, result["rows"]
 
 
 def test_a_severity_forecast_crosses_its_limit_in_db():
@@ -274,8 +294,10 @@ def test_the_cli_records_runs_and_shows_the_trend(tmp_path, capsys):
                      "--axis", "A7", "--at", "2026-12-05T08:00:00Z", "--report", str(report)]) == 0
     page = report.read_text()
     assert "<h2>Trend</h2>" in page and "5 recorded runs of axis A7" in page and 'id="trend"' in page
-    assert hsa.History(db).forecast("A7").time is not None
-    assert "reaches 0.35: 2026-12-" in page
+    when = hsa.History(db).forecast("A7").time
+    assert when is not None
+    shown = datetime.datetime.fromtimestamp(when, datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    assert f"reaches 0.35: {shown}" in page
     assert cli.main(["assess", str(tmp_path / "m.json"), str(tmp_path / "day0.csv"), "--history", db]) == 2
     assert "--history and --axis go together" in capsys.readouterr().err
     assert cli.main(["assess", str(tmp_path / "m.json"), str(tmp_path / "day0.csv"), "--at", "2026-12-05"]) == 2

@@ -5,7 +5,7 @@ quantiles by scipy.optimize.brentq)."""
 import numpy as np
 from scipy import optimize, stats
 
-POWERS = np.linspace(0, 1, 21)
+POWERS = np.linspace(0, 2, 41)
 
 
 def log_signal(values, on):
@@ -23,8 +23,10 @@ def box_cox(log_s, power):
 def forecast(times, values, limit, on="health", confidence=0.9):
     """(time, low, high, mean power) of the forecast; None where the page
     says so."""
-    t = np.asarray(times, dtype=float)
-    log_s = log_signal(values, on)
+    # the later half of the runs, at least three
+    keep = min(len(times), max(3, (len(times) + 1) // 2))
+    t = np.asarray(times, dtype=float)[-keep:]
+    log_s = log_signal(values, on)[-keep:]
     log_limit = float(log_signal([limit], on)[0])
     n = len(t)
     tm = t.mean()

@@ -16,13 +16,21 @@
 //! per run: `λ = 0` is the exponential degradation model of condition
 //! monitoring (Gebraeel 2005; MATLAB's `exponentialDegradationModel`),
 //! `λ = 1` linear degradation, and between them `S ∝ (t − t0)^(1/λ)`, a
-//! power law with an onset before the history. Each `λ` of a grid on
-//! [0, 1] gets the non-informative prior on its line and noise, under which
+//! power law with an onset before the history; above 1 the growth slows,
+//! as a distance made of logarithmic features (the severity in dB) does
+//! when the fault's power grows as a power of time. Each `λ` of a grid on
+//! [0, 2] gets the non-informative prior on its line and noise, under which
 //! the posterior of its trend is Student's t with `n − 2` degrees of
 //! freedom about the least-squares line, and the grid a uniform prior:
 //! the forecast averages them by their marginal likelihood (Bayesian model
 //! averaging). `P(T ≤ t) = Σ w_λ P(trend_λ(t) ≥ limit_λ)`; `time` is its
 //! median, `low` and `high` its `(1 ∓ confidence)/2` quantiles.
+//!
+//! The lines are fitted to the later half of the runs ([`fitted_runs`]):
+//! the index of a young fault is mostly the healthy scatter, which follows
+//! another law than the fault's growth, and a share of the history (not a
+//! time window) makes the same forecast of the same degradation at any
+//! speed, in any time unit.
 
 use statrs::distribution::{ContinuousCDF, StudentsT};
 
@@ -74,24 +82,37 @@ pub struct Forecast {
     /// (per unit of time) and its standard error.
     pub rate: f64,
     pub rate_se: f64,
-    /// The posterior mean of the power `λ` (0: exponential, 1: linear).
+    /// The posterior mean of the power `λ` (0: exponential, 1: linear, 2:
+    /// the square root of a line).
     pub power: f64,
-    /// The runs the forecast is made from, and the last one's time.
+    /// The runs the lines are fitted to (the later half of the history,
+    /// [`fitted_runs`]), and the last one's time.
     pub runs: usize,
     pub last: f64,
 }
 
 /// The model's name, as a history stores it.
-pub const MODEL: &str = "power-law degradation (Box-Cox 0..1, Bayesian model average)";
+pub const MODEL: &str =
+    "power-law degradation (Box-Cox 0..2, Bayesian model average) of the later half of the runs";
 
-/// The powers `λ` averaged over: 0, 0.05, …, 1.
-pub const POWERS: usize = 21;
+/// The powers `λ` averaged over: 0, 0.05, …, 2.
+pub const POWERS: usize = 41;
+
+/// The largest power `λ` of the grid.
+const TOP_POWER: f64 = 2.0;
 
 /// The fewest runs a forecast needs: two for the line, one for its noise.
 pub const MIN_RUNS: usize = 3;
 
+/// How many of a history's `n` runs the lines are fitted to: its later
+/// half, `⌈n/2⌉`, and at least [`MIN_RUNS`].
+pub fn fitted_runs(n: usize) -> usize {
+    n.div_ceil(2).max(MIN_RUNS).min(n)
+}
+
 /// A forecast of when `values` (one per run, at `times`, strictly
-/// increasing) reach `limit`, at the interval probability `confidence`.
+/// increasing) reach `limit`, at the interval probability `confidence`,
+/// from the later half of the runs ([`fitted_runs`]).
 pub fn forecast(
     times: &[f64],
     values: &[f64],
@@ -100,6 +121,8 @@ pub fn forecast(
     confidence: f64,
 ) -> Result<Forecast> {
     check(times, values, index, limit, confidence)?;
+    let first = times.len() - fitted_runs(times.len());
+    let (times, values) = (&times[first..], &values[first..]);
     let n = times.len();
     let nf = n as f64;
     let last = times[n - 1];
@@ -114,7 +137,7 @@ pub fn forecast(
 
     let lines: Vec<Line> = (0..POWERS)
         .map(|k| {
-            let power = k as f64 / (POWERS - 1) as f64;
+            let power = TOP_POWER * k as f64 / (POWERS - 1) as f64;
             let y: Vec<f64> = log_s.iter().map(|&l| box_cox(l, power)).collect();
             Line::fit(&x, &y, box_cox(log_limit, power), power, jacobian)
         })
@@ -126,10 +149,18 @@ pub fn forecast(
         .fold(f64::NEG_INFINITY, f64::max);
     let weights: Vec<f64> = lines.iter().map(|l| (l.log_evidence - top).exp()).collect();
     let total: f64 = weights.iter().sum();
+    // the powers that carry the posterior: one of weight below 1e-12 of the
+    // total moves P(T ≤ t) by less than that (and the grid's 41 by less
+    // than 5e-11), at a Student's t CDF per power and per bisection step
+    let carrying: Vec<(&Line, f64)> = lines
+        .iter()
+        .zip(&weights)
+        .filter(|&(_, &w)| w >= 1e-12 * total)
+        .map(|(line, &w)| (line, w))
+        .collect();
     let crossed = |at: f64| {
-        lines
+        carrying
             .iter()
-            .zip(&weights)
             .map(|(line, w)| w * line.crossed(&t, at))
             .sum::<f64>()
             / total
@@ -358,6 +389,44 @@ mod tests {
     }
 
     #[test]
+    fn the_lines_are_fitted_to_the_later_half_of_the_runs() {
+        assert_eq!(
+            [3, 4, 5, 6, 7, 20, 21].map(fitted_runs),
+            [3, 3, 3, 3, 4, 10, 11]
+        );
+        // ten runs of healthy scatter about ln S = −2.2, then ten on the
+        // line ln S = −2 + 0.1 t: the forecast is the line's crossing, as
+        // if the scatter had not been recorded
+        let times: Vec<f64> = (0..20).map(|d| d as f64).collect();
+        let scatter: [f64; 10] = [0.1, -0.1, 0.05, 0.0, -0.05, 0.1, -0.1, 0.0, 0.05, -0.05];
+        let health: Vec<f64> = times
+            .iter()
+            .map(|&t| match scatter.get(t as usize) {
+                Some(e) => 1.0 / (1.0 + (-2.2 + e).exp()),
+                None => logistic(t),
+            })
+            .collect();
+        let f = forecast(&times, &health, Index::Health, 0.35, 0.9).unwrap();
+        let truth = (2.0 + (0.65f64 / 0.35).ln()) / 0.1;
+        assert!((f.time.unwrap() - truth).abs() < 1e-6, "{f:?}");
+        assert_eq!(f.runs, 10);
+    }
+
+    #[test]
+    fn a_growth_that_slows_is_followed_beyond_a_line() {
+        // S = sqrt(0.1 t + 0.2): S² on a line, λ = 2 at the top of the grid
+        let times: Vec<f64> = (0..12).map(|d| d as f64).collect();
+        let health: Vec<f64> = times
+            .iter()
+            .map(|&t| 1.0 / (1.0 + (0.1 * t + 0.2).sqrt()))
+            .collect();
+        let f = forecast(&times, &health, Index::Health, 0.35, 0.9).unwrap();
+        let truth = ((0.65f64 / 0.35).powi(2) - 0.2) / 0.1;
+        assert!((f.time.unwrap() - truth).abs() < 1e-6, "{f:?}");
+        assert!((f.power - 2.0).abs() < 1e-9, "{f:?}");
+    }
+
+    #[test]
     fn severity_on_a_line_in_db_is_forecast_where_it_crosses() {
         let times = [0.0, 86400.0, 2.0 * 86400.0, 3.0 * 86400.0];
         let severity = [-9.0, -7.0, -5.0, -3.0];
@@ -383,10 +452,12 @@ mod tests {
             f.time.is_none_or(|t| t > 100.0) && f.high.is_none(),
             "{f:?}"
         );
+        // sixteen runs: the lines see the later eight
+        let times: Vec<f64> = (0..16).map(|d| d as f64).collect();
         let jitter = [0.0, 0.05, -0.05, 0.03, -0.04, 0.02, -0.01, 0.0];
         let noisy: Vec<f64> = times
             .iter()
-            .zip(jitter)
+            .zip(jitter.iter().cycle())
             .map(|(&t, e)| 1.0 / (1.0 + (-2.0 + 0.1 * t + e).exp()))
             .collect();
         let f = forecast(&times, &noisy, Index::Health, 0.35, 0.9).unwrap();

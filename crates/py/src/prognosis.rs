@@ -10,7 +10,8 @@ use crate::errors::{ParameterError, assess_error, guard};
 /// of its trend, the interval `low`..`high` at `confidence` (None: open),
 /// `remaining` (time - last run's time), the exponential model's `rate`
 /// and its standard error `rate_se` (per time unit), the posterior mean
-/// `power` (0 exponential .. 1 linear), `runs`, `last`, `model`.
+/// `power` (0 exponential, 1 linear, 2 slowing), `runs` (those the
+/// trend is fitted to: the later half), `last`, `model`.
 #[pyclass(frozen, module = "hsa._core", name = "Forecast")]
 pub struct PyForecast(pub Forecast);
 
