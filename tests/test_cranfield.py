@@ -13,16 +13,14 @@ detection targets are not met (the README's table says so). And the
 command line reads the data set's CSV files as they come.
 """
 
-import importlib.util
 import os
 
 import numpy as np
 import pytest
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-spec = importlib.util.spec_from_file_location("real_axis", os.path.join(HERE, "..", "examples", "real_axis.py"))
-real_axis = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(real_axis)
+import example_scripts
+
+real_axis = example_scripts.load("real_axis")
 
 if not os.path.isdir(real_axis.DATA):
     pytest.skip(f"the Cranfield data is not at {real_axis.DATA} (CI has ../shared)", allow_module_level=True)
@@ -94,11 +92,7 @@ def test_faulty_moves_are_named_by_kind():
     moves of runs 1-5, one per condition labelled by kind, name the moves of
     runs 6-10. Measured: balanced accuracy 0.80 (backlash 0.58, lack of
     lubrication 0.96, spalling 0.87); the issue's 0.95 is not met."""
-    path = os.path.join(HERE, "..", "examples", "diagnosis.py")
-    spec = importlib.util.spec_from_file_location("diagnosis_example", path)
-    example = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(example)
-    result = example.cranfield(real_axis.DATA)
+    result = example_scripts.load("diagnosis").cranfield(real_axis.DATA)
     assert result["balanced"] >= 0.8, result["right"]
     assert result["right"]["lackLubrication"] >= 0.9 and result["right"]["spalling"] >= 0.85, result["right"]
 

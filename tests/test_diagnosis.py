@@ -10,23 +10,19 @@ a third of its spots (their signatures coincide at these severities), so
 the issue's 0.95 is not met and not asserted.
 """
 
-import importlib.util
 import json
-import os
 import pickle
 
 import numpy as np
 import pytest
 
 import hsa
+import example_scripts
 from hsa import _core
 from reference import diagnosis as ref
 from reference import health as ref_health
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-spec = importlib.util.spec_from_file_location("diagnosis_example", os.path.join(HERE, "..", "examples", "diagnosis.py"))
-example = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(example)
+example = example_scripts.load("diagnosis")
 
 
 @pytest.fixture(scope="module")

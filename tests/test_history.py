@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import hsa
+import example_scripts
 from hsa import cli
 from postgres import Server
 from reference import prognosis as ref
@@ -103,12 +104,7 @@ def test_a_growing_leak_is_forecast_within_30_percent_from_mid_life():
     # issue's target, >= 0.8 of the days from mid-life within alpha = 0.3
     # (the whole history's lines scored 0.0 here: the young leak's healthy
     # scatter bent them)
-    import importlib.util
-
-    path = os.path.join(os.path.dirname(__file__), "..", "examples", "prognosis.py")
-    spec = importlib.util.spec_from_file_location("prognosis_example", path)
-    example = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(example)
+    example = example_scripts.load("prognosis")
     history, health = example.growing_leak(40, rate_mm=0.02, seed=2)
     result = example.score(history, health)
     assert 25 <= result["true_day"] <= 39
