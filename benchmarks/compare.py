@@ -559,7 +559,10 @@ def row_history(size, repeat, quick):
             batched.record_many([(f"A{i % 100}", spots, 1.8e9 + i * 86400.0) for i in range(first, min(first + 100, runs))])
         batch = time.perf_counter() - start
         fleet = hsa.History(os.path.join(folder, "fleet.db"))
-        health = 1 / (1 + np.exp(-2 + 0.1 * np.arange(10)))
+        # alone: a degrading axis's ten runs, with scatter (the search's
+        # slow case: the posterior spread over many transforms)
+        scatter = np.array([0.05, -0.12, 0.03, 0.2, -0.07, 0.1, -0.02, 0.0, 0.15, -0.1])
+        health = 1 / (1 + np.exp(-2 + 0.1 * np.arange(10) + scatter))
         fleet.record_many([(f"B{a}", spots, 1.8e9 + d * 86400.0) for a in range(axes) for d in range(10)])
         start = time.perf_counter()
         for a in range(axes):

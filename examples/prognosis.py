@@ -54,11 +54,11 @@ def score(history: hsa.History, health: np.ndarray, alpha: float = 0.3, limit: f
         f = hsa.forecast(trend["at"].to_numpy()[: day + 1], trend["health_median"].to_numpy()[: day + 1],
                                limit=limit)
         remaining = true_day - day
-        predicted = None if f.time is None else (f.time - START) / DAY - day
+        # the forecast and its interval in days from today (None: not heading there, or open)
+        predicted, low, high = (None if v is None else (v - START) / DAY - day for v in (f.time, f.low, f.high))
         hit = predicted is not None and abs(predicted - remaining) <= max(alpha * remaining, 1.0)
-        inside = f.low is not None and (f.low - START) / DAY <= true_day and (
-            f.high is None or true_day <= (f.high - START) / DAY)
-        rows.append((day, remaining, predicted, hit, inside))
+        inside = low is not None and low <= remaining and (high is None or remaining <= high)
+        rows.append((day, remaining, predicted, hit, inside, low, high))
     return {"true_day": true_day, "rows": rows,
             "accuracy": float(np.mean([r[3] for r in rows])), "coverage": float(np.mean([r[4] for r in rows]))}
 
@@ -73,10 +73,11 @@ def main() -> None:
     history, health = growing_leak(args.days, args.rate, args.seed)
     result = score(history, health)
     print(f"median health reaches 0.35 on day {result['true_day']}")
-    print(f"{'day':>4} {'true RUL':>8} {'forecast':>8}  within 30 %  interval holds")
-    for day, remaining, predicted, hit, inside in result["rows"]:
-        shown = "-" if predicted is None else f"{predicted:.1f}"
-        print(f"{day:>4} {remaining:>8} {shown:>8}  {'yes' if hit else 'no':>11}  {'yes' if inside else 'no':>14}")
+    print(f"{'day':>4} {'true RUL':>8} {'forecast':>8} {'90 % interval':>15}  within 30 %  interval holds")
+    for day, remaining, predicted, hit, inside, low, high in result["rows"]:
+        shown, low_shown, high_shown = ("-" if v is None else f"{v:.1f}" for v in (predicted, low, high))
+        print(f"{day:>4} {remaining:>8} {shown:>8} {low_shown + '..' + high_shown:>15}  {'yes' if hit else 'no':>11}  "
+              f"{'yes' if inside else 'no':>14}")
     print(f"alpha-lambda accuracy (alpha 0.3) from mid-life: {result['accuracy']:.2f}; "
           f"90 % interval holds the truth on {result['coverage']:.2f} of the days")
     if args.plot:
@@ -90,8 +91,11 @@ def main() -> None:
         ax.plot([r[0] for r in rows], [r[1] for r in rows], "k-", label="true remaining life")
         ax.fill_between([r[0] for r in rows], [0.7 * r[1] for r in rows], [1.3 * r[1] for r in rows],
                         color="k", alpha=0.1, label="alpha = 0.3")
-        ax.plot([r[0] for r in rows], [np.nan if r[2] is None else r[2] for r in rows], "o", color="tab:red",
-                ms=4, label="forecast")
+        days = [r[0] for r in rows]
+        ax.fill_between(days, [np.nan if r[5] is None else r[5] for r in rows],
+                        [np.nan if r[6] is None else r[6] for r in rows], color="tab:red", alpha=0.15,
+                        label="90 % interval")
+        ax.plot(days, [np.nan if r[2] is None else r[2] for r in rows], "o", color="tab:red", ms=4, label="forecast")
         ax.set_xlabel("day")
         ax.set_ylabel("remaining days to health 0.35")
         ax.legend()

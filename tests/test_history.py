@@ -58,7 +58,7 @@ def test_the_forecast_is_the_reference_on_noisy_histories():
         z = -2 + rng.uniform(0.005, 0.05) * days + rng.normal(0, rng.uniform(0.01, 0.3), n)
         health = 1 / (1 + np.exp(z))
         ours = hsa.forecast(days, health, limit=0.35)
-        time_, low, high, power = ref.forecast(days, health, 0.35)
+        time_, low, high, power, logarithmic = ref.forecast(days, health, 0.35)
         if time_ is None:
             assert ours.time is None
             continue
@@ -66,6 +66,7 @@ def test_the_forecast_is_the_reference_on_noisy_histories():
         assert ours.time == pytest.approx(time_, abs=1e-7 * span)
         assert ours.remaining == pytest.approx(time_ - days[-1], abs=1e-7 * span)
         assert ours.power == pytest.approx(power, abs=1e-9)
+        assert ours.logarithmic == pytest.approx(logarithmic, abs=1e-9)
         for mine, theirs in ((ours.low, low), (ours.high, high)):
             assert (mine is None) == (theirs is None), (case, ours, low, high)
             if theirs is not None:
@@ -74,23 +75,27 @@ def test_the_forecast_is_the_reference_on_noisy_histories():
     assert checked >= 30
 
 
-def test_the_interval_holds_the_trends_crossing_at_its_stated_rate():
-    # histories drawn from the model itself, its power from its prior (the
-    # grid on [0, 2]; S from 0.8, where S^2 stays 6 noise sds above 0): the
-    # true line's crossing of the limit lies in the 80 % interval (of the
-    # later six runs' lines) for 80 % of them (binomial, 500 draws: 0.80 +-
-    # 0.054 at three standard errors). With 24 runs the rate is 0.72, and
-    # at one end of the grid alone lower: docs/prognosis.md.
+def test_the_interval_holds_a_runs_crossing_at_its_stated_rate():
+    # histories drawn from the model itself, its transform from its prior
+    # (the grids of powers of S and of e^S; S from 0.8 to 1.5 in twelve
+    # runs, where S^2 stays 6 noise sds above 0): the time a run reaches the
+    # limit (the true line's crossing, moved by one run's noise) lies in the
+    # 80 % interval (of the later six runs' lines) for 80 % of them
+    # (binomial, 500 draws: 0.80 +- 0.054 at three standard errors).
     rng = np.random.default_rng(11)
     days = np.arange(12, dtype=float)
     inside = 0
     for _ in range(500):
-        power = rng.choice(ref.POWERS)
-        start, end = ref.box_cox(np.log(0.8), power), ref.box_cox(np.log(1.5), power)
+        kind, p = ref.TRANSFORMS[rng.integers(len(ref.TRANSFORMS))]
+        start, end, level = (ref.transform(np.log([s]), kind, p)[0][0] for s in (0.8, 1.5, 0.65 / 0.35))
         slope = (end - start) / days[-1]
-        y = start + slope * days + rng.normal(0, 0.1 * (end - start) / 1.6, len(days))
-        log_s = np.log1p(power * y) / power if power > 0 else y
-        truth = (ref.box_cox(np.log(0.65 / 0.35), power) - start) / slope
+        sd = 0.1 * (end - start) / 1.6
+        y = start + slope * days + rng.normal(0, sd, len(days))
+        if kind == "power":
+            log_s = np.log1p(p * y) / p if p > 0 else y
+        else:
+            log_s = np.log(np.log1p(p * y) / p)
+        truth = (level - rng.normal(0, sd) - start) / slope
         f = hsa.forecast(days, 1 / (1 + np.exp(log_s)), limit=0.35, confidence=0.8)
         low = f.low if f.low is not None else -np.inf
         high = f.high if f.high is not None else np.inf
@@ -113,7 +118,7 @@ def test_a_growing_leak_is_forecast_within_30_percent_from_mid_life():
 
 def test_a_severity_forecast_crosses_its_limit_in_db():
     f = hsa.forecast([0, DAY, 2 * DAY, 3 * DAY], [-9.0, -7.1, -4.9, -3.0], limit=3.0, on="severity")
-    time_, low, high, _ = ref.forecast([0, 1, 2, 3], [-9.0, -7.1, -4.9, -3.0], 3.0, on="severity")
+    time_, low, high, *_ = ref.forecast([0, 1, 2, 3], [-9.0, -7.1, -4.9, -3.0], 3.0, on="severity")
     assert f.time == pytest.approx(time_ * DAY, rel=1e-9)
     assert f.low < f.time < f.high
 
@@ -186,8 +191,9 @@ def test_times_are_read_as_date_times_and_bad_ones_refused(target, model_and_run
     for bad in ("yesterday", float("nan"), [1, 2]):
         with pytest.raises(hsa.ParameterError):
             history.record("A", runs[0], at=bad)
-    with pytest.raises(hsa.ParameterError, match="recorded: A"):
-        history.trend("B")
+    for unknown in (history.trend, history.forecast):
+        with pytest.raises(hsa.ParameterError, match="no axis 'B'.*recorded: A"):
+            unknown("B")
     with pytest.raises(hsa.ParameterError, match="severity forecast needs"):
         history.forecast("A", on="severity")
 
@@ -281,7 +287,11 @@ def test_the_cli_records_runs_and_shows_the_trend(tmp_path, capsys):
     capsys.readouterr()
     assert cli.main(["trend", db, "A7"]) == 0
     out = capsys.readouterr().out
-    assert "2026-12-04 08:00:00+00:00" in out and "forecast (health): 2026-12-" in out
+    # the table of runs, and the forecast's own time
+    when = hsa.History(db).forecast("A7").time
+    assert when is not None
+    shown = datetime.datetime.fromtimestamp(when, datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    assert "2026-12-04 08:00:00+00:00" in out and f"forecast (health): {shown}" in out
     assert cli.main(["trend", db]) == 0
     assert capsys.readouterr().out.splitlines()[1].startswith("A7")
     # the report of a recorded run has the axis's trend and its forecast

@@ -158,6 +158,7 @@ class History:
         self._reader = engine("BEGIN") if sqlite else self._writer
         self._meta = _tables(sa)
         self._axis_ids: dict[str, int] = {}
+        self._runs_query: Any = None
         # the driver's own placeholders (sqlite3: qmark; psycopg: format)
         style = self._writer.dialect.paramstyle
         marks = ", ".join(
@@ -295,8 +296,9 @@ class History:
         times = np.array([r[1] for r in rows], dtype=float)
         values = np.array([r[column] for r in rows], dtype=float)
         # runs recorded at one time (rows come in time order) are one point
-        times, start = np.unique(times, return_index=True)
-        values = np.array([np.median(part) for part in np.split(values, start[1:])])
+        distinct, start = np.unique(times, return_index=True)
+        if len(distinct) < len(times):
+            times, values = distinct, np.array([np.median(part) for part in np.split(values, start[1:])])
         return _core.forecast(times, values, limit=limit, on=on, confidence=confidence)
 
     def _axis_id(self, connection: Any, axis: str) -> int:
@@ -309,15 +311,19 @@ class History:
         return int(found)
 
     def _runs(self, axis: str) -> list[tuple]:
-        runs = self._table("runs")
-        with self._connect() as connection:
-            axis_id = self._axis_id(connection, axis)
-            query = (
-                self._sa.select(*[runs.c[n] for n in _RUN_FIELDS])
-                .where(runs.c.axis_id == axis_id)
+        if self._runs_query is None:  # built once: one query per call, joined on the axis's name
+            sa, axes, runs = self._sa, self._table("axes"), self._table("runs")
+            self._runs_query = (
+                sa.select(*[runs.c[n] for n in _RUN_FIELDS])
+                .select_from(runs.join(axes, runs.c.axis_id == axes.c.id))
+                .where(axes.c.name == sa.bindparam("axis"))
                 .order_by(runs.c.at, runs.c.id)
             )
-            return [tuple(r) for r in connection.execute(query)]
+        with self._connect() as connection:
+            rows = [tuple(r) for r in connection.execute(self._runs_query, {"axis": axis})]
+            if not rows:
+                self._axis_id(connection, axis)  # an unknown axis is an error naming those known
+            return rows
 
 
 _RUN_FIELDS = ("id", "at", "spots", "assessed", "alarms", "health_median", "health_min", "severity_median", "diagnosis")

@@ -5,7 +5,9 @@ quantiles by scipy.optimize.brentq)."""
 import numpy as np
 from scipy import optimize, stats
 
-POWERS = np.linspace(0, 2, 41)
+POWERS = np.linspace(0, 2, 41)  # of S
+EXPONENTIALS = np.linspace(0.05, 2, 40)  # powers of e^S
+TRANSFORMS = [("power", p) for p in POWERS] + [("exponential", b) for b in EXPONENTIALS]
 
 
 def log_signal(values, on):
@@ -20,38 +22,61 @@ def box_cox(log_s, power):
     return log_s if power == 0 else np.expm1(power * log_s) / power
 
 
+def transform(log_s, kind, p):
+    """(y, log Jacobian of y over S summed over the runs) of one transform."""
+    log_s = np.asarray(log_s, dtype=float)
+    if kind == "power":
+        return box_cox(log_s, p), (p - 1) * np.sum(log_s)
+    with np.errstate(over="ignore"):
+        return np.expm1(p * np.exp(log_s)) / p, p * np.sum(np.exp(log_s))
+
+
 def forecast(times, values, limit, on="health", confidence=0.9):
-    """(time, low, high, mean power) of the forecast; None where the page
-    says so."""
+    """(time, low, high, mean power, weight of the exponentials) of the
+    forecast; None where the page says so."""
     # the later half of the runs, at least three
     keep = min(len(times), max(3, (len(times) + 1) // 2))
     t = np.asarray(times, dtype=float)[-keep:]
     log_s = log_signal(values, on)[-keep:]
-    log_limit = float(log_signal([limit], on)[0])
+    log_limit = log_signal([limit], on)
     n = len(t)
     tm = t.mean()
     sxx = np.sum((t - tm) ** 2)
     dist = stats.t(df=n - 2)
-    parts, evidence = [], []
-    for power in POWERS:
-        y = box_cox(log_s, power)
+    parts, evidence, kinds, params = [], [], [], []
+    for kind, p in TRANSFORMS:
+        y, log_jacobian = transform(log_s, kind, p)
+        level = float(transform(log_limit, kind, p)[0][0])
+        if not (np.all(np.isfinite(y)) and np.isfinite(level) and np.isfinite(log_jacobian)):
+            continue  # overflows: no line
         slope, intercept = np.polyfit(t, y, 1)
         rss = max(np.sum((y - (intercept + slope * t)) ** 2), np.finfo(float).tiny)
-        level = box_cox(log_limit, power)
+        # Box & Cox's posterior: the residuals of y / J^(1/n), n - 2 free
+        ev = -0.5 * (n - 2) * (np.log(rss) - 2 * log_jacobian / n)
+        if not np.isfinite(ev):
+            continue
+        # a run's noise, and the line's uncertainty
         centre = intercept + slope * tm - level
-        stationary = tm + slope * sxx / (n * centre)
+        stationary = tm + slope * (1 + 1 / n) * sxx / centre
         lo = stationary if centre < 0 else -np.inf
         hi = stationary if centre > 0 else np.inf
         parts.append((intercept, slope, rss / (n - 2), level, lo, hi))
-        evidence.append(-0.5 * (n - 2) * np.log(rss) + (power - 1) * log_s.sum())
-    w = np.exp(np.array(evidence) - max(evidence))
+        evidence.append(ev)
+        kinds.append(kind)
+        params.append(p)
+    evidence, kinds, params = np.array(evidence), np.array(kinds), np.array(params)
+    w = np.exp(evidence - evidence.max())
     w /= w.sum()
+    powers = kinds == "power"
+    wp = np.exp(evidence[powers] - evidence[powers].max())
+    power = float(wp @ params[powers] / wp.sum())
+    logarithmic = float(w[~powers].sum())
 
     def crossed(at):
         total = 0.0
         for wi, (a, b, s2, level, lo, hi) in zip(w, parts):
             x = min(max(at, lo), hi)
-            se = np.sqrt(s2 * (1 / n + (x - tm) ** 2 / sxx))
+            se = np.sqrt(s2 * (1 + 1 / n + (x - tm) ** 2 / sxx))
             total += wi * dist.cdf((a + b * x - level) / se)
         return total
 
@@ -65,6 +90,6 @@ def forecast(times, values, limit, on="health", confidence=0.9):
 
     median = quantile(0.5, back, ahead)
     if median is None:
-        return None, None, None, float(w @ POWERS)
+        return None, None, None, power, logarithmic
     tail = (1 - confidence) / 2
-    return median, quantile(tail, back, median), quantile(1 - tail, median, ahead), float(w @ POWERS)
+    return median, quantile(tail, back, median), quantile(1 - tail, median, ahead), power, logarithmic

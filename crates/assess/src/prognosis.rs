@@ -11,26 +11,29 @@
 //! - severity in dB: `S = 10^(severity/10)`, the residual's power over the
 //!   threshold's.
 //!
-//! The model is power-law degradation, `S(t)^λ` on a straight line in time
-//! (the Box–Cox family, `(S^λ − 1)/λ`, `ln S` at `λ = 0`) with normal noise
-//! per run: `λ = 0` is the exponential degradation model of condition
-//! monitoring (Gebraeel 2005; MATLAB's `exponentialDegradationModel`),
-//! `λ = 1` linear degradation, and between them `S ∝ (t − t0)^(1/λ)`, a
-//! power law with an onset before the history; above 1 the growth slows,
-//! as a distance made of logarithmic features (the severity in dB) does
-//! when the fault's power grows as a power of time. Each `λ` of a grid on
-//! [0, 2] gets the non-informative prior on its line and noise, under which
-//! the posterior of its trend is Student's t with `n − 2` degrees of
-//! freedom about the least-squares line, and the grid a uniform prior:
-//! the forecast averages them by their marginal likelihood (Bayesian model
-//! averaging). `P(T ≤ t) = Σ w_λ P(trend_λ(t) ≥ limit_λ)`; `time` is its
-//! median, `low` and `high` its `(1 ∓ confidence)/2` quantiles.
+//! The model is degradation on a straight line in time after a transform
+//! of `S` ([`Transform`]), with normal noise per run: a power of `S` (the
+//! Box–Cox family, `(S^λ − 1)/λ`, `ln S` at `λ = 0`; `λ = 0` is the
+//! exponential degradation model of condition monitoring, Gebraeel 2005,
+//! MATLAB's `exponentialDegradationModel`; `λ = 1` linear; between them
+//! `S ∝ (t − t0)^(1/λ)`; above 1 the growth slows), or a power of `e^S`
+//! (`(e^(βS) − 1)/β`: `S` grows as the logarithm of a line, as a distance
+//! made of logarithmic features does when the fault itself grows on one).
+//! Each transform gets the non-informative prior on its line and noise,
+//! under which a run's value is Student's t with `n − 2` degrees of
+//! freedom about the least-squares line, and the transforms a uniform
+//! prior: the forecast averages them by their marginal likelihood
+//! (Bayesian model averaging). `P(T ≤ t) = Σ w P(run_k(t) ≥ limit_k)`;
+//! `time` is its median, `low` and `high` its `(1 ∓ confidence)/2`
+//! quantiles.
 //!
 //! The lines are fitted to the later half of the runs ([`fitted_runs`]):
 //! the index of a young fault is mostly the healthy scatter, which follows
 //! another law than the fault's growth, and a share of the history (not a
 //! time window) makes the same forecast of the same degradation at any
 //! speed, in any time unit.
+
+use std::cell::RefCell;
 
 use statrs::distribution::{ContinuousCDF, StudentsT};
 
@@ -53,7 +56,7 @@ impl Index {
             // ends of the logit: kept finite, a millionth from each end
             Index::Health => {
                 let h = value.clamp(1e-6, 1.0 - 1e-6);
-                ((1.0 - h) / h).ln()
+                hsa_math::ln((1.0 - h) / h)
             }
             Index::Severity => value * std::f64::consts::LN_10 / 10.0,
         }
@@ -82,9 +85,11 @@ pub struct Forecast {
     /// (per unit of time) and its standard error.
     pub rate: f64,
     pub rate_se: f64,
-    /// The posterior mean of the power `λ` (0: exponential, 1: linear, 2:
-    /// the square root of a line).
+    /// The posterior mean of the power `λ` among the powers of `S` (0:
+    /// exponential, 1: linear, 2: the square root of a line), and the
+    /// posterior probability of the powers of `e^S` (logarithmic growth).
     pub power: f64,
+    pub logarithmic: f64,
     /// The runs the lines are fitted to (the later half of the history,
     /// [`fitted_runs`]), and the last one's time.
     pub runs: usize,
@@ -92,14 +97,59 @@ pub struct Forecast {
 }
 
 /// The model's name, as a history stores it.
-pub const MODEL: &str =
-    "power-law degradation (Box-Cox 0..2, Bayesian model average) of the later half of the runs";
+pub const MODEL: &str = "degradation on a line after a power of S (Box-Cox 0..2) or of e^S (0.05..2), \
+     Bayesian model average, a run's noise, of the later half of the runs";
 
-/// The powers `λ` averaged over: 0, 0.05, …, 2.
+/// The powers of `S` averaged over: `λ` = 0, 0.05, …, 2.
 pub const POWERS: usize = 41;
 
-/// The largest power `λ` of the grid.
-const TOP_POWER: f64 = 2.0;
+/// The powers of `e^S` averaged over: `β` = 0.05, 0.10, …, 2.
+pub const EXPONENTIALS: usize = 40;
+
+/// The grids' step.
+const STEP: f64 = 0.05;
+
+/// A transform of the degradation signal `S` under which it degrades on a
+/// straight line in time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Transform {
+    /// `(S^λ − 1)/λ`, `ln S` at `λ = 0` (Box & Cox 1964).
+    Power(f64),
+    /// `(e^(βS) − 1)/β`, `β > 0`: the Box–Cox transform of `e^S`.
+    Exponential(f64),
+}
+
+impl Transform {
+    /// The grids the forecast averages over: [`POWERS`] powers of `S`,
+    /// then [`EXPONENTIALS`] of `e^S`.
+    pub fn grid() -> impl Iterator<Item = Transform> {
+        let powers = (0..POWERS).map(|k| Transform::Power(STEP * k as f64));
+        let exponentials = (1..=EXPONENTIALS).map(|k| Transform::Exponential(STEP * k as f64));
+        powers.chain(exponentials)
+    }
+
+    /// The transform of `S`, from `ln S`.
+    pub fn apply(self, log_s: f64) -> f64 {
+        match self {
+            Transform::Power(0.0) => log_s,
+            Transform::Power(power) => (hsa_math::exp(power * log_s) - 1.0) / power,
+            Transform::Exponential(beta) => {
+                (hsa_math::exp(beta * hsa_math::exp(log_s)) - 1.0) / beta
+            }
+        }
+    }
+
+    /// The log of the transform's Jacobian `Π dy/dS` over the runs, from
+    /// their `ln S`: `Σ (λ − 1) ln S` or `Σ β S`.
+    fn log_jacobian(self, log_s: &[f64]) -> f64 {
+        match self {
+            Transform::Power(power) => (power - 1.0) * log_s.iter().sum::<f64>(),
+            Transform::Exponential(beta) => {
+                beta * log_s.iter().map(|&l| hsa_math::exp(l)).sum::<f64>()
+            }
+        }
+    }
+}
 
 /// The fewest runs a forecast needs: two for the line, one for its noise.
 pub const MIN_RUNS: usize = 3;
@@ -131,41 +181,38 @@ pub fn forecast(
     let x: Vec<f64> = times.iter().map(|t| (t - last) / span).collect();
     let log_s: Vec<f64> = values.iter().map(|&v| index.log_signal(v)).collect();
     let log_limit = index.log_signal(limit);
-    let jacobian: f64 = log_s.iter().sum();
     let t = StudentsT::new(0.0, 1.0, nf - 2.0)
         .map_err(|e| AssessError::Numerical(format!("Student's t with {} dof: {e}", nf - 2.0)))?;
 
-    let lines: Vec<Line> = (0..POWERS)
-        .map(|k| {
-            let power = TOP_POWER * k as f64 / (POWERS - 1) as f64;
-            let y: Vec<f64> = log_s.iter().map(|&l| box_cox(l, power)).collect();
-            Line::fit(&x, &y, box_cox(log_limit, power), power, jacobian)
+    // every transform's line; one whose values overflow (e^(βS) of a large
+    // S) has no line, and no weight
+    let lines: Vec<Line> = Transform::grid()
+        .filter_map(|transform| {
+            let y: Vec<f64> = log_s.iter().map(|&l| transform.apply(l)).collect();
+            let level = transform.apply(log_limit);
+            let jacobian = transform.log_jacobian(&log_s);
+            (y.iter().all(|v| v.is_finite()) && level.is_finite() && jacobian.is_finite())
+                .then(|| Line::fit(&x, &y, level, transform, jacobian))
+                .filter(|line| line.log_evidence.is_finite())
         })
         .collect();
-    // posterior weights of the powers, from their log marginal likelihoods
-    let top = lines
+    let weights = posterior(lines.iter());
+    // the transforms that carry the posterior: one of weight below 1e-12
+    // moves P(T ≤ t) by less than that (and the grids' 81 by less than
+    // 1e-10), at a Student's t CDF per transform and per step of the search
+    let carrying: Vec<(&Line, f64)> = weights
         .iter()
-        .map(|l| l.log_evidence)
-        .fold(f64::NEG_INFINITY, f64::max);
-    let weights: Vec<f64> = lines.iter().map(|l| (l.log_evidence - top).exp()).collect();
-    let total: f64 = weights.iter().sum();
-    // the powers that carry the posterior: one of weight below 1e-12 of the
-    // total moves P(T ≤ t) by less than that (and the grid's 41 by less
-    // than 5e-11), at a Student's t CDF per power and per bisection step
-    let carrying: Vec<(&Line, f64)> = lines
-        .iter()
-        .zip(&weights)
-        .filter(|&(_, &w)| w >= 1e-12 * total)
-        .map(|(line, &w)| (line, w))
+        .copied()
+        .filter(|&(_, w)| w >= 1e-12)
         .collect();
     let crossed = |at: f64| {
         carrying
             .iter()
             .map(|(line, w)| w * line.crossed(&t, at))
             .sum::<f64>()
-            / total
     };
-    let exponential = &lines[0];
+    let exponential = &lines[0]; // ln S, which never overflows
+    let is_power = |l: &&Line| matches!(l.transform, Transform::Power(_));
     let mut result = Forecast {
         time: None,
         low: None,
@@ -174,47 +221,98 @@ pub fn forecast(
         confidence,
         rate: exponential.slope / span,
         rate_se: (exponential.s2 / exponential.sxx).sqrt() / span,
-        power: lines
+        // λ given that S's growth is a power law: the powers' weights among
+        // themselves
+        power: posterior(lines.iter().filter(is_power))
+            .into_iter()
+            .map(|(l, w)| match l.transform {
+                Transform::Power(power) => w * power,
+                Transform::Exponential(_) => 0.0,
+            })
+            .sum(),
+        logarithmic: weights
             .iter()
-            .zip(&weights)
-            .map(|(l, w)| w * l.power)
-            .sum::<f64>()
-            / total,
+            .filter(|(l, _)| !is_power(l))
+            .map(|(_, w)| w)
+            .sum(),
         runs: n,
         last,
     };
     let back = x[0] - 1e3; // a thousand spans before the first run
     let ahead = 1e3; // and after the last
-    // the p-quantile of T between a and b, None when P(T ≤ x) does not
-    // reach p there
-    // reach p there; as the bracket (below p, at or above p) that holds it
-    let quantile = |p: f64, a: f64, b: f64| {
-        (crossed(a) <= p && crossed(b) >= p).then(|| bisect(&crossed, a, b, p))
+    // P(T ≤ x) where the searches have been, so that each search starts
+    // from the tightest bracket the others left
+    let seen = RefCell::new(Vec::new());
+    let evaluate = |at: f64| {
+        let p = crossed(at);
+        seen.borrow_mut().push((at, p));
+        p
+    };
+    let (at_back, at_ahead) = (evaluate(back), evaluate(ahead));
+    // where the weightier lines cross the level (each its own median):
+    // the mixture's median lies about there, and the searches start from
+    // the bracket they leave
+    let crossings = carrying
+        .iter()
+        .filter(|&&(_, w)| w >= 1e-3)
+        .map(|(line, _)| (line.level - line.intercept) / line.slope)
+        .filter(|x| *x > back && *x < ahead);
+    let (first, latest) = crossings.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+        (lo.min(x), hi.max(x))
+    });
+    if first <= latest {
+        evaluate(first);
+        evaluate(latest);
+    }
+    // the p-quantile of T, None when P(T ≤ x) does not reach p between
+    // back and ahead; as the bracket (below p, at or above p) that holds it
+    let quantile = |p: f64| {
+        (at_back <= p && at_ahead >= p).then(|| {
+            let (mut a, mut b) = ((back, at_back), (ahead, at_ahead));
+            for &(x, v) in seen.borrow().iter() {
+                if v < p && x > a.0 {
+                    a = (x, v);
+                } else if v >= p && x < b.0 {
+                    b = (x, v);
+                }
+            }
+            solve(&evaluate, a, b, p)
+        })
     };
     let mid = |(a, b): (f64, f64)| last + 0.5 * (a + b) * span;
     let tail = (1.0 - confidence) / 2.0;
-    if let Some((below, above)) = quantile(0.5, back, ahead) {
+    if let Some((below, above)) = quantile(0.5) {
         let median = 0.5 * (below + above);
         result.time = Some(last + median * span);
         result.remaining = Some(median * span);
-        result.low = quantile(tail, back, above).map(mid);
-        result.high = quantile(1.0 - tail, below, ahead).map(mid);
+        result.low = quantile(tail).map(mid);
+        result.high = quantile(1.0 - tail).map(mid);
     }
     Ok(result)
 }
 
-/// `(S^λ − 1)/λ` of `ln S`, `ln S` at `λ = 0`.
-fn box_cox(log_s: f64, power: f64) -> f64 {
-    if power == 0.0 {
-        log_s
-    } else {
-        ((power * log_s).exp() - 1.0) / power
-    }
+/// The posterior weights of `lines`, from their log marginal likelihoods
+/// (a uniform prior over them), summing to 1.
+fn posterior<'a>(lines: impl Iterator<Item = &'a Line>) -> Vec<(&'a Line, f64)> {
+    let lines: Vec<&Line> = lines.collect();
+    let top = lines
+        .iter()
+        .map(|l| l.log_evidence)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let weights: Vec<f64> = lines
+        .iter()
+        .map(|l| hsa_math::exp(l.log_evidence - top))
+        .collect();
+    let total: f64 = weights.iter().sum();
+    lines
+        .into_iter()
+        .zip(weights.into_iter().map(|w| w / total))
+        .collect()
 }
 
-/// One power's least-squares line, its posterior and its evidence.
+/// One transform's least-squares line, its posterior and its evidence.
 struct Line {
-    power: f64,
+    transform: Transform,
     intercept: f64, // the trend at the last run (x = 0)
     slope: f64,
     s2: f64,
@@ -229,7 +327,7 @@ struct Line {
 }
 
 impl Line {
-    fn fit(x: &[f64], y: &[f64], level: f64, power: f64, jacobian: f64) -> Self {
+    fn fit(x: &[f64], y: &[f64], level: f64, transform: Transform, jacobian: f64) -> Self {
         let n = x.len() as f64;
         let mx = x.iter().sum::<f64>() / n;
         let my = y.iter().sum::<f64>() / n;
@@ -243,16 +341,18 @@ impl Line {
             .map(|(xi, yi)| (yi - intercept - slope * xi).powi(2))
             .sum::<f64>()
             .max(f64::MIN_POSITIVE);
-        // P(crossed by x) = T(g(x)), g(x) = (trend(x) − level) / se(x), has
-        // one stationary point, at slope·sxx / (n·c) from the data's centre
-        // (c = the trend there minus the level): a minimum left of the
-        // centre while the centre is short of the limit, a maximum right of
-        // it once it is past. `crossed` holds g at that point beyond it, so
-        // that each power's P(T ≤ x) is non-decreasing, as a CDF is.
+        // P(a run at x is past the level) = T(g(x)), g(x) = (trend(x) −
+        // level) / se(x), se² = s²·(1 + 1/n + (x − mx)²/sxx) (a run's noise
+        // and the line's uncertainty), has one stationary point, at
+        // slope·(1 + 1/n)·sxx / c from the data's centre (c = the trend there
+        // minus the level): a minimum left of the centre while the centre is
+        // short of the limit, a maximum right of it once it is past.
+        // `crossed` holds g at that point beyond it, so that each
+        // transform's P(T ≤ x) is non-decreasing, as a CDF is.
         let centre = intercept + slope * mx - level;
-        let stationary = mx + slope * sxx / (n * centre);
+        let stationary = mx + slope * (1.0 + 1.0 / n) * sxx / centre;
         Line {
-            power,
+            transform,
             intercept,
             slope,
             s2: rss / (n - 2.0),
@@ -270,38 +370,100 @@ impl Line {
             } else {
                 f64::INFINITY
             },
-            // the marginal likelihood of y under the non-informative prior,
-            // up to a constant shared by every power, with the Jacobian of
-            // the transform (Box & Cox 1964): Σ (λ − 1) ln S
-            log_evidence: -0.5 * (n - 2.0) * rss.ln() + (power - 1.0) * jacobian,
+            // the marginal likelihood of S under the non-informative prior,
+            // up to a constant shared by every transform (Box & Cox 1964,
+            // their Bayesian analysis): the residuals of y scaled by the
+            // Jacobian's geometric mean J^(1/n), which is what makes it the
+            // same for S in any unit, ν = n − 2 of them free:
+            // −ν/2 · ln(RSS / J^(2/n))
+            log_evidence: -0.5 * (n - 2.0) * hsa_math::ln(rss) + (n - 2.0) / n * jacobian,
         }
     }
 
-    /// `P(trend(x) ≥ level)` under this line's posterior.
+    /// `P(a run at x is at or past the level)` under this line's posterior.
     fn crossed(&self, t: &StudentsT, x: f64) -> f64 {
         let x = x.clamp(self.from, self.to);
-        let se = (self.s2 * (1.0 / self.n + (x - self.mx).powi(2) / self.sxx)).sqrt();
+        let se = (self.s2 * (1.0 + 1.0 / self.n + (x - self.mx).powi(2) / self.sxx)).sqrt();
         t.cdf((self.intercept + self.slope * x - self.level) / se)
     }
 }
 
 /// The bracket `(a, b)`, `f(a) < target ≤ f(b)` as far as the ends allow,
-/// 1e-10 wide (history spans: a second in three centuries of daily runs),
-/// where the non-decreasing `f` reaches `target` in `[a, b]`.
-fn bisect(f: &impl Fn(f64) -> f64, mut a: f64, mut b: f64, target: f64) -> (f64, f64) {
-    while b - a > 1e-10 {
-        let m = 0.5 * (a + b);
+/// [`WIDTH`] wide, where the non-decreasing `f` reaches `target` in `[a,
+/// b]`, given `f` at the ends. Regula falsi with the Illinois rule (the end
+/// kept twice has its value halved toward the target): where it has
+/// converged (a step shorter than the width) one probe at half the width
+/// on the root's other side closes the bracket; bisection after
+/// [`SECANT_STEPS`] steps, which bounds the search whatever `f` is.
+fn solve(
+    f: &impl Fn(f64) -> f64,
+    (mut a, fa): (f64, f64),
+    (mut b, fb): (f64, f64),
+    target: f64,
+) -> (f64, f64) {
+    // the ends' values less the target as the secant sees them (Illinois:
+    // halved), and which end the last step kept
+    let (mut ga, mut gb) = (fa - target, fb - target);
+    let mut kept = 0i8; // −1: a was kept, 1: b was kept
+    let mut previous = f64::NAN;
+    let mut steps = 0;
+    while b - a > WIDTH {
+        let secant = a - (b - a) * ga / (gb - ga);
+        let m = if steps < SECANT_STEPS && secant > a && secant < b {
+            secant
+        } else {
+            0.5 * (a + b)
+        };
         if m <= a || m >= b {
             break;
         }
-        if f(m) < target {
-            a = m;
+        steps += 1;
+        let converged = (m - previous).abs() < WIDTH;
+        previous = m;
+        let g = f(m) - target;
+        let below = g < 0.0;
+        if below {
+            (a, ga) = (m, g);
         } else {
-            b = m;
+            (b, gb) = (m, g);
+        }
+        if converged {
+            let probe = if below {
+                m + 0.5 * WIDTH
+            } else {
+                m - 0.5 * WIDTH
+            };
+            if probe > a && probe < b {
+                let g = f(probe) - target;
+                if g < 0.0 {
+                    (a, ga) = (probe, g);
+                } else {
+                    (b, gb) = (probe, g);
+                }
+            }
+            continue;
+        }
+        if below {
+            if kept == 1 {
+                gb *= 0.5;
+            }
+            kept = 1;
+        } else {
+            if kept == -1 {
+                ga *= 0.5;
+            }
+            kept = -1;
         }
     }
     (a, b)
 }
+
+/// The quantiles' precision, in history spans: a second in three centuries
+/// of daily runs.
+const WIDTH: f64 = 1e-10;
+
+/// The regula falsi steps before [`solve`] bisects.
+const SECANT_STEPS: usize = 100;
 
 fn check(times: &[f64], values: &[f64], index: Index, limit: f64, confidence: f64) -> Result<()> {
     if times.len() != values.len() {
@@ -424,6 +586,33 @@ mod tests {
         let truth = ((0.65f64 / 0.35).powi(2) - 0.2) / 0.1;
         assert!((f.time.unwrap() - truth).abs() < 1e-6, "{f:?}");
         assert!((f.power - 2.0).abs() < 1e-9, "{f:?}");
+    }
+
+    #[test]
+    fn a_growth_as_the_log_of_a_line_is_followed() {
+        // S = 2 ln(0.1 t + 1.5): e^(S/2) on a line, β = 0.5 of the grid of
+        // e^S's powers; no power of S follows it
+        let times: Vec<f64> = (0..9).map(|d| d as f64).collect();
+        let health: Vec<f64> = times
+            .iter()
+            .map(|&t| 1.0 / (1.0 + 2.0 * (0.1 * t + 1.5f64).ln()))
+            .collect();
+        let f = forecast(&times, &health, Index::Health, 0.35, 0.9).unwrap();
+        let truth = ((0.5 * 0.65f64 / 0.35).exp() - 1.5) / 0.1;
+        assert!((f.time.unwrap() - truth).abs() < 1e-6, "{f:?}");
+        assert!(f.logarithmic > 1.0 - 1e-9, "{f:?}");
+    }
+
+    #[test]
+    fn a_signal_too_large_for_the_exponentials_is_forecast_by_the_powers() {
+        // severity 40 dB to 52 dB: S = 1e4 to 1.6e5, e^(βS) overflows for
+        // every β of the grid; 10 log10 of S on a line is ln S on a line
+        let times: Vec<f64> = (0..6).map(|d| d as f64).collect();
+        let severity: Vec<f64> = times.iter().map(|&t| 40.0 + 2.4 * t).collect();
+        let f = forecast(&times, &severity, Index::Severity, 60.0, 0.9).unwrap();
+        assert!((f.time.unwrap() - 20.0 / 2.4).abs() < 1e-6, "{f:?}");
+        assert_eq!(f.logarithmic, 0.0);
+        assert!(f.power < 1e-9, "{f:?}");
     }
 
     #[test]

@@ -6,12 +6,13 @@ use pyo3::prelude::*;
 use crate::convert::{real, signal};
 use crate::errors::{ParameterError, assess_error, guard};
 
-/// When an axis reaches a limit (docs/prognosis.md): the crossing `time`
-/// of its trend, the interval `low`..`high` at `confidence` (None: open),
-/// `remaining` (time - last run's time), the exponential model's `rate`
-/// and its standard error `rate_se` (per time unit), the posterior mean
-/// `power` (0 exponential, 1 linear, 2 slowing), `runs` (those the
-/// trend is fitted to: the later half), `last`, `model`.
+/// When an axis reaches a limit (docs/prognosis.md): the `time` a run
+/// reaches it (the median), the interval `low`..`high` at `confidence`
+/// (None: open), `remaining` (time - last run's time), the exponential
+/// model's `rate` and its standard error `rate_se` (per time unit), the
+/// posterior mean `power` of S (0 exponential, 1 linear, 2 slowing), the
+/// posterior probability `logarithmic` of the powers of e^S, `runs`
+/// (those the trend is fitted to: the later half), `last`, `model`.
 #[pyclass(frozen, module = "hsa._core", name = "Forecast")]
 pub struct PyForecast(pub Forecast);
 
@@ -48,6 +49,10 @@ impl PyForecast {
     #[getter]
     fn power(&self) -> f64 {
         self.0.power
+    }
+    #[getter]
+    fn logarithmic(&self) -> f64 {
+        self.0.logarithmic
     }
     #[getter]
     fn runs(&self) -> usize {
