@@ -2,6 +2,7 @@
 
 import datetime
 import os
+import pickle
 import signal
 import sqlite3
 import subprocess
@@ -103,6 +104,73 @@ def test_the_interval_holds_a_runs_crossing_at_its_stated_rate():
     assert 0.746 <= inside / 500 <= 0.854
 
 
+def test_a_calibration_and_its_forecast_are_the_references():
+    rng = np.random.default_rng(5)
+    axes = []
+    for _ in range(4):
+        n = int(rng.integers(12, 30))
+        days = np.arange(n, dtype=float) * rng.uniform(0.5, 2)
+        z = -2 + rng.uniform(0.1, 0.3) * days + rng.normal(0, 0.1, n)
+        axes.append((days, 1 / (1 + np.exp(z))))
+    axes.append((np.arange(2.0), np.array([0.9, 0.2])))  # too short: passed over
+    ours = hsa.calibrate(axes, limit=0.35, confidence=0.8)
+    levels, forecasts, used = ref.calibration(axes, 0.35, confidence=0.8)
+    assert (ours.forecasts, ours.axes) == (forecasts, used) and used >= 3
+    assert ours.levels == pytest.approx(levels, abs=1e-7)
+    assert (ours.confidence, ours.limit, ours.on) == (0.8, 0.35, "health")
+    kept = pickle.loads(pickle.dumps(ours))
+    assert (kept.levels, kept.limit, kept.on, kept.confidence, kept.forecasts) == (
+        ours.levels, 0.35, "health", 0.8, forecasts)
+    with pytest.raises(hsa.ParameterError, match="levels are two probabilities"):
+        hsa.Calibration((0.9, 0.1), 0.35, "health", 0.8, 1, 1)
+    days, health = axes[0][0][:8], axes[0][1][:8]
+    f = hsa.forecast(days, health, limit=0.35, calibration=ours)
+    time_, low, high, *_ = ref.forecast(days, health, 0.35, levels=ours.levels)
+    span = days[-1] - days[0]
+    assert f.levels == ours.levels and f.confidence == 0.8
+    assert f.time == pytest.approx(time_, abs=1e-7 * span)
+    for mine, theirs in ((f.low, low), (f.high, high)):
+        assert (mine is None) == (theirs is None)
+        if theirs is not None:
+            assert mine == pytest.approx(theirs, abs=1e-6 * span)
+    with pytest.raises(hsa.ParameterError, match="confidence is its calibration's"):
+        hsa.forecast(days, health, limit=0.35, confidence=0.9, calibration=ours)
+    with pytest.raises(hsa.ParameterError, match="another index or limit"):
+        hsa.forecast(days, health, limit=0.3, calibration=ours)
+    with pytest.raises(hsa.DataError, match="calibration"):
+        hsa.calibrate([(np.arange(10.0), np.full(10, 0.9))], limit=0.35)  # none reached the limit
+    with pytest.raises(hsa.DataError, match="NaN in values at axis 1, run 1"):
+        hsa.calibrate([axes[0], (np.arange(4.0), [0.9, np.nan, 0.5, 0.3])], limit=0.35)
+
+
+def test_a_calibration_widens_an_interval_that_holds_the_truth_too_rarely():
+    # degradation that levels off (ln S = -2 + 2.8 (1 - e^(-rt)), noise
+    # 0.03): the later half's lines run ahead of it and the 80 % interval,
+    # taken at 0.1 and 0.9, holds the true day too rarely; levels learned
+    # from 20 such axes bring 20 others' near 0.8
+    def population(seed):
+        rng = np.random.default_rng(seed)
+        t = np.arange(80.0)
+        return [(t, 1 / (1 + np.exp(-2 + 2.8 * (1 - np.exp(-rng.uniform(0.04, 0.08) * t))
+                                     + rng.normal(0, 0.03, len(t))))) for _ in range(20)]
+
+    def coverage(axes, **interval):
+        inside = []
+        for t, h in axes:
+            k = int(np.argmax(h <= 0.35))
+            assert h[k] <= 0.35
+            for j in range(max(k // 2, 2), k):
+                f = hsa.forecast(t[: j + 1], h[: j + 1], limit=0.35, **interval)
+                inside.append(f.low is not None and f.low <= t[k] and (f.high is None or t[k] <= f.high))
+        return np.mean(inside)
+
+    calibration = hsa.calibrate(population(1), limit=0.35, confidence=0.8)
+    assert calibration.levels[1] > 0.95  # the truth falls late
+    held_out = population(2)
+    raw, calibrated = coverage(held_out, confidence=0.8), coverage(held_out, calibration=calibration)
+    assert raw < 0.65 and 0.72 <= calibrated <= 0.88, (raw, calibrated)
+
+
 def test_a_growing_leak_is_forecast_within_30_percent_from_mid_life():
     # examples/prognosis.py at a fast leak (0.02 mm a day: median health 0.35
     # about day 32), a seed the docs' table does not use: the prognosis
@@ -138,6 +206,39 @@ def test_a_severity_forecast_crosses_its_limit_in_db():
 def test_bad_histories_are_clear_errors(times, values, kwargs, error):
     with pytest.raises(error):
         hsa.forecast(times, values, **{"limit": 0.35, **kwargs})
+
+
+def test_a_history_calibrates_on_its_axes_that_reached_the_limit(target, model_and_runs, tmp_path, capsys):
+    model, runs = model_and_runs
+    worn = []
+    for seed, clearance in enumerate((0.6, 0.9, 1.2)):
+        run = hsa.simulate(None, duration=30, noise_std=1e-5, seed=60 + seed,
+                           params=hsa.PlantParams(clearance=clearance * 1e-3))
+        worn.append(model.assess(run.r, run.y))
+    middle, worn = worn[0], worn[1:]
+    assert 0.35 < np.median(middle.health) < 0.6 and all(np.median(a.health) <= 0.35 for a in worn)
+    history = hsa.History(target)
+    # C is heading for the limit, A and B reach it at their fifth run
+    for axis, order in (("C", [0, 1, 3, 2]), ("A", [0, 1, 2, 3]), ("B", [1, 0, 2, 3])):
+        assessments = [runs[i] for i in order] + ([middle] if axis == "C" else worn)
+        history.record_many([(axis, a, 1.8e9 + d * DAY) for d, a in enumerate(assessments)])
+        if axis == "C":  # no other axis to learn from yet
+            with pytest.raises(hsa.DataError, match="calibration"):
+                history.forecast("C", calibrate=True)
+    series = [(history.trend(a)["at"].to_numpy(), history.trend(a)["health_median"].to_numpy()) for a in "AB"]
+    expected = hsa.forecast(*(history.trend("C")[c].to_numpy() for c in ("at", "health_median")), limit=0.35,
+                            calibration=hsa.calibrate(series, limit=0.35))
+    ours = history.forecast("C", calibrate=True)
+    assert ours.time is not None and ours.levels != history.forecast("C").levels
+    assert (ours.time, ours.low, ours.high, ours.levels) == (expected.time, expected.low, expected.high,
+                                                             expected.levels)
+    assert history.calibration(excluding="C").levels == expected.levels
+    assert history.calibration().forecasts == 2 * 2  # each of A, B: forecasts from runs 1-3 and 1-4
+    if "://" not in target:  # the CLI, on the SQLite file
+        capsys.readouterr()
+        assert cli.main(["trend", target, "C", "--calibrate"]) == 0
+        when = datetime.datetime.fromtimestamp(ours.time, datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+        assert f"forecast (health): {when}" in capsys.readouterr().out
 
 
 def test_a_recorded_run_is_its_assessment(target, model_and_runs):

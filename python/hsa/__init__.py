@@ -15,6 +15,7 @@ of the source (method.md, plant.md, health.md).
 
 from hsa._core import (
     SCENARIOS,
+    Calibration,
     Command,
     DataError,
     Fault,
@@ -31,6 +32,7 @@ from hsa._core import (
     aic,
     aic_order,
     burg,
+    calibrate,
     calibrate_shape,
     forecast,
     monotonicity,
@@ -60,6 +62,7 @@ from hsa.experiment import reproduce
 __all__ = [
     "Assessment",
     "Assessor",
+    "Calibration",
     "Command",
     "Cycle",
     "DataError",
@@ -90,6 +93,7 @@ __all__ = [
     "aic",
     "aic_order",
     "burg",
+    "calibrate",
     "calibrate_shape",
     "confidence_value",
     "forecast",

@@ -398,6 +398,8 @@ class Forecast:
     @property
     def confidence(self) -> float: ...
     @property
+    def levels(self) -> tuple[float, float]: ...
+    @property
     def rate(self) -> float: ...
     @property
     def rate_se(self) -> float: ...
@@ -412,6 +414,31 @@ class Forecast:
     @property
     def model(self) -> str: ...
 
+class Calibration:
+    """The interval's levels learned from axes that reached the limit (docs/prognosis.md)."""
+
+    def __init__(
+        self,
+        levels: tuple[float, float],
+        limit: float,
+        on: Literal["health", "severity"],
+        confidence: float,
+        forecasts: int,
+        axes: int,
+    ) -> None: ...
+    @property
+    def levels(self) -> tuple[float, float]: ...
+    @property
+    def confidence(self) -> float: ...
+    @property
+    def forecasts(self) -> int: ...
+    @property
+    def axes(self) -> int: ...
+    @property
+    def limit(self) -> float: ...
+    @property
+    def on(self) -> Literal["health", "severity"]: ...
+
 def forecast(
     times: ArrayLike,
     values: ArrayLike,
@@ -419,7 +446,15 @@ def forecast(
     limit: float,
     on: Literal["health", "severity"] = "health",
     confidence: float | None = None,
+    calibration: Calibration | None = None,
 ) -> Forecast: ...
+def calibrate(
+    axes: Sequence[tuple[ArrayLike, ArrayLike]],
+    *,
+    limit: float,
+    on: Literal["health", "severity"] = "health",
+    confidence: float | None = None,
+) -> Calibration: ...
 
 class Stream:
     """Sample-by-sample assessment with a fitted model (bounded memory)."""

@@ -323,9 +323,11 @@ def _trend(args: argparse.Namespace) -> int:
         if args.plot:
             raise hsa.ParameterError("--plot draws one axis: name it (hsa trend DB AXIS --plot PNG)")
         rows = []
+        # one calibration for every axis (an axis past the limit has its own past in it)
+        calibration = _calibration(history, None, args)
         for axis in history.axes():
             trend = history.trend(axis)
-            forecast = _forecast(history, axis, args)
+            forecast = _forecast(history, axis, args, calibration)
             rows.append((axis, len(trend), float(trend.health_median.iloc[-1]), forecast))
         # the soonest first; an axis without a forecast time last
         rows.sort(key=lambda r: _soonest(r[3]))
@@ -335,7 +337,7 @@ def _trend(args: argparse.Namespace) -> int:
         return 0
     trend = history.trend(args.axis)
     print(trend.drop(columns=["at"]).to_string(index=False))
-    forecast = _forecast(history, args.axis, args)
+    forecast = _forecast(history, args.axis, args, _calibration(history, args.axis, args))
     print(f"forecast ({args.on}): {forecast_text(forecast)}")
     if args.plot:
         trend_figure(trend, forecast, on=args.on, limit=_limit(args), title=args.axis, path=args.plot)
@@ -351,8 +353,17 @@ def _limit(args: argparse.Namespace) -> float:
     return args.limit if args.limit is not None else hsa.history.DEFAULT_LIMIT
 
 
-def _forecast(history: "hsa.History", axis: str, args: argparse.Namespace) -> "hsa.Forecast | None":
-    return forecast_or_none(history, axis, limit=args.limit, on=args.on, confidence=args.confidence)
+def _calibration(history: "hsa.History", axis: str | None, args: argparse.Namespace) -> "hsa.Calibration | None":
+    """With --calibrate, the levels from the history's axes (but ``axis``) that reached the limit."""
+    if not getattr(args, "calibrate", False):
+        return None
+    return history.calibration(limit=args.limit, on=args.on, confidence=args.confidence, excluding=axis)
+
+
+def _forecast(history: "hsa.History", axis: str, args: argparse.Namespace,
+              calibration: "hsa.Calibration | None" = None) -> "hsa.Forecast | None":
+    return forecast_or_none(history, axis, limit=args.limit, on=args.on, confidence=args.confidence,
+                            calibrate=False if calibration is None else calibration)
 
 
 def _write_results(result: "hsa.Assessment", path: str, faults: Any = None) -> None:
@@ -555,6 +566,8 @@ def main(argv: list[str] | None = None) -> int:
     trend.add_argument("--limit", type=float, help="the limit (default health 0.35; a severity limit in dB)")
     trend.add_argument("--confidence", type=float, default=0.9, help="the interval's probability (default 0.9)")
     trend.add_argument("--plot", metavar="PNG", help="write the trend, the forecast and the limit (needs hsa[plot])")
+    trend.add_argument("--calibrate", action="store_true",
+                       help="take the interval at the levels learned from the axes that reached the limit")
     trend.set_defaults(func=_trend)
 
     info = sub.add_parser("info", help="describe a model file (or a fleet file's models)")

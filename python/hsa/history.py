@@ -281,16 +281,36 @@ class History:
             result = connection.execute(query)
             return pandas.DataFrame(result.fetchall(), columns=list(result.keys()))
 
-    def forecast(self, axis: str, limit: float | None = None, on: str = "health", confidence: float = 0.9) -> Any:
+    def forecast(self, axis: str, limit: float | None = None, on: str = "health", confidence: float = 0.9,
+                 calibrate: Any = False) -> Any:
         """When ``axis`` reaches ``limit`` (default: health 0.35; a severity
         limit in dB must be given), from the medians of its recorded runs:
-        an ``hsa.Forecast`` (docs/prognosis.md)."""
-        if on not in ("health", "severity"):
-            raise _core.ParameterError(f'on must be "health" or "severity", not {on!r}')
-        if limit is None:
-            if on == "severity":
-                raise _core.ParameterError("a severity forecast needs its limit in dB (limit=...)")
-            limit = DEFAULT_LIMIT
+        an ``hsa.Forecast`` (docs/prognosis.md). ``calibrate=True`` takes
+        the interval at the levels learned from the history's other axes
+        that have reached the limit (``calibration``); or pass a
+        ``Calibration``."""
+        limit = _limit(on, limit)
+        times, values = self._series(axis, on)
+        if calibrate is False:
+            return _core.forecast(times, values, limit=limit, on=on, confidence=confidence)
+        if calibrate is True:
+            calibrate = self.calibration(limit, on, confidence, excluding=axis)
+        elif not isinstance(calibrate, _core.Calibration):
+            raise _core.ParameterError(f"calibrate is True, False or a Calibration, not {calibrate!r}")
+        return _core.forecast(times, values, limit=limit, on=on, calibration=calibrate)
+
+    def calibration(self, limit: float | None = None, on: str = "health", confidence: float = 0.9,
+                    excluding: str | None = None) -> Any:
+        """The interval's levels learned from every recorded axis (but
+        ``excluding``) that has reached ``limit``: the forecasts each made
+        before it got there, and the probability they gave the true time
+        (an ``hsa.Calibration``; docs/prognosis.md)."""
+        limit = _limit(on, limit)
+        series = [self._series(name, on) for name in self.axes() if name != excluding]
+        return _core.calibrate(series, limit=limit, on=on, confidence=confidence)
+
+    def _series(self, axis: str, on: str) -> tuple[np.ndarray, np.ndarray]:
+        """The times and medians of ``on`` of the recorded runs of ``axis``."""
         column = _RUN_FIELDS.index(f"{on}_median")
         rows = [r for r in self._runs(axis) if r[column] is not None]
         times = np.array([r[1] for r in rows], dtype=float)
@@ -299,7 +319,7 @@ class History:
         distinct, start = np.unique(times, return_index=True)
         if len(distinct) < len(times):
             times, values = distinct, np.array([np.median(part) for part in np.split(values, start[1:])])
-        return _core.forecast(times, values, limit=limit, on=on, confidence=confidence)
+        return times, values
 
     def _axis_id(self, connection: Any, axis: str) -> int:
         axes = self._table("axes")
@@ -438,6 +458,18 @@ def _when(seconds: float | None) -> str:
     import datetime
 
     return datetime.datetime.fromtimestamp(seconds, datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+
+
+def _limit(on: str, limit: float | None) -> float:
+    """The limit of a forecast on ``on``: health 0.35 unless given; a
+    severity limit must be given."""
+    if on not in ("health", "severity"):
+        raise _core.ParameterError(f'on must be "health" or "severity", not {on!r}')
+    if limit is None:
+        if on == "severity":
+            raise _core.ParameterError("a severity forecast needs its limit in dB (limit=...)")
+        return DEFAULT_LIMIT
+    return limit
 
 
 def forecast_or_none(history: History, axis: str, **settings: Any) -> Any:

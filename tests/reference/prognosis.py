@@ -31,9 +31,10 @@ def transform(log_s, kind, p):
         return np.expm1(p * np.exp(log_s)) / p, p * np.sum(np.exp(log_s))
 
 
-def forecast(times, values, limit, on="health", confidence=0.9):
+def forecast(times, values, limit, on="health", confidence=0.9, levels=None, at=None):
     """(time, low, high, mean power, weight of the exponentials) of the
-    forecast; None where the page says so."""
+    forecast, the interval at ``levels`` (default (1 -+ confidence)/2);
+    None where the page says so. With ``at``: P(T <= at) instead."""
     # the later half of the runs, at least three
     keep = min(len(times), max(3, (len(times) + 1) // 2))
     t = np.asarray(times, dtype=float)[-keep:]
@@ -80,6 +81,8 @@ def forecast(times, values, limit, on="health", confidence=0.9):
             total += wi * dist.cdf((a + b * x - level) / se)
         return total
 
+    if at is not None:
+        return crossed(at)
     span = t[-1] - t[0]
     back, ahead = t[0] - 1e3 * span, t[-1] + 1e3 * span
 
@@ -92,4 +95,27 @@ def forecast(times, values, limit, on="health", confidence=0.9):
     if median is None:
         return None, None, None, power, logarithmic
     tail = (1 - confidence) / 2
-    return median, quantile(tail, back, median), quantile(1 - tail, median, ahead), power, logarithmic
+    low, high = (tail, 1 - tail) if levels is None else levels
+    return median, quantile(low, back, ahead), quantile(high, back, ahead), power, logarithmic
+
+
+def calibration(axes, limit, on="health", confidence=0.9):
+    """(levels, forecasts, axes used): for each axis that reaches the limit
+    at run k (the first at or past it), the forecasts from runs 0..j for j
+    from max(k // 2, 2) to k - 1, each's P(T <= time of run k); the levels
+    are those probabilities' (1 -+ confidence)/2 quantiles."""
+    probabilities, used = [], 0
+    for times, values in axes:
+        values = np.asarray(values, dtype=float)
+        past = values <= limit if on == "health" else values >= limit
+        if len(values) < 3 or not past.any():
+            continue
+        k = int(np.argmax(past))
+        first = max(k // 2, 2)
+        if first >= k:
+            continue
+        used += 1
+        for j in range(first, k):
+            probabilities.append(forecast(times[: j + 1], values[: j + 1], limit, on, at=times[k]))
+    tail = (1 - confidence) / 2
+    return tuple(np.quantile(probabilities, [tail, 1 - tail])), len(probabilities), used

@@ -32,8 +32,13 @@
 //! another law than the fault's growth, and a share of the history (not a
 //! time window) makes the same forecast of the same degradation at any
 //! speed, in any time unit.
+//!
+//! What the family misses at the horizon, axes that have reached the limit
+//! show: a [`Calibration`] learns from their forecasts the levels at which
+//! the interval holds the truth at its stated rate.
 
 use std::cell::RefCell;
+use std::ops::ControlFlow;
 
 use statrs::distribution::{ContinuousCDF, StudentsT};
 
@@ -79,8 +84,11 @@ pub struct Forecast {
     pub high: Option<f64>,
     /// `time` minus the last run's time.
     pub remaining: Option<f64>,
-    /// The interval's probability.
+    /// The interval's probability, and the probabilities of `T ≤ low` and
+    /// `T ≤ high` under the forecast: `(1 ∓ confidence)/2`, or those of a
+    /// [`Calibration`].
     pub confidence: f64,
+    pub levels: (f64, f64),
     /// The exponential model's (`λ = 0`) degradation rate `β` of `S`
     /// (per unit of time) and its standard error.
     pub rate: f64,
@@ -170,130 +178,365 @@ pub fn forecast(
     limit: f64,
     confidence: f64,
 ) -> Result<Forecast> {
-    check(times, values, index, limit, confidence)?;
-    let first = times.len() - fitted_runs(times.len());
-    let (times, values) = (&times[first..], &values[first..]);
-    let n = times.len();
-    let nf = n as f64;
-    let last = times[n - 1];
-    // time from the last run, in units of the history's span (conditioning)
-    let span = last - times[0];
-    let x: Vec<f64> = times.iter().map(|t| (t - last) / span).collect();
-    let log_s: Vec<f64> = values.iter().map(|&v| index.log_signal(v)).collect();
-    let log_limit = index.log_signal(limit);
-    let t = StudentsT::new(0.0, 1.0, nf - 2.0)
-        .map_err(|e| AssessError::Numerical(format!("Student's t with {} dof: {e}", nf - 2.0)))?;
+    check_confidence(confidence)?;
+    let tail = (1.0 - confidence) / 2.0;
+    Ok(Posterior::fit(times, values, index, limit)?.forecast(confidence, (tail, 1.0 - tail)))
+}
 
-    // every transform's line; one whose values overflow (e^(βS) of a large
-    // S) has no line, and no weight
-    let lines: Vec<Line> = Transform::grid()
-        .filter_map(|transform| {
-            let y: Vec<f64> = log_s.iter().map(|&l| transform.apply(l)).collect();
-            let level = transform.apply(log_limit);
-            let jacobian = transform.log_jacobian(&log_s);
-            (y.iter().all(|v| v.is_finite()) && level.is_finite() && jacobian.is_finite())
-                .then(|| Line::fit(&x, &y, level, transform, jacobian))
-                .filter(|line| line.log_evidence.is_finite())
+/// The forecast of [`forecast`] with its interval at the levels of a
+/// [`Calibration`]: the quantiles at which the forecasts of axes that have
+/// reached the limit held their true time at the calibration's confidence.
+pub fn calibrated_forecast(
+    times: &[f64],
+    values: &[f64],
+    index: Index,
+    limit: f64,
+    calibration: &Calibration,
+) -> Result<Forecast> {
+    if calibration.index != index || calibration.limit != limit {
+        return Err(AssessError::setting(
+            "calibration",
+            calibration.limit,
+            "was made for another index or limit than the forecast's",
+        ));
+    }
+    Ok(Posterior::fit(times, values, index, limit)?
+        .forecast(calibration.confidence, calibration.levels))
+}
+
+/// `P(T ≤ at)`: the probability the forecast from these runs gives the
+/// limit's being reached by time `at` (the probability integral transform
+/// of a true crossing time, where one is known).
+pub fn probability(
+    times: &[f64],
+    values: &[f64],
+    index: Index,
+    limit: f64,
+    at: f64,
+) -> Result<f64> {
+    if !at.is_finite() {
+        return Err(AssessError::setting("at", at, "is a finite time"));
+    }
+    let posterior = Posterior::fit(times, values, index, limit)?;
+    Ok(posterior.crossed((at - posterior.last) / posterior.span))
+}
+
+/// The interval's levels learned from axes that have reached the limit
+/// (recalibration of the forecast's distribution, Kuleshov et al. 2018):
+/// each such axis's forecasts from the middle of its life on (from the run
+/// at half the runs before the limit, and at least [`MIN_RUNS`] runs), the
+/// probability each gave the true time (the first run at or past the
+/// limit), and the `(1 ∓ confidence)/2` quantiles of those probabilities.
+/// Where the forecasts are calibrated the levels are `(1 ∓ confidence)/2`
+/// themselves; where the truth falls late more often than they say, the
+/// high level moves towards 1.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Calibration {
+    pub index: Index,
+    pub limit: f64,
+    pub confidence: f64,
+    /// The probabilities at which `low` and `high` are taken.
+    pub levels: (f64, f64),
+    /// The forecasts the levels are learned from, and the axes they come
+    /// from.
+    pub forecasts: usize,
+    pub axes: usize,
+}
+
+impl Calibration {
+    /// Learns the levels from `axes`, each its runs' times and values;
+    /// axes that never reach the limit, or reach it (or end) before a
+    /// forecast can be made, are passed over.
+    pub fn fit(
+        axes: &[(&[f64], &[f64])],
+        index: Index,
+        limit: f64,
+        confidence: f64,
+    ) -> Result<Self> {
+        Self::fit_with(axes, index, limit, confidence, &mut |_| {
+            ControlFlow::Continue(())
         })
-        .collect();
-    let weights = posterior(lines.iter());
-    // the transforms that carry the posterior: one of weight below 1e-12
-    // moves P(T ≤ t) by less than that (and the grids' 81 by less than
-    // 1e-10), at a Student's t CDF per transform and per step of the search
-    let carrying: Vec<(&Line, f64)> = weights
-        .iter()
-        .copied()
-        .filter(|&(_, w)| w >= 1e-12)
-        .collect();
-    let crossed = |at: f64| {
-        carrying
+    }
+
+    /// [`Calibration::fit`], calling `monitor` with the number of axes done
+    /// before each axis: a `Break` stops with [`AssessError::Cancelled`].
+    pub fn fit_with(
+        axes: &[(&[f64], &[f64])],
+        index: Index,
+        limit: f64,
+        confidence: f64,
+        monitor: &mut dyn FnMut(usize) -> ControlFlow<()>,
+    ) -> Result<Self> {
+        check_confidence(confidence)?;
+        let mut probabilities = Vec::new();
+        let mut used = 0;
+        for (done, &(times, values)) in axes.iter().enumerate() {
+            if monitor(done).is_break() {
+                return Err(AssessError::Cancelled);
+            }
+            if times.len() == values.len() && times.len() < MIN_RUNS {
+                continue; // too short for any forecast
+            }
+            check(times, values, index, limit).map_err(|error| on_axis(error, done))?;
+            let past = |v: f64| match index {
+                Index::Health => v <= limit,
+                Index::Severity => v >= limit,
+            };
+            let Some(reached) = values.iter().position(|&v| past(v)) else {
+                continue;
+            };
+            let first = (reached / 2).max(MIN_RUNS - 1);
+            if first >= reached {
+                continue;
+            }
+            used += 1;
+            for last in first..reached {
+                let runs = last + 1;
+                probabilities.push(probability(
+                    &times[..runs],
+                    &values[..runs],
+                    index,
+                    limit,
+                    times[reached],
+                )?);
+            }
+        }
+        if probabilities.is_empty() {
+            return Err(AssessError::TooShort {
+                what: "the calibration (forecasts of axes before they reached the limit)",
+                needed: 1,
+                got: 0,
+            });
+        }
+        probabilities.sort_by(f64::total_cmp);
+        let tail = (1.0 - confidence) / 2.0;
+        Ok(Calibration {
+            index,
+            limit,
+            confidence,
+            levels: (
+                sample_quantile(&probabilities, tail),
+                sample_quantile(&probabilities, 1.0 - tail),
+            ),
+            forecasts: probabilities.len(),
+            axes: used,
+        })
+    }
+}
+
+/// `error` of the history of axis `axis` (of several), saying which.
+fn on_axis(error: AssessError, axis: usize) -> AssessError {
+    match error {
+        AssessError::NonFinite {
+            what,
+            position,
+            value,
+        } => AssessError::NonFinite {
+            what,
+            position: format!("axis {axis}, {position}"),
+            value,
+        },
+        AssessError::OutOfRange {
+            what,
+            position,
+            value,
+            reason,
+        } => AssessError::OutOfRange {
+            what,
+            position: format!("axis {axis}, {position}"),
+            value,
+            reason,
+        },
+        AssessError::Shape { what, detail } => AssessError::Shape {
+            what,
+            detail: format!("axis {axis}: {detail}"),
+        },
+        other => other,
+    }
+}
+
+/// The `p`-quantile of sorted samples, interpolated linearly between order
+/// statistics (Hyndman and Fan's type 7, numpy's default).
+fn sample_quantile(sorted: &[f64], p: f64) -> f64 {
+    let h = (sorted.len() - 1) as f64 * p;
+    let below = h.floor() as usize;
+    let above = (below + 1).min(sorted.len() - 1);
+    sorted[below] + (h - below as f64) * (sorted[above] - sorted[below])
+}
+
+/// The posterior of the crossing time from one history: every transform's
+/// line and its weight.
+struct Posterior {
+    lines: Vec<Line>,
+    /// The lines that carry the posterior, as (index, weight).
+    carrying: Vec<(usize, f64)>,
+    power: f64,
+    logarithmic: f64,
+    t: StudentsT,
+    n: usize,
+    /// The first fitted run's time, in spans from the last (x of the first).
+    first: f64,
+    last: f64,
+    span: f64,
+}
+
+impl Posterior {
+    fn fit(times: &[f64], values: &[f64], index: Index, limit: f64) -> Result<Self> {
+        check(times, values, index, limit)?;
+        let first = times.len() - fitted_runs(times.len());
+        let (times, values) = (&times[first..], &values[first..]);
+        let n = times.len();
+        let nf = n as f64;
+        let last = times[n - 1];
+        // time from the last run, in units of the history's span (conditioning)
+        let span = last - times[0];
+        let x: Vec<f64> = times.iter().map(|t| (t - last) / span).collect();
+        let log_s: Vec<f64> = values.iter().map(|&v| index.log_signal(v)).collect();
+        let log_limit = index.log_signal(limit);
+        let t = StudentsT::new(0.0, 1.0, nf - 2.0).map_err(|e| {
+            AssessError::Numerical(format!("Student's t with {} dof: {e}", nf - 2.0))
+        })?;
+        // every transform's line; one whose values overflow (e^(βS) of a
+        // large S) has no line, and no weight
+        let lines: Vec<Line> = Transform::grid()
+            .filter_map(|transform| {
+                let y: Vec<f64> = log_s.iter().map(|&l| transform.apply(l)).collect();
+                let level = transform.apply(log_limit);
+                let jacobian = transform.log_jacobian(&log_s);
+                (y.iter().all(|v| v.is_finite()) && level.is_finite() && jacobian.is_finite())
+                    .then(|| Line::fit(&x, &y, level, transform, jacobian))
+                    .filter(|line| line.log_evidence.is_finite())
+            })
+            .collect();
+        let weights = posterior(lines.iter());
+        // the transforms that carry the posterior: one of weight below 1e-12
+        // moves P(T ≤ t) by less than that (and the grids' 81 by less than
+        // 1e-10), at a Student's t CDF per transform and per step of the
+        // search
+        let carrying = weights
             .iter()
-            .map(|(line, w)| w * line.crossed(&t, at))
-            .sum::<f64>()
-    };
-    let exponential = &lines[0]; // ln S, which never overflows
-    let is_power = |l: &&Line| matches!(l.transform, Transform::Power(_));
-    let mut result = Forecast {
-        time: None,
-        low: None,
-        high: None,
-        remaining: None,
-        confidence,
-        rate: exponential.slope / span,
-        rate_se: (exponential.s2 / exponential.sxx).sqrt() / span,
+            .enumerate()
+            .filter(|&(_, &w)| w >= 1e-12)
+            .map(|(i, &w)| (i, w))
+            .collect();
+        let is_power = |l: &Line| matches!(l.transform, Transform::Power(_));
         // λ given that S's growth is a power law: the powers' weights among
         // themselves
-        power: posterior(lines.iter().filter(is_power))
-            .into_iter()
-            .map(|(l, w)| match l.transform {
+        let powers: Vec<&Line> = lines.iter().filter(|l| is_power(l)).collect();
+        let power = posterior(powers.iter().copied())
+            .iter()
+            .zip(&powers)
+            .map(|(w, l)| match l.transform {
                 Transform::Power(power) => w * power,
                 Transform::Exponential(_) => 0.0,
             })
-            .sum(),
-        logarithmic: weights
+            .sum();
+        let logarithmic = lines
             .iter()
+            .zip(&weights)
             .filter(|(l, _)| !is_power(l))
             .map(|(_, w)| w)
-            .sum(),
-        runs: n,
-        last,
-    };
-    let back = x[0] - 1e3; // a thousand spans before the first run
-    let ahead = 1e3; // and after the last
-    // P(T ≤ x) where the searches have been, so that each search starts
-    // from the tightest bracket the others left
-    let seen = RefCell::new(Vec::new());
-    let evaluate = |at: f64| {
-        let p = crossed(at);
-        seen.borrow_mut().push((at, p));
-        p
-    };
-    let (at_back, at_ahead) = (evaluate(back), evaluate(ahead));
-    // where the weightier lines cross the level (each its own median):
-    // the mixture's median lies about there, and the searches start from
-    // the bracket they leave
-    let crossings = carrying
-        .iter()
-        .filter(|&&(_, w)| w >= 1e-3)
-        .map(|(line, _)| (line.level - line.intercept) / line.slope)
-        .filter(|x| *x > back && *x < ahead);
-    let (first, latest) = crossings.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
-        (lo.min(x), hi.max(x))
-    });
-    if first <= latest {
-        evaluate(first);
-        evaluate(latest);
-    }
-    // the p-quantile of T, None when P(T ≤ x) does not reach p between
-    // back and ahead; as the bracket (below p, at or above p) that holds it
-    let quantile = |p: f64| {
-        (at_back <= p && at_ahead >= p).then(|| {
-            let (mut a, mut b) = ((back, at_back), (ahead, at_ahead));
-            for &(x, v) in seen.borrow().iter() {
-                if v < p && x > a.0 {
-                    a = (x, v);
-                } else if v >= p && x < b.0 {
-                    b = (x, v);
-                }
-            }
-            solve(&evaluate, a, b, p)
+            .sum();
+        Ok(Posterior {
+            lines,
+            carrying,
+            power,
+            logarithmic,
+            t,
+            n,
+            first: x[0],
+            last,
+            span,
         })
-    };
-    let mid = |(a, b): (f64, f64)| last + 0.5 * (a + b) * span;
-    let tail = (1.0 - confidence) / 2.0;
-    if let Some((below, above)) = quantile(0.5) {
-        let median = 0.5 * (below + above);
-        result.time = Some(last + median * span);
-        result.remaining = Some(median * span);
-        result.low = quantile(tail).map(mid);
-        result.high = quantile(1.0 - tail).map(mid);
     }
-    Ok(result)
+
+    /// `P(T ≤ x)`, x in spans from the last run.
+    fn crossed(&self, x: f64) -> f64 {
+        self.carrying
+            .iter()
+            .map(|&(i, w)| w * self.lines[i].crossed(&self.t, x))
+            .sum()
+    }
+
+    /// The median and the `levels` quantiles of T.
+    fn forecast(&self, confidence: f64, levels: (f64, f64)) -> Forecast {
+        let (last, span) = (self.last, self.span);
+        let exponential = &self.lines[0]; // ln S, which never overflows
+        let mut result = Forecast {
+            time: None,
+            low: None,
+            high: None,
+            remaining: None,
+            confidence,
+            levels,
+            rate: exponential.slope / span,
+            rate_se: (exponential.s2 / exponential.sxx).sqrt() / span,
+            power: self.power,
+            logarithmic: self.logarithmic,
+            runs: self.n,
+            last,
+        };
+        let back = self.first - 1e3; // a thousand spans before the first run
+        let ahead = 1e3; // and after the last
+        // P(T ≤ x) where the searches have been, so that each search starts
+        // from the tightest bracket the others left
+        let seen = RefCell::new(Vec::new());
+        let evaluate = |at: f64| {
+            let p = self.crossed(at);
+            seen.borrow_mut().push((at, p));
+            p
+        };
+        let (at_back, at_ahead) = (evaluate(back), evaluate(ahead));
+        // where the weightier lines cross the level (each its own median):
+        // the mixture's median lies about there, and the searches start
+        // from the bracket they leave
+        let crossings = self
+            .carrying
+            .iter()
+            .filter(|&&(_, w)| w >= 1e-3)
+            .map(|&(i, _)| {
+                let line = &self.lines[i];
+                (line.level - line.intercept) / line.slope
+            })
+            .filter(|x| *x > back && *x < ahead);
+        let (earliest, latest) = crossings
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), x| {
+                (lo.min(x), hi.max(x))
+            });
+        if earliest <= latest {
+            evaluate(earliest);
+            evaluate(latest);
+        }
+        // the p-quantile of T, None when P(T ≤ x) does not reach p between
+        // back and ahead; as the bracket (below p, at or above p) that holds it
+        let quantile = |p: f64| {
+            (at_back <= p && at_ahead >= p).then(|| {
+                let (mut a, mut b) = ((back, at_back), (ahead, at_ahead));
+                for &(x, v) in seen.borrow().iter() {
+                    if v < p && x > a.0 {
+                        a = (x, v);
+                    } else if v >= p && x < b.0 {
+                        b = (x, v);
+                    }
+                }
+                solve(&evaluate, a, b, p)
+            })
+        };
+        let mid = |(a, b): (f64, f64)| last + 0.5 * (a + b) * span;
+        if let Some((below, above)) = quantile(0.5) {
+            let median = 0.5 * (below + above);
+            result.time = Some(last + median * span);
+            result.remaining = Some(median * span);
+            result.low = quantile(levels.0).map(mid);
+            result.high = quantile(levels.1).map(mid);
+        }
+        result
+    }
 }
 
 /// The posterior weights of `lines`, from their log marginal likelihoods
 /// (a uniform prior over them), summing to 1.
-fn posterior<'a>(lines: impl Iterator<Item = &'a Line>) -> Vec<(&'a Line, f64)> {
+fn posterior<'a>(lines: impl Iterator<Item = &'a Line>) -> Vec<f64> {
     let lines: Vec<&Line> = lines.collect();
     let top = lines
         .iter()
@@ -304,10 +547,7 @@ fn posterior<'a>(lines: impl Iterator<Item = &'a Line>) -> Vec<(&'a Line, f64)> 
         .map(|l| hsa_math::exp(l.log_evidence - top))
         .collect();
     let total: f64 = weights.iter().sum();
-    lines
-        .into_iter()
-        .zip(weights.into_iter().map(|w| w / total))
-        .collect()
+    weights.into_iter().map(|w| w / total).collect()
 }
 
 /// One transform's least-squares line, its posterior and its evidence.
@@ -465,7 +705,7 @@ const WIDTH: f64 = 1e-10;
 /// The regula falsi steps before [`solve`] bisects.
 const SECANT_STEPS: usize = 100;
 
-fn check(times: &[f64], values: &[f64], index: Index, limit: f64, confidence: f64) -> Result<()> {
+fn check(times: &[f64], values: &[f64], index: Index, limit: f64) -> Result<()> {
     if times.len() != values.len() {
         return Err(AssessError::Shape {
             what: "forecast",
@@ -517,6 +757,10 @@ fn check(times: &[f64], values: &[f64], index: Index, limit: f64, confidence: f6
             "a health limit lies in (0, 1), a severity limit is finite",
         ));
     }
+    Ok(())
+}
+
+fn check_confidence(confidence: f64) -> Result<()> {
     if !(confidence > 0.0 && confidence < 1.0) {
         return Err(AssessError::setting(
             "confidence",
@@ -654,6 +898,69 @@ mod tests {
         assert!(low < f.time.unwrap() && f.time.unwrap() < high, "{f:?}");
         let wide = forecast(&times, &noisy, Index::Health, 0.35, 0.99).unwrap();
         assert!(wide.low.unwrap() < low && wide.high.unwrap() > high);
+    }
+
+    /// Health 0.9 falling by `step` in ln S a run, with scatter.
+    fn falling(runs: usize, step: f64) -> (Vec<f64>, Vec<f64>) {
+        let jitter = [0.0, 0.05, -0.05, 0.03, -0.04, 0.02, -0.01, 0.0];
+        let times: Vec<f64> = (0..runs).map(|d| d as f64).collect();
+        let health = times
+            .iter()
+            .zip(jitter.iter().cycle())
+            .map(|(&t, e)| 1.0 / (1.0 + (-2.2 + step * t + e).exp()))
+            .collect();
+        (times, health)
+    }
+
+    #[test]
+    fn a_calibration_learns_from_the_axes_that_reached_the_limit() {
+        // health 0.35 at ln S = 0.62: the first axis reaches it at run 15,
+        // the second never does in its 20 runs
+        let (t1, h1) = falling(20, 0.2);
+        let (t2, h2) = falling(20, 0.05);
+        let reached = h1.iter().position(|&h| h <= 0.35).unwrap();
+        assert_eq!(reached, 15);
+        let axes = [(&t1[..], &h1[..]), (&t2[..], &h2[..])];
+        let c = Calibration::fit(&axes, Index::Health, 0.35, 0.8).unwrap();
+        // forecasts from runs 0..=7 through 0..=14 of the first axis
+        assert_eq!((c.axes, c.forecasts), (1, 8));
+        let mut p: Vec<f64> = (7..reached)
+            .map(|last| {
+                probability(&t1[..=last], &h1[..=last], Index::Health, 0.35, t1[reached]).unwrap()
+            })
+            .collect();
+        p.sort_by(f64::total_cmp);
+        // type 7: h = 7 · 0.1 = 0.7 between the first two, 6.3 between the
+        // last two
+        let low = p[0] + 0.7 * (p[1] - p[0]);
+        let high = p[6] + 0.3 * (p[7] - p[6]);
+        assert!(
+            (c.levels.0 - low).abs() < 1e-15 && (c.levels.1 - high).abs() < 1e-15,
+            "{c:?}"
+        );
+        // the calibrated forecast takes its interval at those levels
+        let f = calibrated_forecast(&t2, &h2, Index::Health, 0.35, &c).unwrap();
+        assert_eq!((f.levels, f.confidence), (c.levels, 0.8));
+        for (end, level) in [(f.low, c.levels.0), (f.high, c.levels.1)] {
+            let at = probability(&t2, &h2, Index::Health, 0.35, end.unwrap()).unwrap();
+            assert!((at - level).abs() < 1e-6, "{f:?}");
+        }
+        // levels (1 ∓ c)/2 are the plain forecast
+        let tail = (1.0 - 0.8) / 2.0;
+        let plain = Calibration {
+            levels: (tail, 1.0 - tail),
+            ..c.clone()
+        };
+        assert_eq!(
+            calibrated_forecast(&t2, &h2, Index::Health, 0.35, &plain).unwrap(),
+            forecast(&t2, &h2, Index::Health, 0.35, 0.8).unwrap()
+        );
+        // no axis that reached the limit; another limit than the forecast's
+        assert!(matches!(
+            Calibration::fit(&axes[1..], Index::Health, 0.35, 0.8),
+            Err(AssessError::TooShort { .. })
+        ));
+        assert!(calibrated_forecast(&t2, &h2, Index::Health, 0.3, &c).is_err());
     }
 
     #[test]

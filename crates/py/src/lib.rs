@@ -81,6 +81,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(diagnosis::fit_diagnoser, m)?)?;
     m.add_class::<prognosis::PyForecast>()?;
     m.add_function(wrap_pyfunction!(prognosis::forecast, m)?)?;
+    m.add_class::<prognosis::PyCalibration>()?;
+    m.add_function(wrap_pyfunction!(prognosis::calibrate, m)?)?;
     samples::add_constants(m)?;
     Ok(())
 }

@@ -1,10 +1,10 @@
 //! Bindings of the forecast (`hsa_assess::prognosis`).
 
-use hsa_assess::prognosis::{self, Forecast, Index};
+use hsa_assess::prognosis::{self, Calibration, Forecast, Index};
 use pyo3::prelude::*;
 
-use crate::convert::{real, signal};
-use crate::errors::{ParameterError, assess_error, guard};
+use crate::convert::{real, real_or, signal};
+use crate::errors::{ParameterError, assess_error, guard, interruptible};
 
 /// When an axis reaches a limit (docs/prognosis.md): the `time` a run
 /// reaches it (the median), the interval `low`..`high` at `confidence`
@@ -37,6 +37,10 @@ impl PyForecast {
     #[getter]
     fn confidence(&self) -> f64 {
         self.0.confidence
+    }
+    #[getter]
+    fn levels(&self) -> (f64, f64) {
+        self.0.levels
     }
     #[getter]
     fn rate(&self) -> f64 {
@@ -81,35 +85,170 @@ impl PyForecast {
     }
 }
 
-/// A forecast of when `values` (one per run at `times`, increasing) reach
-/// `limit`; `on` is "health" or "severity".
+/// The interval's levels learned from axes that have reached the limit
+/// (`calibrate`; docs/prognosis.md): `levels`, the `confidence`, the
+/// `forecasts` and `axes` they come from, and the `limit` and `on` they
+/// were made for.
+#[pyclass(frozen, module = "hsa._core", name = "Calibration")]
+pub struct PyCalibration(pub Calibration);
+
+#[pymethods]
+impl PyCalibration {
+    /// A calibration from its parts (as pickling stores it).
+    #[new]
+    fn new(
+        levels: (f64, f64),
+        limit: f64,
+        on: &str,
+        confidence: f64,
+        forecasts: usize,
+        axes: usize,
+    ) -> PyResult<Self> {
+        let (low, high) = levels;
+        if !(0.0..=1.0).contains(&low) || !(low..=1.0).contains(&high) {
+            return Err(ParameterError::new_err(format!(
+                "levels are two probabilities, the low one first, not ({low}, {high})"
+            )));
+        }
+        if !(confidence > 0.0 && confidence < 1.0 && limit.is_finite()) {
+            return Err(ParameterError::new_err(format!(
+                "a calibration's confidence lies in (0, 1) and its limit is finite, not {confidence} and {limit}"
+            )));
+        }
+        Ok(PyCalibration(Calibration {
+            index: index_of(on)?,
+            limit,
+            confidence,
+            levels,
+            forecasts,
+            axes,
+        }))
+    }
+    fn __getnewargs__(&self) -> ((f64, f64), f64, &'static str, f64, usize, usize) {
+        let c = &self.0;
+        (
+            c.levels,
+            c.limit,
+            self.on(),
+            c.confidence,
+            c.forecasts,
+            c.axes,
+        )
+    }
+    #[getter]
+    fn levels(&self) -> (f64, f64) {
+        self.0.levels
+    }
+    #[getter]
+    fn confidence(&self) -> f64 {
+        self.0.confidence
+    }
+    #[getter]
+    fn forecasts(&self) -> usize {
+        self.0.forecasts
+    }
+    #[getter]
+    fn axes(&self) -> usize {
+        self.0.axes
+    }
+    #[getter]
+    fn limit(&self) -> f64 {
+        self.0.limit
+    }
+    #[getter]
+    fn on(&self) -> &'static str {
+        match self.0.index {
+            Index::Health => "health",
+            Index::Severity => "severity",
+        }
+    }
+    fn __repr__(&self) -> String {
+        let c = &self.0;
+        format!(
+            "Calibration(levels=({}, {}), confidence={}, forecasts={}, axes={})",
+            c.levels.0, c.levels.1, c.confidence, c.forecasts, c.axes
+        )
+    }
+}
+
+fn index_of(on: &str) -> PyResult<Index> {
+    match on {
+        "health" => Ok(Index::Health),
+        "severity" => Ok(Index::Severity),
+        other => Err(ParameterError::new_err(format!(
+            "on must be \"health\" or \"severity\", not {other:?}"
+        ))),
+    }
+}
+
+/// The interval's levels from `axes` (a list of (times, values) pairs, one
+/// per axis): the forecasts each made before it reached `limit`.
 #[pyfunction]
-#[pyo3(signature = (times, values, *, limit, on = "health", confidence = None))]
+#[pyo3(signature = (axes, *, limit, on = "health", confidence = None))]
+pub fn calibrate(
+    py: Python<'_>,
+    axes: Vec<(Bound<'_, PyAny>, Bound<'_, PyAny>)>,
+    limit: &Bound<'_, PyAny>,
+    on: &str,
+    confidence: Option<&Bound<'_, PyAny>>,
+) -> PyResult<PyCalibration> {
+    let index = index_of(on)?;
+    let series = axes
+        .iter()
+        .enumerate()
+        .map(|(i, (times, values))| {
+            Ok((
+                signal(times, &format!("axes[{i}] times"))?,
+                signal(values, &format!("axes[{i}] values"))?,
+            ))
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    let limit = real(limit, "limit")?;
+    let confidence = real_or(confidence, "confidence", 0.9)?;
+    let borrowed: Vec<(&[f64], &[f64])> = series.iter().map(|(t, v)| (&t[..], &v[..])).collect();
+    interruptible(py, |monitor| {
+        Calibration::fit_with(&borrowed, index, limit, confidence, monitor)
+    })?
+    .map(PyCalibration)
+    .map_err(assess_error)
+}
+
+/// A forecast of when `values` (one per run at `times`, increasing) reach
+/// `limit`; `on` is "health" or "severity"; with a `calibration`, its
+/// interval at the calibration's levels.
+#[pyfunction]
+#[pyo3(signature = (times, values, *, limit, on = "health", confidence = None, calibration = None))]
 pub fn forecast(
     times: &Bound<'_, PyAny>,
     values: &Bound<'_, PyAny>,
     limit: &Bound<'_, PyAny>,
     on: &str,
     confidence: Option<&Bound<'_, PyAny>>,
+    calibration: Option<PyRef<'_, PyCalibration>>,
 ) -> PyResult<PyForecast> {
-    let index = match on {
-        "health" => Index::Health,
-        "severity" => Index::Severity,
-        other => {
-            return Err(ParameterError::new_err(format!(
-                "on must be \"health\" or \"severity\", not {other:?}"
-            )));
-        }
-    };
+    let index = index_of(on)?;
     let (times, values) = (signal(times, "times")?, signal(values, "values")?);
     let limit = real(limit, "limit")?;
-    let confidence = match confidence {
-        Some(c) => real(c, "confidence")?,
-        None => 0.9,
-    };
-    guard(|| {
-        prognosis::forecast(&times, &values, index, limit, confidence)
-            .map(PyForecast)
-            .map_err(assess_error)
-    })
+    match calibration {
+        Some(calibration) => {
+            if confidence.is_some() {
+                return Err(ParameterError::new_err(
+                    "a calibrated forecast's confidence is its calibration's: give one or the other",
+                ));
+            }
+            guard(|| {
+                prognosis::calibrated_forecast(&times, &values, index, limit, &calibration.0)
+                    .map(PyForecast)
+                    .map_err(assess_error)
+            })
+        }
+        None => {
+            let confidence = real_or(confidence, "confidence", 0.9)?;
+            guard(|| {
+                prognosis::forecast(&times, &values, index, limit, confidence)
+                    .map(PyForecast)
+                    .map_err(assess_error)
+            })
+        }
+    }
 }
