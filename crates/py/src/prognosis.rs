@@ -229,26 +229,18 @@ pub fn forecast(
     let index = index_of(on)?;
     let (times, values) = (signal(times, "times")?, signal(values, "values")?);
     let limit = real(limit, "limit")?;
-    match calibration {
-        Some(calibration) => {
-            if confidence.is_some() {
-                return Err(ParameterError::new_err(
-                    "a calibrated forecast's confidence is its calibration's: give one or the other",
-                ));
-            }
-            guard(|| {
-                prognosis::calibrated_forecast(&times, &values, index, limit, &calibration.0)
-                    .map(PyForecast)
-                    .map_err(assess_error)
-            })
-        }
-        None => {
-            let confidence = real_or(confidence, "confidence", 0.9)?;
-            guard(|| {
-                prognosis::forecast(&times, &values, index, limit, confidence)
-                    .map(PyForecast)
-                    .map_err(assess_error)
-            })
-        }
+    if calibration.is_some() && confidence.is_some() {
+        return Err(ParameterError::new_err(
+            "a calibrated forecast's confidence is its calibration's: give one or the other",
+        ));
     }
+    let confidence = real_or(confidence, "confidence", 0.9)?;
+    guard(|| {
+        match &calibration {
+            Some(c) => prognosis::calibrated_forecast(&times, &values, index, limit, &c.0),
+            None => prognosis::forecast(&times, &values, index, limit, confidence),
+        }
+        .map(PyForecast)
+        .map_err(assess_error)
+    })
 }
