@@ -309,6 +309,27 @@ def test_a_batch_is_recorded_whole_or_not_at_all(target, model_and_runs):
     assert len(ids) == 2 and history.axes() == ["A", "B"]
 
 
+def test_a_batch_of_many_spots_keeps_every_spot_in_its_run(target, model_and_runs):
+    # 25 runs of 6 spots: 150 rows, more than one multi-row INSERT holds
+    # (hsa.history._SPOTS_PER_STATEMENT), and a remainder
+    _, runs = model_and_runs
+    batch = [(f"A{i % 3}", runs[i % 4], 1.8e9 + i * DAY) for i in range(25)]
+    assert sum(len(run) for _, run, _ in batch) > hsa.history._SPOTS_PER_STATEMENT
+    history = hsa.History(target)
+    ids = history.record_many(batch)
+    assert len(set(ids)) == 25
+    for axis in ("A0", "A1", "A2"):
+        spots = history.spots(axis)
+        mine = [(run_id, run) for run_id, (name, run, _) in zip(ids, batch) if name == axis]
+        assert sorted(set(spots.run)) == sorted(run_id for run_id, _ in mine)
+        for run_id, run in mine:
+            got = spots[spots.run == run_id]
+            np.testing.assert_array_equal(got.spot.to_numpy(), np.arange(len(run)))
+            np.testing.assert_array_equal(got.md.to_numpy(), run.md)
+            np.testing.assert_array_equal(got.health.to_numpy(), run.health)
+            assert list(got.status) == list(run.status)
+
+
 def test_a_history_of_a_newer_schema_or_another_program_is_refused(tmp_path, model_and_runs):
     path = tmp_path / "h.db"
     hsa.History(path)

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import statistics
 import time
 from typing import Any, Callable
 
@@ -102,15 +103,26 @@ def _epoch(at: Any) -> float:
 
 # a spot row's columns, in the order of the insert
 _SPOT_FIELDS = ("run_id", "spot", "cycle", "time_s", "status", "md", "cv", "severity_db", "health", "alarm")
+# rows per INSERT: 96 x 10 values stay under the 999 variables older
+# SQLite builds allow in one statement
+_SPOTS_PER_STATEMENT = 96
 
 
-def _sql_values(column: Any, n: int) -> list:
-    """A spot column as Python values, NaN as NULL (``None`` for a column
-    the assessment does not have, such as health of a version-1 model)."""
-    if column is None:
-        return [None] * n
-    values = np.asarray(column).tolist()
-    return [None if v != v else v for v in values]  # v != v: NaN
+def _spot_rows(spots: dict[str, np.ndarray]) -> np.ndarray:
+    """A run's spot rows as Python values, one row per spot in the order of
+    _SPOT_FIELDS, NaN as NULL (None); the run's id (column 0) is filled in
+    once the run is written."""
+    n = len(spots["status"])
+    rows = np.empty((n, len(_SPOT_FIELDS)), dtype=object)
+    for j, name in enumerate(_SPOT_FIELDS[1:], start=1):
+        column = np.asarray(spots[name])
+        if column.dtype.kind == "f":
+            values = column.astype(object)  # Python floats, then NULL where NaN
+            values[np.isnan(column)] = None
+            rows[:, j] = values
+        else:
+            rows[:, j] = column  # Python ints, bools and texts
+    return rows
 
 
 class History:
@@ -160,12 +172,8 @@ class History:
         self._axis_ids: dict[str, int] = {}
         self._runs_query: Any = None
         # the driver's own placeholders (sqlite3: qmark; psycopg: format)
-        style = self._writer.dialect.paramstyle
-        marks = ", ".join(
-            "?" if style == "qmark" else f":{i + 1}" if style == "numeric" else "%s"
-            for i in range(len(_SPOT_FIELDS))
-        )
-        self._insert_spots = f"INSERT INTO spots ({', '.join(_SPOT_FIELDS)}) VALUES ({marks})"
+        self._paramstyle = self._writer.dialect.paramstyle
+        self._spot_inserts: dict[int, str] = {}
         self._migrate()
 
     def __repr__(self) -> str:
@@ -227,25 +235,56 @@ class History:
         ids. (One transaction per batch, not per run: the fast way to
         record a fleet's day.)"""
         prepared = [_prepared(*_unpacked(item)) for item in runs]
+        if not prepared:
+            return []
         sa = self._sa
         axes, table = self._table("axes"), self._table("runs")
-        ids, known = [], {}
+        known = {}
         with self._connect(write=True) as connection:
-            for axis, run, rows in prepared:
+            for axis, _, _ in prepared:
                 # an axis's id never changes once written: known ones are kept
-                axis_id = known.get(axis) or self._axis_ids.get(axis)
+                if axis in known:
+                    continue
+                axis_id = self._axis_ids.get(axis)
                 if axis_id is None:
                     axis_id = connection.execute(sa.select(axes.c.id).where(axes.c.name == axis)).scalar()
                 if axis_id is None:
                     axis_id = connection.execute(axes.insert(), {"name": axis}).inserted_primary_key[0]
                 known[axis] = axis_id
-                run_id = connection.execute(table.insert(), dict(run, axis_id=axis_id)).inserted_primary_key[0]
-                if rows[0]:
-                    # the driver's executemany: a run's spots in one call
-                    connection.exec_driver_sql(self._insert_spots, list(zip([run_id] * len(rows[0]), *rows)))
-                ids.append(int(run_id))
+            # the runs in one statement, their ids back in order; then every
+            # spot of every run, many rows to an INSERT
+            ids = connection.execute(
+                table.insert().returning(table.c.id, sort_by_parameter_order=True),
+                [dict(run, axis_id=known[axis]) for axis, run, _ in prepared],
+            ).scalars().all()
+            for run_id, (_, _, rows) in zip(ids, prepared):
+                rows[:, 0] = int(run_id)
+            self._insert_spots(connection, np.concatenate([rows.ravel() for _, _, rows in prepared]).tolist())
         self._axis_ids.update(known)
-        return ids
+        return [int(i) for i in ids]
+
+    def _insert_spots(self, connection: Any, values: list) -> None:
+        """Inserts spot rows, given as their values one row after another,
+        _SPOTS_PER_STATEMENT rows to a statement: the driver binds a
+        multi-row VALUES at a third less cost than one row at a time."""
+        width = len(_SPOT_FIELDS)
+        step = _SPOTS_PER_STATEMENT * width
+        whole = len(values) // step * step
+        if whole:
+            chunks = [tuple(values[i:i + step]) for i in range(0, whole, step)]
+            connection.exec_driver_sql(self._spot_insert(_SPOTS_PER_STATEMENT), chunks)
+        if whole < len(values):
+            connection.exec_driver_sql(self._spot_insert((len(values) - whole) // width), tuple(values[whole:]))
+
+    def _spot_insert(self, rows: int) -> str:
+        """The driver's INSERT of ``rows`` spot rows, in its own placeholders."""
+        if rows not in self._spot_inserts:
+            width, style = len(_SPOT_FIELDS), self._paramstyle
+            marks = ["?" if style == "qmark" else f":{i + 1}" if style == "numeric" else "%s"
+                     for i in range(rows * width)]
+            tuples = ", ".join(f"({', '.join(marks[r * width:(r + 1) * width])})" for r in range(rows))
+            self._spot_inserts[rows] = f"INSERT INTO spots ({', '.join(_SPOT_FIELDS)}) VALUES {tuples}"
+        return self._spot_inserts[rows]
 
     def axes(self) -> list[str]:
         """The recorded axes, by name."""
@@ -357,8 +396,8 @@ def _unpacked(item: Any) -> tuple:
     return axis, assessment, at, diagnosis
 
 
-def _prepared(axis: Any, assessment: Any, at: Any, diagnosis: Any) -> tuple[str, dict, list[list]]:
-    """A run's row of ``runs`` and its spots' columns, checked."""
+def _prepared(axis: Any, assessment: Any, at: Any, diagnosis: Any) -> tuple[str, dict, np.ndarray]:
+    """A run's row of ``runs`` and its spot rows (``_spot_rows``), checked."""
     if not isinstance(axis, str) or not axis:
         raise _core.ParameterError(f"an axis is a non-empty name, not {axis!r}")
     if not isinstance(assessment, Assessment):
@@ -367,24 +406,21 @@ def _prepared(axis: Any, assessment: Any, at: Any, diagnosis: Any) -> tuple[str,
         raise _core.ParameterError(f"diagnosis is a label (str), not {type(diagnosis).__name__}")
     spots = assessment.spot_columns()
     assessed = spots["status"] == "assessed"
-    health = spots["health"][assessed] if spots["health"] is not None else np.array([])
-    severity = spots["severity_db"][assessed]
-    health = health[np.isfinite(health)]
-    severity = severity[np.isfinite(severity)]
-    alarm = spots["alarm"]
+    # statistics.median of a list: a run's few hundred spots in microseconds
+    health, severity = (spots[name][assessed] for name in ("health", "severity_db"))
+    health, severity = health[np.isfinite(health)].tolist(), severity[np.isfinite(severity)].tolist()
     run = {
         "at": _run_time(at),
         "recorded_at": time.time(),
         "spots": len(assessment),
         "assessed": int(assessed.sum()),
-        "health_median": float(np.median(health)) if len(health) else None,
-        "health_min": float(health.min()) if len(health) else None,
-        "severity_median": float(np.median(severity)) if len(severity) else None,
-        "alarms": int(np.sum(alarm)) if alarm is not None else None,
+        "health_median": statistics.median(health) if health else None,
+        "health_min": min(health) if health else None,
+        "severity_median": statistics.median(severity) if severity else None,
+        "alarms": int(spots["alarm"].sum()),
         "diagnosis": diagnosis,
     }
-    n = len(assessment)
-    return axis, run, [_sql_values(spots.get(name), n) for name in _SPOT_FIELDS[1:]]
+    return axis, run, _spot_rows(spots)
 
 
 def _run_time(at: Any) -> float:
