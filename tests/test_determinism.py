@@ -1,6 +1,6 @@
 """The same model on every machine (spec method.md, "Reproducibility").
 
-A fit, an assessment and a simulation must give the same bits at every
+A fit, an assessment, a simulation and a forecast must give the same bits at every
 vector level the CPU offers (``HSA_SIMD``), at any thread count
 (``RAYON_NUM_THREADS``), and whichever variants of its math functions the
 C library picks for the CPU. The last is checked by hiding AVX2 and FMA
@@ -37,7 +37,13 @@ net = hsa.RBFNetwork(spread=2.0, max_neurons=25).fit(X, t)
 # no kernel cache: the products after each pick from ranking entries where
 # the level has fused multiply-adds, from exact ones at the baseline
 uncached = hsa.RBFNetwork(spread=2.0, max_neurons=25, kernel_cache_mb=0).fit(X, t)
+# a forecast from a scattered history (its interval solved on Student's t)
+scatter = np.array([0.05, -0.12, 0.03, 0.2, -0.07, 0.1, -0.02, 0.0, 0.15, -0.1, 0.06, -0.04])
+days = np.arange(12.0) * 86400.0
+health = 1 / (1 + np.exp(-2 + 0.12 * np.arange(12) + scatter))
+forecast = hsa.forecast(days, health, limit=0.35)
 parts = {
+    "forecast": [np.array([forecast.time, forecast.low, forecast.high, forecast.power, forecast.logarithmic])],
     "simulation": [train.y, test.y, train.x],
     "model file": [assessor.model_.to_json()],
     "assessment": [result.residual, result.threshold, result.features, result.md, result.cv,

@@ -40,8 +40,6 @@
 use std::cell::RefCell;
 use std::ops::ControlFlow;
 
-use statrs::distribution::{ContinuousCDF, StudentsT};
-
 use crate::error::{AssessError, Result};
 
 /// Which output is forecast.
@@ -372,7 +370,8 @@ struct Posterior {
     carrying: Vec<(usize, f64)>,
     power: f64,
     logarithmic: f64,
-    t: StudentsT,
+    /// Student's t's degrees of freedom, n − 2.
+    dof: f64,
     n: usize,
     /// The first fitted run's time, in spans from the last (x of the first).
     first: f64,
@@ -393,9 +392,12 @@ impl Posterior {
         let x: Vec<f64> = times.iter().map(|t| (t - last) / span).collect();
         let log_s: Vec<f64> = values.iter().map(|&v| index.log_signal(v)).collect();
         let log_limit = index.log_signal(limit);
-        let t = StudentsT::new(0.0, 1.0, nf - 2.0).map_err(|e| {
-            AssessError::Numerical(format!("Student's t with {} dof: {e}", nf - 2.0))
-        })?;
+        let dof = nf - 2.0;
+        if dof <= 0.0 {
+            return Err(AssessError::Numerical(format!(
+                "Student's t with {dof} degrees of freedom"
+            )));
+        }
         // every transform's line; one whose values overflow (e^(βS) of a
         // large S) has no line, and no weight
         let lines: Vec<Line> = Transform::grid()
@@ -442,7 +444,7 @@ impl Posterior {
             carrying,
             power,
             logarithmic,
-            t,
+            dof,
             n,
             first: x[0],
             last,
@@ -454,7 +456,7 @@ impl Posterior {
     fn crossed(&self, x: f64) -> f64 {
         self.carrying
             .iter()
-            .map(|&(i, w)| w * self.lines[i].crossed(&self.t, x))
+            .map(|&(i, w)| w * self.lines[i].crossed(self.dof, x))
             .sum()
     }
 
@@ -620,11 +622,12 @@ impl Line {
         }
     }
 
-    /// `P(a run at x is at or past the level)` under this line's posterior.
-    fn crossed(&self, t: &StudentsT, x: f64) -> f64 {
+    /// `P(a run at x is at or past the level)` under this line's posterior,
+    /// Student's t with `dof` degrees of freedom.
+    fn crossed(&self, dof: f64, x: f64) -> f64 {
         let x = x.clamp(self.from, self.to);
         let se = (self.s2 * (1.0 + 1.0 / self.n + (x - self.mx).powi(2) / self.sxx)).sqrt();
-        t.cdf((self.intercept + self.slope * x - self.level) / se)
+        hsa_math::students_t_cdf((self.intercept + self.slope * x - self.level) / se, dof)
     }
 }
 

@@ -18,9 +18,15 @@
 //!   from [`exp`], and near 1 from a short exponential (a table of
 //!   2^(j/128) and a quadratic: there only a few digits of 1 - tanh count);
 //! - [`atan`], [`ln`], [`sin`]: the `libm` crate (a Rust port of musl's
-//!   libm), compiled in, never the system's.
+//!   libm), compiled in, never the system's;
+//! - [`students_t_cdf`], Student's t distribution function, from musl's
+//!   `log`, `exp` and `lgamma` (statrs's goes through the C library).
 //!
 //! And [`readable`], the one way the crates' error messages show a number.
+
+mod student;
+
+pub use student::students_t_cdf;
 
 /// log2(e).
 const LOG2_E: f64 = std::f64::consts::LOG2_E;
