@@ -322,6 +322,10 @@ def test_a_batch_of_many_spots_keeps_every_spot_in_its_run(target, model_and_run
         spots = history.spots(axis)
         mine = [(run_id, run) for run_id, (name, run, _) in zip(ids, batch) if name == axis]
         assert sorted(set(spots.run)) == sorted(run_id for run_id, _ in mine)
+        # each id is its own run's row: its time, its count of spots
+        trend = history.trend(axis)
+        expected = [(run_id, at, len(run)) for run_id, (name, run, at) in zip(ids, batch) if name == axis]
+        assert list(zip(trend.run, trend["at"], trend.spots)) == expected
         for run_id, run in mine:
             got = spots[spots.run == run_id]
             np.testing.assert_array_equal(got.spot.to_numpy(), np.arange(len(run)))
