@@ -577,7 +577,7 @@ def row_history(size, repeat, quick):
           f"(hsa.forecast alone {fmt_s(alone)})")
     return [
         (f"record {runs} runs of {len(spots)} spots into SQLite, one call each", fmt_s(single),
-         f"record_many of 100: {fmt_s(batch)}", ratio(single, batch), "< 10 s (10 000 runs)"),
+         f"record_many of 100: {fmt_s(batch)}", ratio(single, batch), "< 10 s (10 000 runs, either way)"),
         (f"forecast for each of {axes} axes (10 runs each)", fmt_s(forecasts), f"hsa.forecast alone {fmt_s(alone)}",
          ratio(forecasts, alone), "< 1 s (1000 axes)"),
     ]
