@@ -108,21 +108,22 @@ _SPOT_FIELDS = ("run_id", "spot", "cycle", "time_s", "status", "md", "cv", "seve
 _SPOTS_PER_STATEMENT = 96
 
 
-def _spot_rows(spots: dict[str, np.ndarray]) -> np.ndarray:
-    """A run's spot rows as Python values, one row per spot in the order of
-    _SPOT_FIELDS, NaN as NULL (None); the run's id (column 0) is filled in
-    once the run is written."""
-    n = len(spots["status"])
-    rows = np.empty((n, len(_SPOT_FIELDS)), dtype=object)
+def _spot_rows(runs: list[tuple[int, dict[str, np.ndarray]]]) -> list:
+    """The spot rows of runs, each ``(run id, spot columns)``, as Python
+    values one row after another in the order of _SPOT_FIELDS, NaN as NULL
+    (None); built column by column over the whole batch at once."""
+    counts = [len(spots["status"]) for _, spots in runs]
+    rows = np.empty((sum(counts), len(_SPOT_FIELDS)), dtype=object)
+    rows[:, 0] = np.repeat(np.array([run_id for run_id, _ in runs], dtype=np.int64), counts)
     for j, name in enumerate(_SPOT_FIELDS[1:], start=1):
-        column = np.asarray(spots[name])
+        column = np.concatenate([np.asarray(spots[name]) for _, spots in runs])
         if column.dtype.kind == "f":
             values = column.astype(object)  # Python floats, then NULL where NaN
             values[np.isnan(column)] = None
             rows[:, j] = values
         else:
             rows[:, j] = column  # Python ints, bools and texts
-    return rows
+    return rows.ravel().tolist()
 
 
 class History:
@@ -257,9 +258,7 @@ class History:
                 table.insert().returning(table.c.id, sort_by_parameter_order=True),
                 [dict(run, axis_id=known[axis]) for axis, run, _ in prepared],
             ).scalars().all()
-            for run_id, (_, _, rows) in zip(ids, prepared):
-                rows[:, 0] = int(run_id)
-            self._insert_spots(connection, np.concatenate([rows.ravel() for _, _, rows in prepared]).tolist())
+            self._insert_spots(connection, _spot_rows([(int(i), spots) for i, (_, _, spots) in zip(ids, prepared)]))
         self._axis_ids.update(known)
         return [int(i) for i in ids]
 
@@ -396,8 +395,8 @@ def _unpacked(item: Any) -> tuple:
     return axis, assessment, at, diagnosis
 
 
-def _prepared(axis: Any, assessment: Any, at: Any, diagnosis: Any) -> tuple[str, dict, np.ndarray]:
-    """A run's row of ``runs`` and its spot rows (``_spot_rows``), checked."""
+def _prepared(axis: Any, assessment: Any, at: Any, diagnosis: Any) -> tuple[str, dict, dict[str, np.ndarray]]:
+    """A run's row of ``runs`` and its spot columns, checked."""
     if not isinstance(axis, str) or not axis:
         raise _core.ParameterError(f"an axis is a non-empty name, not {axis!r}")
     if not isinstance(assessment, Assessment):
@@ -420,7 +419,7 @@ def _prepared(axis: Any, assessment: Any, at: Any, diagnosis: Any) -> tuple[str,
         "alarms": int(spots["alarm"].sum()),
         "diagnosis": diagnosis,
     }
-    return axis, run, _spot_rows(spots)
+    return axis, run, spots
 
 
 def _run_time(at: Any) -> float:
