@@ -73,7 +73,7 @@ def test_fit_writes_a_model_of_the_logs_sample_time(assessed):
 def test_assess_gives_spot_times_the_gap_and_the_partial_spot(assessed):
     _, assess, _, (spots, _, _) = assessed
     assert "gap: 0.8 s (80 samples) missing after t = 15.09 s" in assess.stdout
-    assert "the last 37 samples are less than a spot" in assess.stdout
+    assert "the last 37 samples less than a spot, not assessed" in assess.stdout
     with open(spots) as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == 60
@@ -247,3 +247,18 @@ def test_simulate_csv_writes_through_the_atomic_write(tmp_path, monkeypatch, cap
     assert cli.main(["simulate", "normal", "--duration", "2", "--csv", str(tmp_path / "s-")]) == 0
     assert list(written) == [str(tmp_path / "s-normal.csv")] and not any(tmp_path.iterdir())
     assert written[str(tmp_path / "s-normal.csv")].startswith("t,r,y,x,force,current,pa,pb\n")
+
+
+def test_a_file_of_another_kind_given_as_a_model_or_diagnoser_says_what_it_is(tmp_path):
+    binary = tmp_path / "plant.db"
+    binary.write_bytes(b"SQLite format 3\x00\xff\xfe\x00")
+    done = hsa_command("info", binary)
+    assert done.returncode == 2 and "not a text file (not UTF-8)" in done.stderr, done.stderr
+    model = tmp_path / "model.json"
+    model.write_text('{"format": "hsa-assessor", "version": 5}')
+    with pytest.raises(hsa.DataError, match='format is "hsa-assessor", expected "hsa-diagnoser"'):
+        hsa.Diagnoser.load(model)
+    model.write_text('{"version": 1}')
+    with pytest.raises(hsa.DataError, match='no "format" field') as error:
+        hsa.Diagnoser.load(model)
+    assert "Some(" not in str(error.value) and "None" not in str(error.value)

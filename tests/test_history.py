@@ -223,7 +223,7 @@ def test_a_history_calibrates_on_its_axes_that_reached_the_limit(target, model_a
         assessments = [runs[i] for i in order] + ([middle] if axis == "C" else worn)
         history.record_many([(axis, a, 1.8e9 + d * DAY) for d, a in enumerate(assessments)])
         if axis == "C":  # no other axis to learn from yet
-            with pytest.raises(hsa.DataError, match="calibration"):
+            with pytest.raises(hsa.DataError, match=r"calibration \(no axis given reached the limit after its third"):
                 history.forecast("C", calibrate=True)
     series = [(history.trend(a)["at"].to_numpy(), history.trend(a)["health_median"].to_numpy()) for a in "AB"]
     expected = hsa.forecast(*(history.trend("C")[c].to_numpy() for c in ("at", "health_median")), limit=0.35,
@@ -473,3 +473,58 @@ def test_a_url_without_its_driver_names_the_extra(monkeypatch):
         hsa.History("postgresql+psycopg://hsa@/nowhere?host=/nonexistent")
     with pytest.raises(hsa.ParameterError, match="cannot open history"):
         hsa.History("nosuchdialect://x")
+
+
+def test_an_axis_past_the_limit_is_reached_and_listed_first(tmp_path, model_and_runs, capsys):
+    days = np.arange(6.0) * DAY
+    # past the limit at the last run only (the trend, fitted to the later
+    # half, may still put the crossing after it); all along; never
+    last_only = np.array([0.8, 0.7, 0.62, 0.55, 0.45, 0.34])
+    all_along = np.array([0.32, 0.31, 0.33, 0.3, 0.32, 0.31])
+    heading = np.array([0.8, 0.75, 0.7, 0.65, 0.6, 0.55])
+    for series, reached in ((last_only, True), (all_along, True), (heading, False)):
+        forecast = hsa.forecast(days, series, limit=0.35)
+        assert forecast.reached is reached, series
+    assert hsa.forecast(days, all_along, limit=0.35).time is None  # never crossing: past it all along
+    assert hsa.forecast(days, -20 * np.log10(heading), limit=4.0, on="severity").reached  # severity 5.2 dB >= 4
+    assert not hsa.forecast(days, -20 * np.log10(heading), limit=6.0, on="severity").reached
+    # the CLI says so, and lists such an axis before those heading there
+    _, runs = model_and_runs
+    db = str(tmp_path / "plant.db")
+    history = hsa.History(db)
+    history.record_many([("H", run, 1.8e9 + d * DAY) for d, run in enumerate(runs)])
+    health = history.trend("H")["health_median"].to_numpy()
+    limit = float(health[-1]) + 1e-6  # the last run just past it
+    assert history.forecast("H", limit=limit).reached and not history.forecast("H", limit=float(health.min()) / 2).reached
+    capsys.readouterr()
+    assert cli.main(["trend", db, "H", "--limit", repr(limit)]) == 0
+    assert "forecast (health): reached: the last run is at or past the limit" in capsys.readouterr().out
+    history.record_many([("G", run, 1.8e9 + d * DAY) for d, run in enumerate(runs[:3])])
+    assert cli.main(["trend", db, "--limit", repr(limit)]) == 0
+    table = capsys.readouterr().out.splitlines()
+    assert table[1].startswith("H ") and "reached" in table[1] and table[2].startswith("G "), table
+
+
+def test_a_history_and_a_forecast_pickle(tmp_path, model_and_runs):
+    _, runs = model_and_runs
+    history = hsa.History(str(tmp_path / "p.db"))
+    history.record_many([("A7", run, 1.8e9 + d * DAY) for d, run in enumerate(runs)])
+    copy = pickle.loads(pickle.dumps(history))
+    assert copy.url == history.url and copy.trend("A7").equals(history.trend("A7"))
+    forecast = history.forecast("A7", limit=0.2)
+    again = pickle.loads(pickle.dumps(forecast))
+    fields = ("time", "low", "high", "remaining", "reached", "confidence", "levels", "rate", "rate_se", "power",
+              "logarithmic", "runs", "last", "model")
+    assert [getattr(again, f) for f in fields] == [getattr(forecast, f) for f in fields]
+    assert forecast.time is not None and again.time == forecast.time
+
+
+def test_a_history_in_a_missing_folder_or_behind_a_password_says_so_plainly(tmp_path):
+    with pytest.raises(hsa.FileError, match="the folder .*nowhere.* does not exist"):
+        hsa.History(str(tmp_path / "nowhere" / "h.db"))
+    assert not (tmp_path / "nowhere").exists()
+    pytest.importorskip("psycopg")
+    with pytest.raises(hsa.HsaError) as error:  # port 1: nothing listens there
+        hsa.History("postgresql+psycopg://user:s3cret@127.0.0.1:1/x")
+    message = str(error.value)
+    assert "s3cret" not in message and "user:***@127.0.0.1:1/x" in message and "\n" not in message, message

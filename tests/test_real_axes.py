@@ -82,6 +82,12 @@ def test_each_cycle_is_one_spot_by_default(training_runs):
     result = model.assess(hsa.read_log(_frame(parts, ["x", "y", "z"]), cycle="cycle"))
     assert list(result.status) == ["assessed", "assessed", "degenerate"]
     assert list(result.cycle) == ["x", "y", "z"] and result.tail_samples == 0
+    # 5-s windows within cycles: each cycle's own tail, said as such
+    windows = hsa.Assessor(spot="window", synchronous=False).fit(log)
+    result = windows.assess(hsa.read_log(_frame(parts[:2], ["x", "y"]), cycle="cycle"))
+    tails = sum(len(p.t) % windows.window_ for p in parts[:2])
+    assert tails > 0 and result.tail_samples == tails
+    assert f"{tails} samples at cycles' ends less than a spot, not assessed" in repr(result), repr(result)
     # in training, a cycle too short is an error naming what is needed
     short = hsa.read_log(_frame(runs[:11] + parts[2:], list(range(12))), cycle="cycle")
     with pytest.raises(hsa.DataError, match="order \\+ settle_samples \\+ 1"):
@@ -112,8 +118,11 @@ def test_bad_cyclic_logs_are_clear_errors(training_runs):
     one["cycle"][-1] = 9
     with pytest.raises(hsa.DataError, match="cycle 9.*one sample"):
         hsa.read_log(one, cycle="cycle")
-    with pytest.raises(hsa.DataError, match='column "current": not in the header'):
+    with pytest.raises(hsa.DataError, match=r"column 'current', named with aux= \(hsa fit/assess --aux\), is not in "
+                                            r"the header \(columns: t, r, y, cycle, pa, pb\)$"):
         hsa.read_log(good, cycle="cycle", aux=["current"])
+    with pytest.raises(hsa.DataError, match=r"column 'move', named with cycle= \(--cycle\), is not in the header"):
+        hsa.read_log(good, cycle="move")
     with pytest.raises(hsa.DataError, match="'pa' is constant"):
         hsa.read_log({**good, "pa": np.full(2400, 3.0)}, aux=["pa"], cycle="cycle")
     with pytest.raises(hsa.ParameterError, match="both r and y"):
@@ -269,7 +278,28 @@ def test_the_command_line_takes_cyclic_logs_channels_and_conditions(tmp_path, tr
     assert done.returncode == 0, done.stderr
     rows = pd.read_csv(tmp_path / "f.csv")
     assert set(rows["load"]) == {40} and sorted(set(rows["cycle"])) == list(range(100, 118))
-    assert "load 40: 18 spots" in done.stdout, done.stdout
+    assert "load 40: 18 spots, 18 assessed, health median" in done.stdout, done.stdout
+    # a condition none of whose spots can be assessed has its line too, and
+    # --fail-on-alarm says that nothing could be judged (status 4)
+    other.assign(pa=np.nan).to_csv(tmp_path / "nan.csv", index=False)
+    done = _cli("assess", str(fleet), str(tmp_path / "nan.csv"), "--fail-on-alarm")
+    assert done.returncode == 4, (done.stdout, done.stderr)
+    assert "load 40: 18 spots, none assessed (18 invalid)" in done.stdout, done.stdout
+    # a condition without a model: the error names the fleet's, --unknown skip leaves it out
+    pd.concat([other, other.assign(load=60)]).to_csv(tmp_path / "c.csv", index=False)
+    done = _cli("assess", str(fleet), str(tmp_path / "c.csv"))
+    assert done.returncode == 2 and "no model for load 60 (the fleet has 20, 40;" in done.stderr, done.stderr
+    assert "hsa assess --unknown skip" in done.stderr, done.stderr
+    done = _cli("assess", str(fleet), str(tmp_path / "c.csv"), "--unknown", "skip")
+    assert done.returncode == 0 and "load 40: 18 spots" in done.stdout and "load 60" not in done.stdout, done.stdout
+    done = _cli("assess", str(model), str(tmp_path / "b.csv"), "--cycle", "cycle", "--unknown", "skip")
+    assert done.returncode == 2 and "--unknown takes a fleet file" in done.stderr, done.stderr
+    # fit: a cyclic log without --cycle, an extra channel that is not there
+    done = _cli("fit", str(tmp_path / "a.csv"), "-o", str(tmp_path / "x.json"))
+    assert done.returncode == 2 and "time runs backwards" in done.stderr and "--cycle" in done.stderr, done.stderr
+    done = _cli("fit", str(tmp_path / "a.csv"), "--cycle", "cycle", "--aux", "current", "-o", str(tmp_path / "x.json"))
+    assert done.returncode == 2, done.stderr
+    assert "column 'current', named with aux= (hsa fit/assess --aux), is not in the header (columns: " in done.stderr
 
 
 def test_assess_many_treats_a_log_as_assess_does(cyclic_model):

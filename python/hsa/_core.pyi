@@ -387,6 +387,19 @@ class Spot:
 class Forecast:
     """When an axis reaches a limit (docs/prognosis.md)."""
 
+    def __init__(
+        self,
+        times: tuple[float | None, float | None, float | None, float | None],
+        reached: bool,
+        confidence: float,
+        levels: tuple[float, float],
+        rates: tuple[float, float],
+        shape: tuple[float, float],
+        runs: int,
+        last: float,
+    ) -> None:
+        """The fields as ``__reduce__`` gives them (unpickling); ``hsa.forecast`` makes one."""
+
     @property
     def time(self) -> float | None: ...
     @property
@@ -395,6 +408,9 @@ class Forecast:
     def high(self) -> float | None: ...
     @property
     def remaining(self) -> float | None: ...
+    @property
+    def reached(self) -> bool:
+        """The limit is reached already: the last run is at or past it."""
     @property
     def confidence(self) -> float: ...
     @property

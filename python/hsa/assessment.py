@@ -119,8 +119,16 @@ class Assessment:
         if other:
             summary += f", {other} not assessed ({self.not_assessed_text()})"
         if self.tail_samples:
-            summary += f", last {self.tail_samples} samples less than a spot"
+            summary += f", {self.tail_text()}"
         return f"Assessment({summary})"
+
+    def tail_text(self) -> str:
+        """The samples too few for a spot, in words: after the last whole
+        spot of the log, or of each cycle when spots are windows within
+        cycles."""
+        if self.cyclic:
+            return f"{self.tail_samples} samples at cycles' ends less than a spot, not assessed"
+        return f"the last {self.tail_samples} samples less than a spot, not assessed"
 
     def not_assessed_text(self) -> str:
         """The spots not assessed, counted by status ("2 invalid, 1

@@ -74,6 +74,9 @@ def _reproduce(args: argparse.Namespace) -> int:
 #: The exit status of ``hsa assess --fail-on-alarm`` when a spot is in
 #: alarm (1 is a closed output pipe, 2 an error).
 ALARM_STATUS = 3
+#: ... and when no spot of the log could be assessed (all invalid,
+#: degenerate, unmatched: the log cannot say the axis is healthy).
+NOT_ASSESSED_STATUS = 4
 
 
 def _log_arguments(parser: argparse.ArgumentParser) -> None:
@@ -97,8 +100,14 @@ def _log_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _read(args: argparse.Namespace, aux: list[str] | tuple[str, ...] = ()) -> "hsa.Log":
     source = args.log if len(args.log) > 1 else args.log[0]
-    log = hsa.read_log(source, t=args.t, r=args.r, y=args.y, error=args.error, units=args.units,
-                       time_units=args.time_units, jitter=args.jitter, cycle=args.cycle, aux=aux)
+    try:
+        log = hsa.read_log(source, t=args.t, r=args.r, y=args.y, error=args.error, units=args.units,
+                           time_units=args.time_units, jitter=args.jitter, cycle=args.cycle, aux=aux)
+    except hsa.DataError as err:
+        if args.cycle is not None or "runs backwards" not in str(err):
+            raise
+        raise type(err)(f"{err} (a log of many moves whose time restarts at each: name its cycle column "
+                        "with --cycle)") from None
     if not args.quiet:
         print(repr(log))
         if log.jitter > _core.REPORTED_JITTER:
@@ -238,26 +247,34 @@ def _assess_fleet(args: argparse.Namespace) -> int:
     if args.axis is not None:
         raise hsa.ParameterError(f"a fleet records each run under its {fleet.by} value: leave out --axis")
     diagnoser = hsa.Diagnoser.load(args.diagnoser) if args.diagnoser else None
-    table = fleet.assess(_frame(args), history=args.history, at=args.at, diagnoser=diagnoser)
+    table = fleet.assess(_frame(args), unknown=args.unknown, history=args.history, at=args.at, diagnoser=diagnoser)
     if args.output:
         _write_spots(args.output, {name: table[name].to_numpy() for name in table.columns}, tuple(table.columns),
                      len(table))
     if not args.quiet:
-        assessed = table[table.status == "assessed"]
-        for group, rows in assessed.groupby(fleet.by, sort=True):
-            print(f"{fleet.by} {group!r}: {len(rows)} spots, health median {rows.health.median():.3f}, "
-                  f"{int(rows.alarm.sum())} in alarm")
+        for group, rows in table.groupby(fleet.by, sort=True):
+            assessed = rows[rows.status == "assessed"]
+            if len(assessed):
+                print(f"{fleet.by} {group!r}: {len(rows)} spots, {len(assessed)} assessed, health median "
+                      f"{assessed.health.median():.3f}, {int(rows.alarm.sum())} in alarm")
+            else:
+                counts = rows.status.value_counts(sort=False)
+                print(f"{fleet.by} {group!r}: {len(rows)} spots, none assessed ("
+                      + ", ".join(f"{n} {status}" for status, n in counts.items()) + ")")
         if args.output:
             print(f"wrote {args.output}")
         if args.history:
             print(f"recorded {table[fleet.by].nunique()} runs in {args.history}")
-    return _status(args, bool(table.alarm.any()))
+    return _status(args, bool(table.alarm.any()), bool((table.status == "assessed").any()))
 
 
-def _status(args: argparse.Namespace, alarmed: bool) -> int:
-    """The exit status of ``hsa assess``: ALARM_STATUS with --fail-on-alarm
-    when a spot is in alarm, else 0."""
-    return ALARM_STATUS if args.fail_on_alarm and alarmed else 0
+def _status(args: argparse.Namespace, alarmed: bool, assessed: bool) -> int:
+    """The exit status of ``hsa assess``: with --fail-on-alarm,
+    ALARM_STATUS when a spot is in alarm and NOT_ASSESSED_STATUS when no
+    spot could be assessed (nothing says the axis is healthy); else 0."""
+    if not args.fail_on_alarm:
+        return 0
+    return ALARM_STATUS if alarmed else NOT_ASSESSED_STATUS if not assessed else 0
 
 
 def _assess(args: argparse.Namespace) -> int:
@@ -266,6 +283,8 @@ def _assess(args: argparse.Namespace) -> int:
         raise hsa.ParameterError("--at is the time of the run recorded with --history")
     if _is_fleet_file(args.model):
         return _assess_fleet(args)
+    if args.unknown != "error":
+        raise hsa.ParameterError("--unknown takes a fleet file (hsa fit --by): a single model has no conditions")
     if args.plot:
         check_figure_path(args.plot)
     if args.report:
@@ -278,7 +297,7 @@ def _assess(args: argparse.Namespace) -> int:
     try:
         log = _read(args, assessor.channels_)
     except hsa.DataError as err:
-        if assessor.spot_ != "cycle" or args.cycle is not None:
+        if assessor.spot_ != "cycle" or args.cycle is not None or "--cycle" in str(err):
             raise
         raise type(err)(f"{err} (the model was fitted on a cyclic log, one spot per cycle: "
                         "name the log's cycle column with --cycle)") from None
@@ -298,7 +317,7 @@ def _assess(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(repr(result))
         if result.tail_samples:
-            print(f"  the last {result.tail_samples} samples are less than a spot: not assessed")
+            print(f"  {result.tail_text()}")
         unmatched = int((result.status == "unmatched").sum())
         if unmatched:
             print(f"  {unmatched} cycles are not the training move (another length or command): not assessed; "
@@ -312,7 +331,8 @@ def _assess(args: argparse.Namespace) -> int:
                 print(f"wrote {getattr(args, option)}")
         if history is not None:
             print(f"recorded axis {args.axis!r} in {args.history}")
-    return _status(args, result.alarm is not None and bool(result.alarm.any()))
+    return _status(args, result.alarm is not None and bool(result.alarm.any()),
+                   bool((result.status == "assessed").any()))
 
 
 def _trend(args: argparse.Namespace) -> int:
@@ -329,15 +349,16 @@ def _trend(args: argparse.Namespace) -> int:
             trend = history.trend(axis)
             forecast = _forecast(history, axis, args, calibration)
             rows.append((axis, len(trend), float(trend.health_median.iloc[-1]), forecast))
-        # the soonest first; an axis without a forecast time last
+        # those past the limit first, then the soonest; an axis without a forecast time last
         rows.sort(key=lambda r: _soonest(r[3]))
         print(f"{'axis':<12} {'runs':>5} {'health':>7}  reaches {args.on} {_limit(args):g} at")
         for axis, runs, health, forecast in rows:
             print(f"{axis:<12} {runs:>5} {health:>7.3f}  {forecast_text(forecast)}")
         return 0
     trend = history.trend(args.axis)
-    print(trend.drop(columns=["at"]).to_string(index=False))
+    # the forecast first: a bad --limit or --confidence is an error before any output
     forecast = _forecast(history, args.axis, args, _calibration(history, args.axis, args))
+    print(trend.drop(columns=["at"]).to_string(index=False))
     print(f"forecast ({args.on}): {forecast_text(forecast)}")
     if args.plot:
         trend_figure(trend, forecast, on=args.on, limit=_limit(args), title=args.axis, path=args.plot)
@@ -346,6 +367,8 @@ def _trend(args: argparse.Namespace) -> int:
 
 
 def _soonest(forecast: "hsa.Forecast | None") -> float:
+    if forecast is not None and forecast.reached:
+        return float("-inf")  # past the limit already: first
     return forecast.time if forecast is not None and forecast.time is not None else float("inf")
 
 
@@ -448,7 +471,7 @@ def _diagnose(args: argparse.Namespace) -> int:
         print(f"fault: {fault}" if fault else "fault: none named (no spot in alarm)")
         if args.output:
             print(f"wrote {args.output}")
-    return _status(args, fault is not None)
+    return _status(args, fault is not None, bool((result.status == "assessed").any()))
 
 
 def _info(args: argparse.Namespace) -> int:
@@ -516,8 +539,11 @@ def main(argv: list[str] | None = None) -> int:
     assess.add_argument("--plot", metavar="PNG", help="write a figure (needs hsa[plot])")
     assess.add_argument("--report", metavar="HTML", help="write a self-contained HTML report (needs hsa[plot])")
     assess.add_argument("--fail-on-alarm", action="store_true",
-                        help=f"exit status {ALARM_STATUS} when a spot is in alarm (0: none; 2: an error), "
-                        "for monitoring scripts")
+                        help=f"exit status {ALARM_STATUS} when a spot is in alarm, {NOT_ASSESSED_STATUS} when no spot "
+                        "could be assessed (0: assessed, none in alarm; 2: an error), for monitoring scripts")
+    assess.add_argument("--unknown", choices=["error", "skip"], default="error",
+                        help="with a fleet file: a condition (or axis) without a model is an error (default) "
+                             "or is skipped")
     assess.set_defaults(func=_assess)
 
     assess.add_argument("--history", metavar="DB", help="record the run in this history (SQLite file or SQLAlchemy URL)")
@@ -556,7 +582,8 @@ def main(argv: list[str] | None = None) -> int:
     diag.add_argument("-o", "--output", metavar="CSV", help="write one line per spot, with its fault")
     diag.add_argument("--all-spots", action="store_true", help="name every assessed spot, not only those in alarm")
     diag.add_argument("--fail-on-alarm", action="store_true",
-                      help=f"exit status {ALARM_STATUS} when a fault is named")
+                      help=f"exit status {ALARM_STATUS} when a fault is named, {NOT_ASSESSED_STATUS} when no spot "
+                           "could be assessed")
     diag.set_defaults(func=_diagnose)
 
     trend = sub.add_parser("trend", help="an axis's recorded runs and the forecast of when it reaches a limit")

@@ -115,7 +115,7 @@ class Fleet:
     def assess(self, frame: Any, unknown: str = "error", history: Any = None, at: Any = None,
                diagnoser: Any = None) -> Any:
         """One row per axis and spot of ``frame`` (pandas DataFrame):
-        ``axis, spot, time_s, status, md, cv, severity_db, health, alarm,
+        ``axis, spot, cycle, time_s, status, md, cv, severity_db, health, alarm,
         bad_samples``; axes in sorted order, spots in time order.
 
         ``unknown``: ``"error"`` (default) raises ``DataError`` naming the
@@ -143,7 +143,9 @@ class Fleet:
             raise _core.DataError(
                 f"no model for {self.by} {', '.join(map(repr, missing[:10]))}"
                 + (f" and {len(missing) - 10} more" if len(missing) > 10 else "")
-                + " (fit them, or assess with unknown='skip')"
+                + f" (the fleet has {', '.join(map(repr, sorted(models, key=str)[:10]))}"
+                + (" ..." if len(models) > 10 else "")
+                + "; fit them, or assess with unknown='skip', hsa assess --unknown skip)"
             )
 
         def assess_log(axis: Any, rows: Any) -> tuple[Any, Any]:

@@ -142,7 +142,13 @@ class History:
         if not isinstance(target, (str, os.PathLike)):
             raise _core.ParameterError(f"a history is a file path or an SQLAlchemy URL, got {type(target).__name__}")
         target = os.fspath(target)
+        if "://" not in target and not os.path.isdir(os.path.dirname(os.path.abspath(target))):
+            raise _core.FileError(f"cannot open history {target!r}: the folder "
+                                  f"{os.path.dirname(os.path.abspath(target))!r} does not exist")
         self.url = target if "://" in target else f"sqlite:///{os.path.abspath(target)}"
+        # what messages show of the URL: never its password
+        self._shown = _without_password(sa, self.url)
+        shown = _without_password(sa, target)
         sqlite = self.url.startswith("sqlite")
 
         def engine(begin: str) -> Any:
@@ -154,11 +160,11 @@ class History:
                 )
             except ImportError as error:  # the URL's driver is not installed
                 raise _extras.MissingExtraError(
-                    f"history {target!r} needs its database driver ({error.name}): for PostgreSQL "
+                    f"history {shown!r} needs its database driver ({error.name}): for PostgreSQL "
                     "pip install 'hsa[postgresql]'"
                 ) from None
             except Exception as error:  # an unknown dialect, a bad URL
-                raise _core.ParameterError(f"cannot open history {target!r}: {error}") from None
+                raise _core.ParameterError(f"cannot open history {shown!r}: {_one_line(error)}") from None
             if sqlite:
                 sa.event.listen(made, "connect", _sqlite_pragmas)
                 sa.event.listen(made, "begin", lambda connection: connection.exec_driver_sql(begin))
@@ -178,7 +184,11 @@ class History:
         self._migrate()
 
     def __repr__(self) -> str:
-        return f"History({self.url!r})"
+        return f"History({self._shown!r})"
+
+    def __reduce__(self) -> tuple:
+        # the connections stay behind: a copy opens the same database
+        return History, (self.url,)
 
     def _table(self, name: str) -> Any:
         return self._meta.tables[name]
@@ -192,10 +202,10 @@ class History:
                 row = connection.execute(sa.select(self._table("hsa_schema").c.version)).first()
                 version = row[0] if row else 0
             elif inspector.get_table_names():
-                raise _core.FileError(f"{self.url} holds tables but no hsa_schema: not an hsa history")
+                raise _core.FileError(f"{self._shown} holds tables but no hsa_schema: not an hsa history")
             if version > SCHEMA_VERSION:
                 raise _core.FileError(
-                    f"{self.url} is a history of schema version {version}; this hsa reads up to "
+                    f"{self._shown} is a history of schema version {version}; this hsa reads up to "
                     f"{SCHEMA_VERSION}: upgrade hsa"
                 )
             for step in range(version + 1, SCHEMA_VERSION + 1):
@@ -214,7 +224,7 @@ class History:
                 yield connection
         except self._sa.exc.SQLAlchemyError as error:
             reason = getattr(error, "orig", None) or error
-            raise _core.FileError(f"history {self.url}: {reason}") from None
+            raise _core.FileError(f"history {self._shown}: {_one_line(reason)}") from None
 
     @property
     def schema_version(self) -> int:
@@ -365,7 +375,7 @@ class History:
         if found is None:
             names = connection.execute(self._sa.select(axes.c.name).order_by(axes.c.name)).scalars()
             known = ", ".join(names) or "none"
-            raise _core.ParameterError(f"no axis {axis!r} in {self.url} (recorded: {known})")
+            raise _core.ParameterError(f"no axis {axis!r} in {self._shown} (recorded: {known})")
         return int(found)
 
     def _runs(self, axis: str) -> list[tuple]:
@@ -434,6 +444,19 @@ def _run_time(at: Any) -> float:
             )
         return float(at.t[0])
     return _epoch(at)
+
+
+def _without_password(sa: Any, url: str) -> str:
+    """The URL as messages show it: its password, if any, as ***."""
+    try:
+        return sa.engine.make_url(url).render_as_string(hide_password=True)
+    except Exception:  # not a URL (create_engine says what is wrong with it)
+        return url
+
+
+def _one_line(error: Any) -> str:
+    """A driver's message on one line (psycopg's span several)."""
+    return " ".join(str(error).split())
 
 
 def _sqlite_pragmas(dbapi_connection: Any, _record: Any) -> None:
@@ -520,8 +543,13 @@ def forecast_text(forecast: Any) -> str:
     """A Forecast in words (None: too few runs for one)."""
     if forecast is None:
         return "too few runs for a forecast"
+    if forecast.reached:
+        return "reached: the last run is at or past the limit"
     if forecast.time is None:
         return "not heading there"
-    high = _when(forecast.high) if forecast.high is not None else "open"
-    return (f"{_when(forecast.time)} ({forecast.confidence:.0%}: {_when(forecast.low)} to {high}; "
-            f"{forecast.remaining / 86400:.1f} days after the last run)")
+    low = _when(forecast.low) if forecast.low is not None else "unbounded"
+    high = _when(forecast.high) if forecast.high is not None else "open (may never get there)"
+    days = forecast.remaining / 86400
+    when = (f"{days:.1f} days after the last run" if days >= 0 else
+            f"{-days:.1f} days before the last run: the trend is past the limit already")
+    return f"{_when(forecast.time)} ({forecast.confidence:.0%} interval: {low} to {high}; {when})"

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import csv
 import datetime
+import json
 import math
 import os
 import warnings
@@ -250,7 +251,10 @@ def read_log(
         roles["cycle"] = cycle
     _distinct(roles)
     numeric = [t, r, column, *aux]
-    columns, description, epoch = _columns(source, numeric, labels=cycle, time=t)
+    try:
+        columns, description, epoch = _columns(source, numeric, labels=cycle, time=t)
+    except _core.DataError as err:
+        raise _named_by(err, aux, cycle) from None
     tt = columns[t] if epoch else columns[t] * TIME_UNITS[time_units]
     position = columns[r] - columns[column] if error is not None else columns[column]
     rr, yy = columns[r] * UNITS[units], position * UNITS[units]
@@ -633,6 +637,18 @@ def _from_frame(
         shown = ", ".join(f"{name!r} has {n}" for name, n in lengths.items())
         raise _core.DataError(f"{description}: the columns differ in length ({shown} rows)")
     return out, epoch
+
+
+def _named_by(err: Exception, aux: tuple[str, ...] | list[str], cycle: str | None) -> Exception:
+    """A missing column's error, saying which option named it when that is
+    an extra channel or the cycle column (the core's names t=, r=, y=)."""
+    text = str(err)
+    for name, option in [*((a, "aux= (hsa fit/assess --aux)") for a in aux), (cycle, "cycle= (--cycle)")]:
+        if name is not None and f"column {json.dumps(name)}: not in the header" in text:
+            where, _, rest = text.partition(f"column {json.dumps(name)}: not in the header")
+            header = rest[rest.find("(columns:"):rest.find(")") + 1]
+            return type(err)(f"{where}column {name!r}, named with {option}, is not in the header {header}")
+    return err
 
 
 def _indices(header: list[str], wanted: list[str], description: str) -> dict[str, int]:

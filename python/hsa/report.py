@@ -99,7 +99,7 @@ def _page(a: Assessment, title: str, figure: str, log: Any, model: Any, trend: s
             why += "; unmatched: cycles that are not the training move (fit with synchronous=False for different moves)"
         rows.append(("not assessed", f"{not_assessed} {spots}: {e(a.not_assessed_text())} ({why})"))
     if a.tail_samples:
-        rows.append(("tail", f"the last {a.tail_samples} samples are less than a spot and were not assessed"))
+        rows.append(("tail", a.tail_text()))
     verdict = "no assessed spot"
     if assessed.any():
         cv = a.cv[assessed]

@@ -95,7 +95,7 @@ impl Channel {
         monitor: &mut dyn FnMut(usize) -> std::ops::ControlFlow<()>,
     ) -> Result<Self> {
         crate::error::check_finite("extra channel", values, |i| {
-            format!("channel {name:?}, sample {i}")
+            format!("sample {i} of channel {name:?}")
         })?;
         let n = values.len() as f64;
         let mean = values.iter().sum::<f64>() / n;

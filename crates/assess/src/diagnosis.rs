@@ -39,7 +39,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{AssessError, Result};
 use crate::health::tolerance_factor;
 use crate::matrix::{Matrix, MatrixRef};
-use crate::model_file::{io_error, write_atomically};
+use crate::model_file::{read_text, write_atomically};
 use crate::mts::MahalanobisSpace;
 
 /// The label of a spot that is not in alarm.
@@ -935,7 +935,7 @@ impl Diagnoser {
 
     /// Reads a diagnoser file from disk.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| io_error(path, &e))?;
+        let text = read_text(path)?;
         Self::from_json(&text)
     }
 
@@ -949,11 +949,12 @@ impl Diagnoser {
         let bad = |what: String| AssessError::ModelFile(format!("diagnoser: {what}"));
         let header: Header = serde_json::from_str(text)
             .map_err(|e| bad(format!("not a JSON diagnoser file: {e}")))?;
-        if header.format.as_deref() != Some(FORMAT) {
-            return Err(bad(format!(
-                "format is {:?}, expected {FORMAT:?}",
-                header.format
-            )));
+        match header.format.as_deref() {
+            Some(FORMAT) => {}
+            Some(other) => {
+                return Err(bad(format!("format is {other:?}, expected {FORMAT:?}")));
+            }
+            None => return Err(bad(format!("no \"format\" field (expected {FORMAT:?})"))),
         }
         if header.version != Some(VERSION) {
             return Err(bad(format!(

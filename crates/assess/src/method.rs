@@ -428,7 +428,7 @@ impl Assessor {
             check_signals(r, y, scale)?;
             for (channel, values) in self.channels.iter().zip(recording.aux) {
                 check_finite("extra channel", values, |i| {
-                    format!("channel {:?}, sample {i}", channel.name)
+                    format!("sample {i} of channel {:?}", channel.name)
                 })?;
             }
         }

@@ -245,7 +245,7 @@ impl Assessor {
 
     /// Reads a model file from disk.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| io_error(path, &e))?;
+        let text = read_text(path)?;
         Self::from_json(&text)
     }
 
@@ -315,6 +315,23 @@ pub(crate) fn io_error(path: &Path, err: &std::io::Error) -> AssessError {
         path: path.display().to_string(),
         reason: err.to_string(),
     }
+}
+
+/// The text of a model or diagnoser file; a binary file (a history, a
+/// Parquet log given in its place) is an error saying so.
+pub(crate) fn read_text(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|e| {
+        if e.kind() == std::io::ErrorKind::InvalidData {
+            io_error(
+                path,
+                &std::io::Error::other(
+                    "not a text file (not UTF-8): model and diagnoser files are JSON text",
+                ),
+            )
+        } else {
+            io_error(path, &e)
+        }
+    })
 }
 
 /// Writes `bytes` to `path` through a temporary file and a rename. A

@@ -52,6 +52,15 @@ pub enum Index {
 }
 
 impl Index {
+    /// Whether a run's `value` is at or past `limit`: health at or below
+    /// it, severity at or above.
+    pub fn is_past(self, value: f64, limit: f64) -> bool {
+        match self {
+            Index::Health => value <= limit,
+            Index::Severity => value >= limit,
+        }
+    }
+
     /// The logarithm of the degradation signal `S` of a value of this index.
     pub fn log_signal(self, value: f64) -> f64 {
         match self {
@@ -82,6 +91,12 @@ pub struct Forecast {
     pub high: Option<f64>,
     /// `time` minus the last run's time.
     pub remaining: Option<f64>,
+    /// Whether the limit is reached already: the last run is at or past it
+    /// (the truth of a [`Calibration`]). The trend may still put `time`
+    /// after the last run (a run's noise), or before it (`remaining` < 0:
+    /// the trend is past the limit); a history past the limit all along
+    /// has no `time`.
+    pub reached: bool,
     /// The interval's probability, and the probabilities of `T ≤ low` and
     /// `T ≤ high` under the forecast: `(1 ∓ confidence)/2`, or those of a
     /// [`Calibration`].
@@ -276,11 +291,7 @@ impl Calibration {
                 continue; // too short for any forecast
             }
             check(times, values, index, limit).map_err(|error| on_axis(error, done))?;
-            let past = |v: f64| match index {
-                Index::Health => v <= limit,
-                Index::Severity => v >= limit,
-            };
-            let Some(reached) = values.iter().position(|&v| past(v)) else {
+            let Some(reached) = values.iter().position(|&v| index.is_past(v, limit)) else {
                 continue;
             };
             let first = (reached / 2).max(MIN_RUNS - 1);
@@ -301,7 +312,8 @@ impl Calibration {
         }
         if probabilities.is_empty() {
             return Err(AssessError::TooShort {
-                what: "the calibration (forecasts of axes before they reached the limit)",
+                what: "the calibration (no axis given reached the limit after its third run: \
+                       it learns from the forecasts axes made before they got there)",
                 needed: 1,
                 got: 0,
             });
@@ -377,11 +389,14 @@ struct Posterior {
     first: f64,
     last: f64,
     span: f64,
+    /// The last run is at or past the limit.
+    reached: bool,
 }
 
 impl Posterior {
     fn fit(times: &[f64], values: &[f64], index: Index, limit: f64) -> Result<Self> {
         check(times, values, index, limit)?;
+        let reached = index.is_past(values[values.len() - 1], limit);
         let first = times.len() - fitted_runs(times.len());
         let (times, values) = (&times[first..], &values[first..]);
         let n = times.len();
@@ -449,6 +464,7 @@ impl Posterior {
             first: x[0],
             last,
             span,
+            reached,
         })
     }
 
@@ -469,6 +485,7 @@ impl Posterior {
             low: None,
             high: None,
             remaining: None,
+            reached: self.reached,
             confidence,
             levels,
             rate: exponential.slope / span,

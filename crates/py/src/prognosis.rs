@@ -8,7 +8,8 @@ use crate::errors::{ParameterError, assess_error, guard, interruptible};
 
 /// When an axis reaches a limit (docs/prognosis.md): the `time` a run
 /// reaches it (the median), the interval `low`..`high` at `confidence`
-/// (None: open), `remaining` (time - last run's time), the exponential
+/// (None: open), `remaining` (time - last run's time), `reached` (the
+/// last run is at or past the limit), the exponential
 /// model's `rate` and its standard error `rate_se` (per time unit), the
 /// posterior mean `power` of S (0 exponential, 1 linear, 2 slowing), the
 /// posterior probability `logarithmic` of the powers of e^S, `runs`
@@ -18,6 +19,72 @@ pub struct PyForecast(pub Forecast);
 
 #[pymethods]
 impl PyForecast {
+    /// A forecast from its fields as `__reduce__` gives them (what
+    /// unpickling calls; `hsa.forecast` is the way to make one):
+    /// `(time, low, high, remaining)`, `reached`, `confidence`, `levels`,
+    /// `(rate, rate_se)`, `(power, logarithmic)`, `runs`, `last`.
+    #[new]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        times: (Option<f64>, Option<f64>, Option<f64>, Option<f64>),
+        reached: bool,
+        confidence: f64,
+        levels: (f64, f64),
+        rates: (f64, f64),
+        shape: (f64, f64),
+        runs: usize,
+        last: f64,
+    ) -> Self {
+        let ((time, low, high, remaining), (rate, rate_se), (power, logarithmic)) =
+            (times, rates, shape);
+        PyForecast(Forecast {
+            time,
+            low,
+            high,
+            remaining,
+            reached,
+            confidence,
+            levels,
+            rate,
+            rate_se,
+            power,
+            logarithmic,
+            runs,
+            last,
+        })
+    }
+    /// Pickling: the class and its fields, in the order of `new`.
+    #[allow(clippy::type_complexity)]
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> (
+        Bound<'py, pyo3::types::PyType>,
+        (
+            (Option<f64>, Option<f64>, Option<f64>, Option<f64>),
+            bool,
+            f64,
+            (f64, f64),
+            (f64, f64),
+            (f64, f64),
+            usize,
+            f64,
+        ),
+    ) {
+        let f = &slf.get().0;
+        (
+            slf.get_type(),
+            (
+                (f.time, f.low, f.high, f.remaining),
+                f.reached,
+                f.confidence,
+                f.levels,
+                (f.rate, f.rate_se),
+                (f.power, f.logarithmic),
+                f.runs,
+                f.last,
+            ),
+        )
+    }
     #[getter]
     fn time(&self) -> Option<f64> {
         self.0.time
@@ -33,6 +100,10 @@ impl PyForecast {
     #[getter]
     fn remaining(&self) -> Option<f64> {
         self.0.remaining
+    }
+    #[getter]
+    fn reached(&self) -> bool {
+        self.0.reached
     }
     #[getter]
     fn confidence(&self) -> f64 {
@@ -74,11 +145,12 @@ impl PyForecast {
         let f = &self.0;
         let shown = |v: Option<f64>| v.map_or("None".to_string(), |v| format!("{v}"));
         format!(
-            "Forecast(time={}, low={}, high={}, remaining={}, confidence={}, runs={})",
+            "Forecast(time={}, low={}, high={}, remaining={}, reached={}, confidence={}, runs={})",
             shown(f.time),
             shown(f.low),
             shown(f.high),
             shown(f.remaining),
+            if f.reached { "True" } else { "False" },
             f.confidence,
             f.runs
         )
