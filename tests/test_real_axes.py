@@ -123,6 +123,8 @@ def test_bad_cyclic_logs_are_clear_errors(training_runs):
         hsa.read_log(good, cycle="cycle", aux=["current"])
     with pytest.raises(hsa.DataError, match=r"column 'move', named with cycle= \(--cycle\), is not in the header"):
         hsa.read_log(good, cycle="move")
+    with pytest.raises(hsa.DataError, match=r"named with aux=.*\(columns: t, r, y, cycle, pa, pb, current \(A\)\)$"):
+        hsa.read_log({**good, "current (A)": good["pa"]}, cycle="cycle", aux=["current"])
     with pytest.raises(hsa.DataError, match="'pa' is constant"):
         hsa.read_log({**good, "pa": np.full(2400, 3.0)}, aux=["pa"], cycle="cycle")
     with pytest.raises(hsa.ParameterError, match="both r and y"):

@@ -646,7 +646,8 @@ def _named_by(err: Exception, aux: tuple[str, ...] | list[str], cycle: str | Non
     for name, option in [*((a, "aux= (hsa fit/assess --aux)") for a in aux), (cycle, "cycle= (--cycle)")]:
         if name is not None and f"column {json.dumps(name)}: not in the header" in text:
             where, _, rest = text.partition(f"column {json.dumps(name)}: not in the header")
-            header = rest[rest.find("(columns:"):rest.find(")") + 1]
+            # "(columns: a, b (mm), c); name the columns ...": names may hold parentheses
+            header = rest[rest.find("(columns:"):rest.rfind("); name the columns") + 1]
             return type(err)(f"{where}column {name!r}, named with {option}, is not in the header {header}")
     return err
 
