@@ -118,12 +118,12 @@ def test_bad_cyclic_logs_are_clear_errors(training_runs):
     one["cycle"][-1] = 9
     with pytest.raises(hsa.DataError, match="cycle 9.*one sample"):
         hsa.read_log(one, cycle="cycle")
-    with pytest.raises(hsa.DataError, match=r"column 'current', named with aux= \(hsa fit/assess --aux\), is not in "
-                                            r"the header \(columns: t, r, y, cycle, pa, pb\)$"):
+    with pytest.raises(hsa.DataError, match=r'column "current": not in the header \(columns: t, r, y, cycle, pa, pb\); '
+                                            r"it is named with aux= \(hsa fit/assess --aux\)$"):
         hsa.read_log(good, cycle="cycle", aux=["current"])
-    with pytest.raises(hsa.DataError, match=r"column 'move', named with cycle= \(--cycle\), is not in the header"):
+    with pytest.raises(hsa.DataError, match=r'column "move": not in .*; it is named with cycle= \(--cycle\)$'):
         hsa.read_log(good, cycle="move")
-    with pytest.raises(hsa.DataError, match=r"named with aux=.*\(columns: t, r, y, cycle, pa, pb, current \(A\)\)$"):
+    with pytest.raises(hsa.DataError, match=r"\(columns: t, r, y, cycle, pa, pb, current \(A\)\); it is named with aux="):
         hsa.read_log({**good, "current (A)": good["pa"]}, cycle="cycle", aux=["current"])
     with pytest.raises(hsa.DataError, match="'pa' is constant"):
         hsa.read_log({**good, "pa": np.full(2400, 3.0)}, aux=["pa"], cycle="cycle")
@@ -301,7 +301,8 @@ def test_the_command_line_takes_cyclic_logs_channels_and_conditions(tmp_path, tr
     assert done.returncode == 2 and "time runs backwards" in done.stderr and "--cycle" in done.stderr, done.stderr
     done = _cli("fit", str(tmp_path / "a.csv"), "--cycle", "cycle", "--aux", "current", "-o", str(tmp_path / "x.json"))
     assert done.returncode == 2, done.stderr
-    assert "column 'current', named with aux= (hsa fit/assess --aux), is not in the header (columns: " in done.stderr
+    assert 'column "current": not in the header (columns: ' in done.stderr
+    assert "; it is named with aux= (hsa fit/assess --aux)\n" in done.stderr
 
 
 def test_assess_many_treats_a_log_as_assess_does(cyclic_model):

@@ -342,9 +342,10 @@ def fill_gaps(t: ArrayLike, signals: Sequence[ArrayLike], jitter: float) -> dict
     "signals"}; jitter is the largest deviation of a step from the grid, in
     sample times."""
 
-def find_column(header: Sequence[str], name: str) -> int:
+def find_column(header: Sequence[str], name: str, named_with: str | None = None) -> int:
     """The index of column ``name``: the exact name, else the one column
-    differing only in case; DataError naming the columns otherwise."""
+    differing only in case; DataError naming the columns otherwise (and
+    ``named_with``, the option that named a column other than t, r, y)."""
 
 def delimiter(header: str) -> str:
     """The field separator of a header line: ",", else ";" or a tab."""

@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import csv
 import datetime
-import json
 import math
 import os
 import warnings
@@ -251,10 +250,10 @@ def read_log(
         roles["cycle"] = cycle
     _distinct(roles)
     numeric = [t, r, column, *aux]
-    try:
-        columns, description, epoch = _columns(source, numeric, labels=cycle, time=t)
-    except _core.DataError as err:
-        raise _named_by(err, aux, cycle) from None
+    named_with = {name: "aux= (hsa fit/assess --aux)" for name in aux}
+    if cycle is not None:
+        named_with[cycle] = "cycle= (--cycle)"
+    columns, description, epoch = _columns(source, numeric, labels=cycle, time=t, named_with=named_with)
     tt = columns[t] if epoch else columns[t] * TIME_UNITS[time_units]
     position = columns[r] - columns[column] if error is not None else columns[column]
     rr, yy = columns[r] * UNITS[units], position * UNITS[units]
@@ -419,25 +418,32 @@ def resample(log: Log, sample_time: float) -> Log:
 
 
 def _columns(
-    source: Any, wanted: list[str], labels: str | None = None, time: str | None = None
+    source: Any,
+    wanted: list[str],
+    labels: str | None = None,
+    time: str | None = None,
+    named_with: dict[str, str] | None = None,
 ) -> tuple[dict[str, np.ndarray], str, bool]:
     """The wanted columns of the source as float64 arrays (and the
     ``labels`` column as it is), a name for it, and whether the ``time``
-    column held date-times (then in epoch seconds, :func:`_seconds`)."""
+    column held date-times (then in epoch seconds, :func:`_seconds`).
+    ``named_with`` gives the option that named a column other than t, r, y
+    (for the message when it is missing)."""
+    named_with = named_with or {}
     if isinstance(source, (str, os.PathLike)):
         path = os.fspath(source)
         if not os.path.isfile(path):
             raise _core.FileError(f"no log file {path!r}")
         if path.lower().endswith((".parquet", ".pq")):
-            columns, epoch = _from_frame(_read_parquet(path), wanted, path, labels, time)
+            columns, epoch = _from_frame(_read_parquet(path), wanted, path, labels, time, named_with)
             return columns, path, epoch
-        columns, epoch = _read_csv(path, wanted, labels, time)
+        columns, epoch = _read_csv(path, wanted, labels, time, named_with)
         return columns, path, epoch
     if type(source).__name__ == "LazyFrame" and hasattr(source, "collect"):
         source = source.collect()  # a polars query: its result is the log
     if isinstance(source, dict) or hasattr(source, "columns"):
         name = type(source).__name__
-        columns, epoch = _from_frame(source, wanted, name, labels, time)
+        columns, epoch = _from_frame(source, wanted, name, labels, time, named_with)
         return columns, name, epoch
     raise _core.ParameterError(
         f"a log is a path to a CSV or Parquet file, a DataFrame or a dict of arrays, got {type(source).__name__}"
@@ -445,7 +451,7 @@ def _columns(
 
 
 def _read_csv(
-    path: str, wanted: list[str], labels: str | None = None, time: str | None = None
+    path: str, wanted: list[str], labels: str | None, time: str | None, named_with: dict[str, str]
 ) -> tuple[dict[str, np.ndarray], bool]:
     try:
         with open(path, newline="", encoding="utf-8-sig") as f:
@@ -454,7 +460,7 @@ def _read_csv(
             if header is None:
                 raise _core.DataError(f"{path}: the file is empty")
             header = [h.strip() for h in header]
-            index = _indices(header, wanted + ([labels] if labels is not None else []), path)
+            index = _indices(header, wanted + ([labels] if labels is not None else []), path, named_with)
             values: dict[str, list[float]] = {name: [] for name in wanted}
             names: list[str] = []
             stamps: list[str] = []
@@ -608,10 +614,10 @@ def _read_parquet(path: str) -> Any:
 
 
 def _from_frame(
-    frame: Any, wanted: list[str], description: str, labels: str | None = None, time: str | None = None
+    frame: Any, wanted: list[str], description: str, labels: str | None, time: str | None, named_with: dict[str, str]
 ) -> tuple[dict[str, np.ndarray], bool]:
     keys = list(frame.keys() if isinstance(frame, dict) else frame.columns)
-    index = _indices([str(c) for c in keys], wanted + ([labels] if labels is not None else []), description)
+    index = _indices([str(c) for c in keys], wanted + ([labels] if labels is not None else []), description, named_with)
     out, epoch = {}, False
     if labels is not None:
         column = frame[keys[index[labels]]]
@@ -639,26 +645,13 @@ def _from_frame(
     return out, epoch
 
 
-def _named_by(err: Exception, aux: tuple[str, ...] | list[str], cycle: str | None) -> Exception:
-    """A missing column's error, saying which option named it when that is
-    an extra channel or the cycle column (the core's names t=, r=, y=)."""
-    text = str(err)
-    for name, option in [*((a, "aux= (hsa fit/assess --aux)") for a in aux), (cycle, "cycle= (--cycle)")]:
-        if name is not None and f"column {json.dumps(name)}: not in the header" in text:
-            where, _, rest = text.partition(f"column {json.dumps(name)}: not in the header")
-            # "(columns: a, b (mm), c); name the columns ...": names may hold parentheses
-            header = rest[rest.find("(columns:"):rest.rfind("); name the columns") + 1]
-            return type(err)(f"{where}column {name!r}, named with {option}, is not in the header {header}")
-    return err
-
-
-def _indices(header: list[str], wanted: list[str], description: str) -> dict[str, int]:
+def _indices(header: list[str], wanted: list[str], description: str, named_with: dict[str, str]) -> dict[str, int]:
     """The column of each wanted name (the core's rule, as the stream's:
     exact, else the one differing only in case)."""
     index = {}
     for name in wanted:
         try:
-            index[name] = _core.find_column(header, name)
+            index[name] = _core.find_column(header, name, named_with.get(name))
         except _core.HsaError as err:
             raise type(err)(f"{description}: {err}") from None
     found: dict[int, str] = {}

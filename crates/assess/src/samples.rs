@@ -74,8 +74,15 @@ pub fn delimiter(header: &str) -> char {
 /// exactly that name, else the one column whose name differs only in case
 /// (`T,R,Y` for `t,r,y`). A name found in no column, in two, or (without
 /// an exact match) in two differing only in case is an error naming the
-/// columns there are.
-pub fn find_column<S: AsRef<str>>(header: &[S], name: &str) -> Result<usize> {
+/// columns there are. `named_with` is the option that named a column
+/// other than the method's signals (`"aux= (hsa fit/assess --aux)"`), for
+/// the message when it is missing; `None` for t, r and y, whose message
+/// says how to name them.
+pub fn find_column<S: AsRef<str>>(
+    header: &[S],
+    name: &str,
+    named_with: Option<&str>,
+) -> Result<usize> {
     let names = || {
         header
             .iter()
@@ -101,12 +108,18 @@ pub fn find_column<S: AsRef<str>>(header: &[S], name: &str) -> Result<usize> {
         [index] => Ok(*index),
         [] => Err(AssessError::Column {
             name: name.to_string(),
-            detail: format!(
-                "not in the header (columns: {}); name the columns with t=, r=, y= \
-                 (or error=, a tracking error r - y, in place of y; hsa fit/assess: --t, --r, \
-                 --y or --error; the stream example: --t, --r, --y)",
-                names()
-            ),
+            detail: match named_with {
+                Some(option) => format!(
+                    "not in the header (columns: {}); it is named with {option}",
+                    names()
+                ),
+                None => format!(
+                    "not in the header (columns: {}); name the columns with t=, r=, y= \
+                     (or error=, a tracking error r - y, in place of y; hsa fit/assess: --t, \
+                     --r, --y or --error; the stream example: --t, --r, --y)",
+                    names()
+                ),
+            },
         }),
         _ => Err(AssessError::Column {
             name: name.to_string(),
@@ -195,9 +208,9 @@ impl Columns {
                 })
             };
         }
-        let r = find_column(&header, names.r)?;
-        let y = find_column(&header, names.y)?;
-        let t = match find_column(&header, names.t) {
+        let r = find_column(&header, names.r, None)?;
+        let y = find_column(&header, names.y, None)?;
+        let t = match find_column(&header, names.t, None) {
             Ok(t) => Some(t),
             Err(_) if names.t == DEFAULT_NAMES.t => None,
             Err(err) => return Err(err),
@@ -300,14 +313,29 @@ mod tests {
 
     #[test]
     fn a_column_is_found_exactly_else_by_case() {
-        assert_eq!(find_column(&["t", "T", "r"], "T").unwrap(), 1);
-        assert_eq!(find_column(&[" Y "], "y").unwrap(), 0);
-        let twice = find_column(&["y", "r", "y"], "y").unwrap_err().to_string();
+        assert_eq!(find_column(&["t", "T", "r"], "T", None).unwrap(), 1);
+        assert_eq!(find_column(&[" Y "], "y", None).unwrap(), 0);
+        let twice = find_column(&["y", "r", "y"], "y", None).unwrap_err().to_string();
         assert!(twice.contains("more than once"), "{twice}");
-        let cased = find_column(&["Y", "r", "yy", "y "], "Y").unwrap();
+        let cased = find_column(&["Y", "r", "yy", "y "], "Y", None).unwrap();
         assert_eq!(cased, 0);
-        assert!(find_column(&["Y", "r"], "YY").is_err());
-        assert!(find_column(&["Pos", "POS"], "pos").is_err());
+        assert!(find_column(&["Y", "r"], "YY", None).is_err());
+        assert!(find_column(&["Pos", "POS"], "pos", None).is_err());
+    }
+
+    #[test]
+    fn a_missing_column_says_what_named_it() {
+        let header = ["t", "r", "y", "current (A)"];
+        let signal = find_column(&header, "x", None).unwrap_err().to_string();
+        assert!(signal.ends_with("--t, --r, --y)"), "{signal}");
+        let extra = find_column(&header, "current", Some("aux= (hsa fit/assess --aux)"))
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            extra,
+            "column \"current\": not in the header (columns: t, r, y, current (A)); \
+             it is named with aux= (hsa fit/assess --aux)"
+        );
     }
 
     #[test]

@@ -9,10 +9,12 @@ use pyo3::types::PyDict;
 use crate::errors::assess_error;
 
 /// The index of column `name` in `header`: exact, else the one column
-/// differing only in case; an error naming the columns there are.
+/// differing only in case; an error naming the columns there are (and
+/// `named_with`, the option that named a column other than t, r, y).
 #[pyfunction]
-pub fn find_column(header: Vec<String>, name: &str) -> PyResult<usize> {
-    samples::find_column(&header, name).map_err(assess_error)
+#[pyo3(signature = (header, name, named_with=None))]
+pub fn find_column(header: Vec<String>, name: &str, named_with: Option<&str>) -> PyResult<usize> {
+    samples::find_column(&header, name, named_with).map_err(assess_error)
 }
 
 /// The field separator of a header line: ",", else ";" or a tab.
