@@ -309,6 +309,35 @@ def test_a_batch_is_recorded_whole_or_not_at_all(target, model_and_runs):
     assert len(ids) == 2 and history.axes() == ["A", "B"]
 
 
+def test_a_database_error_while_writing_spots_is_a_file_error_and_leaves_nothing(target, model_and_runs):
+    # the runs' and spots' rows go through the driver's own cursor: its error
+    # must still be a FileError, and roll the whole batch back
+    import sqlalchemy as sa
+    _, runs = model_and_runs
+    history = hsa.History(target)
+    history.record("A", runs[0], at=1.0)
+    refuse = {
+        "sqlite": ["CREATE TRIGGER refuse BEFORE INSERT ON spots WHEN NEW.spot = 5 "
+                   "BEGIN SELECT RAISE(ABORT, 'spot refused'); END"],
+        "postgresql": ["CREATE FUNCTION refuse() RETURNS trigger AS $$ BEGIN IF NEW.spot = 5 THEN "
+                       "RAISE EXCEPTION 'spot refused'; END IF; RETURN NEW; END $$ LANGUAGE plpgsql",
+                       "CREATE TRIGGER refuse BEFORE INSERT ON spots FOR EACH ROW EXECUTE FUNCTION refuse()"],
+    }
+    engine = sa.create_engine(history.url)
+    with engine.begin() as connection:
+        for statement in refuse[engine.dialect.name]:
+            connection.exec_driver_sql(statement)
+    with pytest.raises(hsa.FileError, match="spot refused"):
+        history.record_many([("A", runs[1], 2.0), ("B", runs[2], 3.0)])
+    assert history.axes() == ["A"] and list(history.trend("A")["at"]) == [1.0]
+    with engine.begin() as connection:
+        assert connection.exec_driver_sql("SELECT count(*) FROM spots").scalar() == len(runs[0])
+        connection.exec_driver_sql("DROP TRIGGER refuse" + (" ON spots" if engine.dialect.name == "postgresql" else ""))
+    engine.dispose()
+    history.record("B", runs[2], at=3.0)  # the history's connections are sound after the error
+    assert history.axes() == ["A", "B"]
+
+
 def test_a_batch_of_many_spots_keeps_every_spot_in_its_run(target, model_and_runs):
     # 25 runs of 6 spots: 150 rows, more than one multi-row INSERT holds
     # (hsa.history._SPOTS_PER_STATEMENT), and a remainder

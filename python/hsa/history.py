@@ -101,7 +101,9 @@ def _epoch(at: Any) -> float:
     return float(seconds)
 
 
-# a spot row's columns, in the order of the insert
+# a run row's and a spot row's columns, in the order of their inserts
+_RUN_INSERT_FIELDS = ("axis_id", "at", "recorded_at", "spots", "assessed", "health_median", "health_min",
+                      "severity_median", "alarms", "diagnosis")
 _SPOT_FIELDS = ("run_id", "spot", "cycle", "time_s", "status", "md", "cv", "severity_db", "health", "alarm")
 # rows per INSERT: 96 x 10 values stay under the 999 variables older
 # SQLite builds allow in one statement
@@ -180,7 +182,8 @@ class History:
         self._runs_query: Any = None
         # the driver's own placeholders (sqlite3: qmark; psycopg: format)
         self._paramstyle = self._writer.dialect.paramstyle
-        self._spot_inserts: dict[int, str] = {}
+        self._driver_error = self._writer.dialect.dbapi.Error
+        self._inserts: dict[tuple[str, int], str] = {}
         self._migrate()
 
     def __repr__(self) -> str:
@@ -222,7 +225,8 @@ class History:
         try:
             with (self._writer if write else self._reader).begin() as connection:
                 yield connection
-        except self._sa.exc.SQLAlchemyError as error:
+        except (self._sa.exc.SQLAlchemyError, self._driver_error) as error:
+            # the driver's own error: from a statement on its cursor
             reason = getattr(error, "orig", None) or error
             raise _core.FileError(f"history {self._shown}: {_one_line(reason)}") from None
 
@@ -249,7 +253,7 @@ class History:
         if not prepared:
             return []
         sa = self._sa
-        axes, table = self._table("axes"), self._table("runs")
+        axes = self._table("axes")
         known = {}
         with self._connect(write=True) as connection:
             for axis, _, _ in prepared:
@@ -262,17 +266,24 @@ class History:
                 if axis_id is None:
                     axis_id = connection.execute(axes.insert(), {"name": axis}).inserted_primary_key[0]
                 known[axis] = axis_id
-            # the runs in one statement, their ids back in order; then every
-            # spot of every run, many rows to an INSERT
-            ids = connection.execute(
-                table.insert().returning(table.c.id, sort_by_parameter_order=True),
-                [dict(run, axis_id=known[axis]) for axis, run, _ in prepared],
-            ).scalars().all()
-            self._insert_spots(connection, _spot_rows([(int(i), spots) for i, (_, _, spots) in zip(ids, prepared)]))
+            # each run's row, its id back; then every spot of every run, many
+            # rows to an INSERT: on the driver's own cursor, inside the
+            # transaction SQLAlchemy began (its statement layer costs as much
+            # again as the database's work)
+            cursor = connection.connection.cursor()
+            try:
+                ids = []
+                insert = self._insert_sql("runs", _RUN_INSERT_FIELDS, 1) + " RETURNING id"
+                for axis, run, _ in prepared:
+                    cursor.execute(insert, (known[axis], *(run[f] for f in _RUN_INSERT_FIELDS[1:])))
+                    ids.append(int(cursor.fetchone()[0]))
+                self._insert_spots(cursor, _spot_rows(list(zip(ids, (spots for _, _, spots in prepared)))))
+            finally:
+                cursor.close()
         self._axis_ids.update(known)
-        return [int(i) for i in ids]
+        return ids
 
-    def _insert_spots(self, connection: Any, values: list) -> None:
+    def _insert_spots(self, cursor: Any, values: list) -> None:
         """Inserts spot rows, given as their values one row after another,
         _SPOTS_PER_STATEMENT rows to a statement: the driver binds a
         multi-row VALUES at a third less cost than one row at a time."""
@@ -281,19 +292,22 @@ class History:
         whole = len(values) // step * step
         if whole:
             chunks = [tuple(values[i:i + step]) for i in range(0, whole, step)]
-            connection.exec_driver_sql(self._spot_insert(_SPOTS_PER_STATEMENT), chunks)
+            cursor.executemany(self._insert_sql("spots", _SPOT_FIELDS, _SPOTS_PER_STATEMENT), chunks)
         if whole < len(values):
-            connection.exec_driver_sql(self._spot_insert((len(values) - whole) // width), tuple(values[whole:]))
+            rows = (len(values) - whole) // width
+            cursor.execute(self._insert_sql("spots", _SPOT_FIELDS, rows), tuple(values[whole:]))
 
-    def _spot_insert(self, rows: int) -> str:
-        """The driver's INSERT of ``rows`` spot rows, in its own placeholders."""
-        if rows not in self._spot_inserts:
-            width, style = len(_SPOT_FIELDS), self._paramstyle
+    def _insert_sql(self, table: str, fields: tuple[str, ...], rows: int) -> str:
+        """The driver's INSERT of ``rows`` rows of ``fields``, in its own
+        placeholders."""
+        key = (table, rows)
+        if key not in self._inserts:
+            width, style = len(fields), self._paramstyle
             marks = ["?" if style == "qmark" else f":{i + 1}" if style == "numeric" else "%s"
                      for i in range(rows * width)]
             tuples = ", ".join(f"({', '.join(marks[r * width:(r + 1) * width])})" for r in range(rows))
-            self._spot_inserts[rows] = f"INSERT INTO spots ({', '.join(_SPOT_FIELDS)}) VALUES {tuples}"
-        return self._spot_inserts[rows]
+            self._inserts[key] = f"INSERT INTO {table} ({', '.join(fields)}) VALUES {tuples}"
+        return self._inserts[key]
 
     def axes(self) -> list[str]:
         """The recorded axes, by name."""
