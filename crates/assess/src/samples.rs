@@ -315,7 +315,9 @@ mod tests {
     fn a_column_is_found_exactly_else_by_case() {
         assert_eq!(find_column(&["t", "T", "r"], "T", None).unwrap(), 1);
         assert_eq!(find_column(&[" Y "], "y", None).unwrap(), 0);
-        let twice = find_column(&["y", "r", "y"], "y", None).unwrap_err().to_string();
+        let twice = find_column(&["y", "r", "y"], "y", None)
+            .unwrap_err()
+            .to_string();
         assert!(twice.contains("more than once"), "{twice}");
         let cased = find_column(&["Y", "r", "yy", "y "], "Y", None).unwrap();
         assert_eq!(cased, 0);
