@@ -182,3 +182,60 @@ fn leakage_fault_lowers_the_stiffness_of_the_loop() {
         err(&normal)
     );
 }
+
+/// The loop in r and y sees only the product of the amplifier gain, the
+/// valve's flow gain and the sensor gain: a fault that scales one of them
+/// by 0.72 gives the same measured position whichever it is (what a
+/// diagnoser of r and y alone cannot tell apart, docs/diagnosis.md). The
+/// amplifier and the valve differ only in the command current; the sensor
+/// moves the piston itself to r / 0.72, so its pressures differ.
+#[test]
+fn the_loop_sees_only_the_product_of_its_gains() {
+    let normal = PlantParams::default();
+    let scaled = |change: ParameterChange| {
+        let mut sim = Simulation {
+            faults: vec![Fault { time: 0.0, change }],
+            ..Default::default()
+        };
+        sim.config.duration = 60.0;
+        sim.run().unwrap()
+    };
+    let amplifier = scaled(ParameterChange {
+        amplifier_gain: Some(0.72 * normal.amplifier_gain),
+        ..Default::default()
+    });
+    let valve = scaled(ParameterChange {
+        rated_flow: Some(0.72 * normal.rated_flow),
+        ..Default::default()
+    });
+    let sensor = scaled(ParameterChange {
+        sensor_gain: Some(0.72 * normal.sensor_gain),
+        ..Default::default()
+    });
+    let healthy = run(Scenario::Normal, 60.0);
+    let rms = |u: &[f64], v: &[f64]| {
+        (u.iter().zip(v).map(|(a, b)| (a - b).powi(2)).sum::<f64>() / u.len() as f64).sqrt()
+    };
+    // the fault itself is plain to see in y ...
+    let fault = rms(&valve.y, &healthy.y);
+    assert!(fault > 1e-4, "{fault}");
+    // ... and which gain it is, not at all (rounding) or barely
+    assert!(max_deviation(&amplifier.y, &valve.y) < 1e-10);
+    assert!(max_deviation(&amplifier.pa, &valve.pa) < 0.1); // Pa
+    assert!(rms(&sensor.y, &valve.y) < 0.02 * fault);
+    // the current tells the amplifier from the valve (Ka (r - y) with the
+    // same y: 0.72 of the valve's), the pressures the sensor (its piston
+    // runs to r / 0.72)
+    let size = |u: &[f64]| rms(u, &vec![0.0; u.len()]);
+    let ratio = size(&amplifier.current) / size(&valve.current);
+    assert!((ratio - 0.72).abs() < 1e-9, "{ratio}");
+    let pressure = rms(&sensor.pa, &valve.pa);
+    assert!(pressure > 1e3, "{pressure} Pa");
+    println!(
+        "y: valve - normal {fault:.3e} m rms, sensor - valve {:.3e} m rms, amplifier - valve {:.1e} m max; \
+         pa: sensor - valve {pressure:.0} Pa rms, amplifier - valve {:.1e} Pa max",
+        rms(&sensor.y, &valve.y),
+        max_deviation(&amplifier.y, &valve.y),
+        max_deviation(&amplifier.pa, &valve.pa)
+    );
+}
