@@ -185,6 +185,12 @@ def test_bad_use_is_a_clear_error(plain, hydraulic):
         hsa.Diagnoser(unknown_rate=0.7).fit(assessments, labels)
     with pytest.raises(hsa.ParameterError, match="unknown fault"):
         hsa.signatures(model, faults=["bearing"])
+    # one name is one fault, not its letters
+    with pytest.raises(hsa.ParameterError, match="unknown fault 'bearing'"):
+        hsa.signatures(model, faults="bearing")
+    for severities in (4, (2.0,), (True,)):
+        with pytest.raises(hsa.ParameterError, match="severity must be 1, 2 or 3"):
+            hsa.signatures(model, faults="leakage", severities=severities)
     # a healthy run has (nearly) no spot in alarm to learn from
     with pytest.raises(hsa.DataError, match='"healthy": 0 spots in alarm.*5 needed'):
         hsa.Diagnoser().fit([model.training_], ["healthy"])

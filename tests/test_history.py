@@ -1,7 +1,6 @@
 """The history (hsa.History, hsa trend) and the forecast (docs/prognosis.md)."""
 
 import datetime
-import os
 import pickle
 import signal
 import sqlite3
@@ -463,6 +462,10 @@ def test_the_cli_records_runs_and_shows_the_trend(tmp_path, capsys):
     assert "--history and --axis go together" in capsys.readouterr().err
     assert cli.main(["assess", str(tmp_path / "m.json"), str(tmp_path / "day0.csv"), "--at", "2026-12-05"]) == 2
     assert "--at is the time of the run recorded with --history" in capsys.readouterr().err
+    # a mistyped history is an error, and not made
+    for axis in ([], ["A7"]):
+        assert cli.main(["trend", str(tmp_path / "plnat.db"), *axis]) == 2
+        assert "no history at" in capsys.readouterr().err and not (tmp_path / "plnat.db").exists()
 
 
 def test_a_fleet_records_every_axis_run_in_one_go(target):

@@ -110,6 +110,27 @@ def test_several_files_are_several_runs(tmp_path, training_runs):
     np.testing.assert_array_equal(model.training_.md[24:48], alone.md)
 
 
+def test_several_files_keep_apart_by_name_and_share_a_kind_of_stamp(tmp_path, training_runs):
+    run = training_runs[0]
+    rows = np.column_stack([run.t, run.r, run.y])[:500]
+    for folder in ("a", "b"):
+        (tmp_path / folder).mkdir()
+        np.savetxt(tmp_path / folder / "day.csv", rows, delimiter=",", header="t,r,y", comments="")
+    a, b = str(tmp_path / "a" / "day.csv"), str(tmp_path / "b" / "day.csv")
+    assert [c.id for c in hsa.read_log([a, b]).cycles] == [a, b]
+    assert [c.id for c in hsa.read_log([a, a]).cycles] == ["day.csv #1", "day.csv #2"]
+    # a file of date-times beside one of plain seconds: no common clock
+    start = np.datetime64("2026-01-01T00:00:00", "ms")
+    stamps = [str(start + np.timedelta64(int(round(t * 1000)), "ms")) for t in rows[:, 0]]
+    dated = tmp_path / "dated.csv"
+    lines = [f"{s},{float(r)!r},{float(y)!r}\n" for s, r, y in zip(stamps, rows[:, 1], rows[:, 2])]
+    dated.write_text("t,r,y\n" + "".join(lines))
+    assert hsa.read_log(str(dated)).epoch
+    for order in ([str(dated), a], [a, str(dated)]):
+        with pytest.raises(hsa.DataError, match="dated.csv is stamped with date-times, .*day.csv in plain seconds"):
+            hsa.read_log(order)
+
+
 def test_bad_cyclic_logs_are_clear_errors(training_runs):
     good = _frame(training_runs[:2], [1, 2])
     with pytest.raises(hsa.DataError, match="no cycle id"):
@@ -131,6 +152,11 @@ def test_bad_cyclic_logs_are_clear_errors(training_runs):
         hsa.read_log(good, r="y")
     with pytest.raises(hsa.ParameterError, match="both t and cycle"):
         hsa.read_log(good, cycle="t")
+    # time restarts at each cycle: a gap is placed in its cycle
+    gapped = hsa.read_log({k: np.delete(v, np.arange(1500, 1505)) for k, v in good.items()}, cycle="cycle")
+    assert [(g.cycle, g.missing) for g in gapped.gaps] == [(2, 5)]
+    with pytest.raises(hsa.DataError, match=r"missing after t = 29.9 s of cycle 2: fit on a stretch"):
+        hsa.Assessor(spot="window").fit(gapped)
 
 
 @pytest.fixture(scope="module")
@@ -358,6 +384,28 @@ def test_a_model_too_short_for_health_keeps_its_channel_through_save_and_pickle(
     expected = model.assess(test.r, test.y, aux={"pa": test.pa})
     for again in (hsa.Assessor.load(tmp_path / "short.json"), pickle.loads(pickle.dumps(model))):
         np.testing.assert_array_equal(again.assess(test.r, test.y, aux={"pa": test.pa}).cv, expected.cv)
+
+
+def test_a_nearly_singular_space_that_fits_saves_loads_pickles_and_streams(tmp_path):
+    """Twelve spots of a 60 s run with the current: the paper's space of
+    8 features has a condition number near 1e12, which the fit accepts; its
+    inverse's rounding (C C^-1 - I about 1e-4) is not a corrupt file
+    (the loader refused it, and so the pickle and the stream)."""
+    import pickle
+
+    run = hsa.simulate("normal", duration=60.0, seed=1)
+    log = hsa.read_log({"t": run.t, "r": run.r, "y": run.y, "current": run.current}, aux="current")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", hsa.ShortTrainingWarning)
+        model = hsa.Assessor().fit(log)
+    model.save(tmp_path / "m.json")
+    test = hsa.simulate("leakage", duration=60.0, seed=2)
+    test_log = hsa.read_log({"t": test.t, "r": test.r, "y": test.y, "current": test.current}, aux="current")
+    expected = model.assess(test_log)
+    for again in (hsa.Assessor.load(tmp_path / "m.json"), pickle.loads(pickle.dumps(model))):
+        np.testing.assert_array_equal(again.assess(test_log).cv, expected.cv)
+    with pytest.raises(hsa.HsaError, match="extra channels"):
+        model.stream()
 
 
 def test_resample_takes_every_channel_and_each_cycle_on_its_own(training_runs):

@@ -63,7 +63,7 @@ def _signals(r: Any, y: Any, sample_time: float | None, what: str) -> tuple[Any,
         first = log.gaps[0]
         raise _core.DataError(
             f"the training log has {len(log.gaps)} gap(s), the first {first.duration:g} s missing after "
-            f"t = {first.after:.12g} s: fit on a stretch of the healthy axis without gaps"
+            f"{first.place(log.epoch)}: fit on a stretch of the healthy axis without gaps"
         )
     return log.r, log.y, log.sample_time
 
@@ -588,7 +588,7 @@ class Assessor(_Estimator):
             first = data.gaps[0]
             raise _core.DataError(
                 f"strict: the log has {len(data.gaps)} gap(s), the first {first.duration:g} s ({first.missing} "
-                f"samples) missing after t = {first.after:.12g} s; without strict their spots are reported invalid"
+                f"samples) missing after {first.place(data.epoch)}; without strict their spots are reported invalid"
             )
         cycles = data.cycle_lengths() if isinstance(data, Log) else None
         return _result(model.assess(r, y, strict, channels, cycles), data, model)

@@ -19,7 +19,7 @@ from hsa.history import forecast_or_none, forecast_text, trend_figure
 from hsa._extras import check_figure_path, pyplot
 from hsa._paths import writable_folder, write_file
 from hsa.assessment import SPOT_COLUMNS
-from hsa.logs import DEFAULT_JITTER, TIME_UNITS, UNITS, format_time
+from hsa.logs import DEFAULT_JITTER, TIME_UNITS, UNITS
 from hsa.report import place, write_report
 
 
@@ -114,8 +114,7 @@ def _read(args: argparse.Namespace, aux: list[str] | tuple[str, ...] = ()) -> "h
             print(f"  jitter: time steps up to {log.jitter:.3g} sample times off the grid (accepted up to "
                   f"{args.jitter:g}, --jitter)")
         for gap in log.gaps:
-            print(f"  gap: {gap.duration:g} s ({gap.missing} samples) missing after t = "
-                  f"{format_time(gap.after, log.epoch)}")
+            print(f"  gap: {gap.duration:g} s ({gap.missing} samples) missing after {gap.place(log.epoch)}")
     return log
 
 
@@ -338,6 +337,9 @@ def _assess(args: argparse.Namespace) -> int:
 def _trend(args: argparse.Namespace) -> int:
     if args.plot:
         check_figure_path(args.plot)
+    if "://" not in args.history and not os.path.exists(args.history):
+        # reading a history: a mistyped path is not a new, empty one
+        raise hsa.FileError(f"no history at {args.history!r} (hsa assess --history writes one)")
     history = hsa.History(args.history)
     if args.axis is None:
         if args.plot:

@@ -174,7 +174,7 @@ class Diagnoser(_Estimator):
 def signatures(
     assessor: Assessor,
     faults: Sequence[str] | None = None,
-    severities: Sequence[int] = (2,),
+    severities: Sequence[int] | int = (1, 2, 3),
     seed: int = 1,
     duration: float = 600.0,
     noise_std: float = 2e-4,
@@ -183,9 +183,10 @@ def signatures(
     """Assessments of the simulator's hydraulic faults through ``assessor``,
     ready for ``Diagnoser().fit(*signatures(assessor))``.
 
-    Each fault of ``faults`` (default: all of ``FAULTS``: amplifier gain,
-    sensor gain, leakage, supply pressure, valve rated flow) at each
-    severity of ``severities`` (1, 2 or 3: see ``FAULTS``) is simulated
+    Each fault of ``faults`` (a name or names; default: all of ``FAULTS``:
+    amplifier gain, sensor gain, leakage, supply pressure, valve rated
+    flow) at each severity of ``severities`` (of 1, 2, 3: see ``FAULTS``;
+    default all three, as ``hsa signatures``) is simulated
     from t = 0 for ``duration`` s with ``params`` (default: the paper's
     plant), measurement noise ``noise_std`` (m) and ``seed``, recording the
     channels the assessor's model has (``current``, ``pa``, ``pb``), and
@@ -194,12 +195,13 @@ def signatures(
     """
     if "model_" not in assessor.__dict__:
         raise NotFittedError("the assessor is not fitted yet: call fit() first")
-    names = list(FAULTS) if faults is None else list(faults)
+    names = list(FAULTS) if faults is None else [faults] if isinstance(faults, str) else list(faults)
     unknown = [f for f in names if f not in FAULTS]
     if unknown:
         raise _core.ParameterError(f"unknown fault {unknown[0]!r}; the simulator's: {', '.join(FAULTS)}")
+    severities = [severities] if isinstance(severities, (int, np.integer)) else list(severities)
     for severity in severities:
-        if severity not in (1, 2, 3):
+        if not isinstance(severity, (int, np.integer)) or isinstance(severity, bool) or severity not in (1, 2, 3):
             raise _core.ParameterError(f"severity must be 1, 2 or 3, got {severity!r}")
     channels = assessor.channels_
     missing = [c for c in channels if c not in ("current", "pa", "pb", "force", "x")]

@@ -539,7 +539,7 @@ def _limit(on: str, limit: float | None) -> float:
         raise _core.ParameterError(f'on must be "health" or "severity", not {on!r}')
     if limit is None:
         if on == "severity":
-            raise _core.ParameterError("a severity forecast needs its limit in dB (limit=...)")
+            raise _core.ParameterError("a severity forecast needs its limit in dB (limit=..., hsa trend --limit)")
         return DEFAULT_LIMIT
     return limit
 

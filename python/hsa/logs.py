@@ -55,6 +55,12 @@ class Gap:
     #: The id of the cycle it is in (None for a log without cycles).
     cycle: Any = None
 
+    def place(self, epoch: bool = False) -> str:
+        """Where it is: ``t = 0.4 s`` (a log's stamps, ``Log.epoch``), and
+        in a cyclic log, whose time may restart at each cycle, its cycle."""
+        where = f"t = {format_time(self.after, epoch)}"
+        return where if self.cycle is None else f"{where} of cycle {self.cycle!r}"
+
 
 @dataclass(frozen=True)
 class Cycle:
@@ -203,7 +209,10 @@ def read_log(
         is ``r - error``, in the same units, and no ``y`` column is read.
 
     A list of sources is several runs: each file is one cycle (or its
-    cycles, with ``cycle``), their ids prefixed with the file's name.
+    cycles, with ``cycle``), their ids prefixed with the file's name (its
+    path where two share a name, ``name #i`` for the i-th of one file
+    given twice). The files share a sample time and a kind of time stamp
+    (date-times or plain seconds).
 
     Returns
     -------
@@ -348,9 +357,15 @@ def _join(logs: list[Log]) -> Log:
         if not log.sampled_every(first.sample_time):
             raise _core.DataError(f"{log.source}: sampled every {log.sample_time:g} s, {first.source} every "
                                   f"{first.sample_time:g} s: the runs of one log share a sample time")
+        if log.epoch != first.epoch:
+            dated, plain = (log, first) if log.epoch else (first, log)
+            raise _core.DataError(f"{dated.source} is stamped with date-times, {plain.source} in plain seconds: "
+                                  "the runs of one log share one kind of time stamp")
     names = [os.path.basename(log.source) or f"run {i}" for i, log in enumerate(logs)]
     if len(set(names)) < len(names):
-        names = [f"run {i}" for i in range(len(logs))]
+        # the same name in two folders: the paths; the same file twice: its place
+        full = [log.source for log in logs]
+        names = full if len(set(full)) == len(full) else [f"{name} #{i + 1}" for i, name in enumerate(names)]
     cycles, gaps, start = [], [], 0
     for name, log in zip(names, logs):
         own = log.cycles or (Cycle(id=None, start=0, samples=len(log), start_time=float(log.t[0])),)

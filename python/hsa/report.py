@@ -79,9 +79,6 @@ def _page(a: Assessment, title: str, figure: str, log: Any, model: Any, trend: s
     e = html.escape
     epoch = log is not None and log.epoch
 
-    def when(t: float) -> str:
-        return format_time(float(t), epoch)
-
     def where(i: int) -> str:
         return e(place(a, i, epoch))
 
@@ -90,7 +87,7 @@ def _page(a: Assessment, title: str, figure: str, log: Any, model: Any, trend: s
     if log is not None:
         rows.insert(0, ("log", f"{e(str(log.source))}: {len(log)} samples of {log.sample_time:g} s"))
         for gap in log.gaps:
-            rows.append(("gap", f"{gap.duration:g} s missing after t = {when(gap.after)}"))
+            rows.append(("gap", e(f"{gap.duration:g} s missing after {gap.place(epoch)}")))
     not_assessed = int((~assessed).sum())
     if not_assessed:
         spots = "spot" if not_assessed == 1 else "spots"

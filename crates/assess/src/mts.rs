@@ -168,13 +168,24 @@ impl MahalanobisSpace {
         if inverse_spd(k, c).is_none() {
             return bad("the correlation matrix is not positive definite".into());
         }
+        // what a fit accepts, a file may hold: the fit's condition limit,
+        // and C C^-1 = I to the accuracy an inverse of that condition has
+        // (a residual up to about k eps cond(C), Higham 2002, section 14.1)
+        let condition = norm_1(k, c) * norm_1(k, self.inverse.as_slice());
+        if condition > MAX_CONDITION {
+            return bad(format!(
+                "the correlation matrix is numerically singular (condition number {})",
+                crate::error::readable(condition)
+            ));
+        }
+        let tolerance = f64::max(1e-6, 16.0 * k as f64 * f64::EPSILON * condition);
         for a in 0..k {
             for b in 0..k {
                 let product: f64 = (0..k)
                     .map(|c| self.correlation.get(a, c) * self.inverse.get(c, b))
                     .sum();
                 let identity = if a == b { 1.0 } else { 0.0 };
-                if (product - identity).abs() > 1e-6 {
+                if (product - identity).abs() > tolerance {
                     return bad("the inverse does not invert the correlation matrix".into());
                 }
             }
@@ -273,11 +284,9 @@ impl MahalanobisSpace {
 
 /// Largest condition number of a correlation matrix: beyond it the
 /// distances lose most of their digits to rounding.
-#[cfg(feature = "train")]
 const MAX_CONDITION: f64 = 1e12;
 
 /// The 1-norm (largest column sum of |entries|) of a k x k matrix.
-#[cfg(feature = "train")]
 fn norm_1(k: usize, m: &[f64]) -> f64 {
     (0..k)
         .map(|col| (0..k).map(|row| m[row * k + col].abs()).sum::<f64>())
@@ -388,5 +397,43 @@ mod tests {
         let collinear: Vec<f64> = (0..10).flat_map(|i| [i as f64, 2.0 * i as f64]).collect();
         let err = MahalanobisSpace::fit(&Matrix::new(10, 2, collinear).unwrap()).unwrap_err();
         assert!(matches!(err, AssessError::Singular(_)), "{err}");
+    }
+
+    /// A space a fit accepts, near its condition limit, is one a model file
+    /// may hold: its inverse's rounding is not taken for a corrupt file
+    /// (12 spots of 8 features, two of them nearly the same: a short
+    /// training run with an extra channel), while a changed inverse is.
+    #[test]
+    fn an_ill_conditioned_space_that_fits_validates() {
+        let (n, k) = (12, 8);
+        let mut x: Vec<f64> = (0..n * k)
+            .map(|i| ((i * i) as f64 * 0.731 + i as f64 * 1.37).sin())
+            .collect();
+        for i in 0..n {
+            x[i * k + 7] = x[i * k] + 1e-5 * ((i as f64) * 2.9).cos();
+        }
+        let ms = MahalanobisSpace::fit(&Matrix::new(n, k, x).unwrap()).unwrap();
+        let condition = norm_1(k, ms.correlation.as_slice()) * norm_1(k, ms.inverse.as_slice());
+        assert!(
+            condition > 1e9 && condition < MAX_CONDITION,
+            "{condition:e}"
+        );
+        let worst = (0..k * k)
+            .map(|ab| {
+                let (a, b) = (ab / k, ab % k);
+                let p: f64 = (0..k)
+                    .map(|c| ms.correlation.get(a, c) * ms.inverse.get(c, b))
+                    .sum();
+                (p - if a == b { 1.0 } else { 0.0 }).abs()
+            })
+            .fold(0.0, f64::max);
+        assert!(worst > 1e-6, "{worst:e}: a residual the old check refused");
+        ms.validate(k).unwrap();
+        let mut changed = ms.clone();
+        let mut inverse = changed.inverse.as_slice().to_vec();
+        inverse[1] *= 1.01;
+        inverse[k] *= 1.01;
+        changed.inverse = Matrix::new(k, k, inverse).unwrap();
+        assert!(changed.validate(k).is_err());
     }
 }
