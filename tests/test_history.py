@@ -549,6 +549,9 @@ def test_a_history_and_a_forecast_pickle(tmp_path, model_and_runs):
               "logarithmic", "runs", "last", "model")
     assert [getattr(again, f) for f in fields] == [getattr(forecast, f) for f in fields]
     assert forecast.time is not None and again.time == forecast.time
+    # a value: equal to its copy, not to another forecast
+    assert again == forecast and not again != forecast
+    assert history.forecast("A7", limit=0.25) != forecast
 
 
 def test_a_history_in_a_missing_folder_or_behind_a_password_says_so_plainly(tmp_path):

@@ -131,6 +131,14 @@ def test_several_files_keep_apart_by_name_and_share_a_kind_of_stamp(tmp_path, tr
             hsa.read_log(order)
 
 
+def test_a_csv_cycle_id_that_reads_as_nan_is_missing(tmp_path):
+    rows = ["t,r,y,cycle"] + [f"{0.1 * (i % 5):.1f},0.0,{0.001 * i},{i // 5}" for i in range(10)]
+    rows[7] = rows[7].rsplit(",", 1)[0] + ",nan"
+    (tmp_path / "log.csv").write_text("\n".join(rows) + "\n")
+    with pytest.raises(hsa.DataError, match=r"1 rows have no cycle id in column 'cycle' \(the first is row 7\)"):
+        hsa.read_log(str(tmp_path / "log.csv"), cycle="cycle")
+
+
 def test_bad_cyclic_logs_are_clear_errors(training_runs):
     good = _frame(training_runs[:2], [1, 2])
     with pytest.raises(hsa.DataError, match="no cycle id"):

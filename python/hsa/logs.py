@@ -585,11 +585,21 @@ def format_time(t: float, epoch: bool) -> str:
 
 
 def _label_values(names: list[str]) -> np.ndarray:
-    """CSV cycle ids: ints where every id is one, else the text."""
+    """CSV cycle ids: ints where every id is one, else the text; an empty
+    field, or one that reads as a NaN (as in the number columns), is
+    missing."""
+    names = [None if not n or _reads_as_nan(n) else n for n in names]
     try:
-        return np.array([int(n) if n else None for n in names], dtype=object)
+        return np.array([None if n is None else int(n) for n in names], dtype=object)
     except ValueError:
         return np.array(names, dtype=object)
+
+
+def _reads_as_nan(text: str) -> bool:
+    try:
+        return math.isnan(float(text))
+    except ValueError:
+        return False
 
 
 def _delimiter(f: Any) -> str:
