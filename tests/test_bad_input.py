@@ -1105,7 +1105,7 @@ def test_model_file_truncated(model_text, tmp_path):
     for cut in (1, len(model_text) // 3, len(model_text) // 2, len(model_text) - 2):
         path = tmp_path / "truncated.json"
         path.write_text(model_text[:cut])
-        expect(DataError, lambda: hsa.Assessor.load(path), "invalid model file")
+        expect(DataError, lambda: hsa.Assessor.load(path), "invalid model file", "truncated.json")
 
 
 def test_model_file_not_utf8(tmp_path):

@@ -165,9 +165,12 @@ def test_python_dash_m_hsa_is_the_command():
          "is the file of -o"),
         (["assess", "{model}", "{train}", "-o", "{folder}/s.csv", "--plot", "{folder}/s.txt"],
          ".txt is not a figure format"),
+        (["assess", "{model}", "{train}", "-o", "{folder}/s.parquet"], "the spots are written as CSV"),
+        (["diagnose", "{model}", "{model}", "{train}", "-o", "{folder}/s.xlsx"], "the spots are written as CSV"),
     ],
     ids=["no-log", "no-column", "named-column", "bad-output", "no-model", "log-as-model", "info-not-model",
-         "fit-over-its-log", "assess-over-the-model", "plot-over-the-csv", "plot-not-a-figure"],
+         "fit-over-its-log", "assess-over-the-model", "plot-over-the-csv", "plot-not-a-figure", "parquet-output",
+         "xlsx-output"],
 )
 def test_user_mistakes_are_one_line_and_exit_2(logs, tmp_path, args, message):
     train, _, folder = logs
@@ -186,7 +189,7 @@ def test_user_mistakes_are_one_line_and_exit_2(logs, tmp_path, args, message):
     assert "Traceback" not in done.stderr
     # found before any work: no input overwritten, no output written
     assert {p: p.read_bytes() for p in (model, train_copy)} == before
-    assert not (tmp_path / "s.csv").exists()
+    assert not any((tmp_path / f"s.{kind}").exists() for kind in ("csv", "parquet", "xlsx"))
 
 
 def test_a_log_at_another_rate_is_a_clear_error(assessed, tmp_path):

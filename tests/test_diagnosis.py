@@ -166,7 +166,7 @@ def test_it_pickles_saves_and_loads(plain, tmp_path):
         hsa.Diagnoser.load(path)
     document["version"] = 9
     path.write_text(json.dumps(document))
-    with pytest.raises(hsa.DataError, match="version"):
+    with pytest.raises(hsa.DataError, match=r"diagnoser.json: diagnoser: version"):
         hsa.Diagnoser.load(path)
 
 

@@ -167,6 +167,27 @@ def test_bad_frames_are_clear_errors(fleet, runs):
         hsa.Fleet().fit(frame.iloc[:0])
     with pytest.raises(hsa.NotFittedError):
         hsa.Fleet().assess(frame)
+    # a missing time stamp is named where it is (sorting would move it to the end)
+    stampless = frame.copy()
+    stampless.loc[stampless.index[(stampless["axis"] == 1).to_numpy()][10], "t"] = np.nan
+    for call in (fleet.assess, hsa.Fleet().fit):
+        with pytest.raises(hsa.DataError, match="axis 1: .*NaN in time stamps at sample 10$"):
+            call(stampless)
+
+
+def test_a_fleets_settings_set_the_spot_and_its_warnings_name_the_axis(runs):
+    import warnings
+
+    frame = long_frame(runs, [0, 1], seed=5)
+    fleet = hsa.Fleet(settings={"window": 100}).fit(frame)
+    assert fleet[0].window_ == fleet[1].window_ == 100  # not the fleet's default 5 s spots
+    assert hsa.Fleet().fit(frame)[0].window_ == 50  # 5 s at 0.1 s
+    short = frame[frame["t"] < 60.0]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        hsa.Fleet(n_jobs=1).fit(short)
+    said = sorted(str(w.message) for w in caught if issubclass(w.category, hsa.ShortTrainingWarning))
+    assert [m.split(":")[0] for m in said] == ["axis 0", "axis 1"], said
 
 
 def test_rows_out_of_time_order_are_sorted_per_axis(fleet, today):

@@ -241,6 +241,13 @@ def test_bad_health_settings_are_parameter_errors(runs, setting, value):
         hsa.Assessor(**{setting: value}).fit(runs["train"].r[:2000], runs["train"].y[:2000])
 
 
+def test_a_false_alarm_rate_out_of_range_says_why_at_either_end(runs):
+    for value in (1.0, 1e-13):
+        with pytest.raises(hsa.ParameterError, match="half the healthy spots or more tells nothing, and one rarer "
+                                                     "than once in 1e12"):
+            hsa.Assessor(false_alarm_rate=value).fit(runs["train"].r[:2000], runs["train"].y[:2000])
+
+
 @pytest.fixture(scope="module")
 def healthy_runs():
     """20 healthy runs of 120 spots (other seeds than the training runs')."""

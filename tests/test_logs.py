@@ -1,6 +1,7 @@
 """Logs of your own axis (issue 11): reading CSV, Parquet and frames,
 sampling checks and gaps, units, sample times of models, partial spots."""
 
+import math
 import sys
 import warnings
 
@@ -347,11 +348,14 @@ def test_spot_times_count_from_the_logs_first_stamp(fitted, run):
     assert "t = 1700000000 to 1700000019.99 s" in repr(log)
 
 
-def test_spot_seconds_must_be_positive(run):
+def test_spot_seconds_must_be_positive_finite_and_within_a_spot(run):
     log = hsa.read_log({"t": run.t, "r": run.r, "y": run.y})
-    for bad in (0.0, -1.0):
-        with pytest.raises(hsa.ParameterError, match="spot_seconds must be > 0"):
+    for bad in (0.0, -1.0, math.inf, math.nan):
+        with pytest.raises(hsa.ParameterError, match="spot_seconds must be a finite number of seconds > 0"):
             hsa.Assessor(spot_seconds=bad).fit(log)
+    # more samples than a spot may hold: named in spot_seconds' terms
+    with pytest.raises(hsa.ParameterError, match=r"spot_seconds = 1e\+300 s is 1e\+30[0-9] samples of .* at most 1048576$"):
+        hsa.Assessor(spot_seconds=1e300).fit(log)
 
 
 # ------------------------------------------------------- date-time stamps

@@ -362,6 +362,8 @@ TIME_UNITS: dict[str, float]
 DEFAULT_JITTER: float
 #: A logger's jitter above this (sample times) is reported.
 REPORTED_JITTER: float
+#: The most samples a spot (``window``) may hold.
+MAX_WINDOW: int
 
 def decimate(x: ArrayLike, factor: int) -> FloatArray:
     """Anti-aliased decimation: a windowed-sinc low-pass (cut-off 0.8 of

@@ -126,7 +126,10 @@ def _window(spot_seconds: Any, sample_time: float) -> int:
     except (TypeError, ValueError):
         raise _core.ParameterError(f"spot_seconds must be a number of seconds, got {spot_seconds!r}") from None
     if not (math.isfinite(ratio) and ratio > 0):
-        raise _core.ParameterError(f"spot_seconds must be > 0 s, got {spot_seconds!r}")
+        raise _core.ParameterError(f"spot_seconds must be a finite number of seconds > 0, got {spot_seconds!r}")
+    if ratio > _core.MAX_WINDOW + 0.5:
+        raise _core.ParameterError(f"spot_seconds = {spot_seconds} s is {ratio:.4g} samples of {sample_time:g} s: "
+                                   f"a spot holds at most {_core.MAX_WINDOW}")
     window = round(ratio)
     if window < 1 or abs(ratio - window) > 1e-6 * ratio:
         raise _core.ParameterError(
@@ -463,6 +466,10 @@ class Assessor(_Estimator):
         without the synchronous average (``synchronous=False`` fits so
         without the warning).
         """
+        return self._fit(r, y, progress, aux)
+
+    def _fit(self, r: Any, y: Any, progress: bool, aux: Any, of: str = "") -> "Assessor":
+        """``fit``, its warnings led by ``of`` (a fleet's "axis 'A7': ")."""
         data = r
         names, channels = _channels(data, aux, None, "fit")
         r, y, sample_time = _signals(r, y, self.sample_time, "fit")
@@ -488,19 +495,19 @@ class Assessor(_Estimator):
         self.model_, self._training = model, _result(training, data, model)
         if not_synchronous is not None:
             warnings.warn(
-                f"fitted without the synchronous average: {not_synchronous}; "
+                f"{of}fitted without the synchronous average: {not_synchronous}; "
                 "synchronous=False (hsa fit --no-synchronous) fits so without this warning",
                 NotSynchronousWarning,
-                stacklevel=2,
+                stacklevel=3,
             )
         spots = len(self._training)
         if spots < MIN_TRAINING_SPOTS:
             size = ", one per cycle" if params["whole_cycles"] else f" of {params['window']} samples"
             warnings.warn(
-                f"the training run has {spots} spots{size}; the Mahalanobis "
+                f"{of}the training run has {spots} spots{size}; the Mahalanobis "
                 f"space needs about {MIN_TRAINING_SPOTS} to be meaningful (the paper trains on 120)",
                 ShortTrainingWarning,
-                stacklevel=2,
+                stacklevel=3,
             )
         return self
 
@@ -623,6 +630,8 @@ class Assessor(_Estimator):
         model = self._fitted("model_")
         if diagnoser is None:
             return model.stream()
+        if not callable(getattr(diagnoser, "_fitted", None)):
+            raise _core.ParameterError(f"diagnoser must be an hsa.Diagnoser, got {type(diagnoser).__name__}")
         return model.stream(diagnoser._fitted("model_"))
 
     def save(self, path: Any) -> None:

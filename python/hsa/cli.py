@@ -134,6 +134,18 @@ def _check_outputs(args: argparse.Namespace, inputs: dict[str, str]) -> None:
         taken[f"the file of {flag}"] = path
 
 
+# names of files of another format than the CSV that -o writes
+_NOT_CSV = (".parquet", ".pq", ".feather", ".arrow", ".xlsx", ".xls", ".json", ".h5", ".hdf5")
+
+
+def _check_csv_output(path: str | None) -> None:
+    """``-o`` of the spots is CSV: a name that says another format is refused
+    (a CSV in a file named .parquet is read by nothing that expects one)."""
+    if path and path.lower().endswith(_NOT_CSV):
+        raise hsa.FileError(f"-o {path!r}: the spots are written as CSV; name the file .csv "
+                            "(pandas.read_csv(...).to_parquet(...) makes Parquet of it)")
+
+
 def _same_file(a: str, b: str) -> bool:
     if os.path.exists(a) and os.path.exists(b):
         return os.path.samefile(a, b)
@@ -278,6 +290,7 @@ def _status(args: argparse.Namespace, alarmed: bool, assessed: bool) -> int:
 
 def _assess(args: argparse.Namespace) -> int:
     _check_outputs(args, {**_logs(args), "the model file": args.model})
+    _check_csv_output(args.output)
     if args.at is not None and args.history is None:
         raise hsa.ParameterError("--at is the time of the run recorded with --history")
     if _is_fleet_file(args.model):
@@ -457,6 +470,7 @@ def _signatures(args: argparse.Namespace) -> int:
 
 def _diagnose(args: argparse.Namespace) -> int:
     _check_outputs(args, {**_logs(args), "the model file": args.model, "the diagnoser file": args.diagnoser})
+    _check_csv_output(args.output)
     assessor = hsa.Assessor.load(args.model)
     diagnoser = hsa.Diagnoser.load(args.diagnoser)
     log = _read(args, assessor.channels_)

@@ -53,7 +53,8 @@ class Fleet:
         ``error``: a tracking error r - y in place of y).
     settings : dict
         ``hsa.Assessor`` settings for every axis (default: the Assessor's,
-        with ``spot_seconds=5.0``, the paper's spot length at any rate).
+        with ``spot_seconds=5.0``, the paper's spot length at any rate,
+        unless ``window`` or ``spot_seconds`` is given).
     n_jobs : int or None
         Threads for fitting and assessing (default None: the CPU count; as
         in scikit-learn, -1 is every CPU, -2 all but one).
@@ -96,7 +97,9 @@ class Fleet:
         groups = self._groups(frame)
         if not groups:
             raise _core.DataError("the frame has no rows: no axis to fit")
-        settings = {"spot_seconds": 5.0, **(self.settings or {})}
+        given = self.settings or {}
+        # the paper's 5 s spots at any rate, unless the spot is set
+        settings = given if {"window", "spot_seconds"} & set(given) else {"spot_seconds": 5.0, **given}
         unknown = sorted(set(settings) - set(inspect.signature(Assessor).parameters))
         if unknown:
             raise _core.ParameterError(f"settings: {', '.join(map(repr, unknown))} "
@@ -105,7 +108,9 @@ class Fleet:
 
         def fit_one(item: tuple[Any, Any]) -> tuple[Any, Assessor]:
             axis, rows = item
-            return axis, _for_axis(axis, lambda: Assessor(**settings).fit(self._log(rows)), self.by)
+            of = f"{self.by} {axis!r}: "
+            return axis, _for_axis(axis, lambda: Assessor(**settings)._fit(self._log(rows), None, False, None, of),
+                                   self.by)
 
         self.models_ = dict(self._map(fit_one, groups))
         return self
@@ -270,10 +275,16 @@ class Fleet:
                 f"{unlabelled} rows have no axis id (NaN or None in column {self.by!r}); "
                 "label or drop them"
             )
-        return [
-            (_plain(axis), rows.sort_values(self.t, kind="stable"))
-            for axis, rows in frame.groupby(self.by, sort=True)
-        ]
+        return [(_plain(axis), self._in_time_order(rows)) for axis, rows in frame.groupby(self.by, sort=True)]
+
+    def _in_time_order(self, rows: Any) -> Any:
+        """An axis's rows sorted by time; as they are where they are in order
+        already or a stamp is missing (sorting would move it to the end, and
+        read_log names it where it is)."""
+        t = rows[self.t]
+        if t.is_monotonic_increasing or t.isna().any():
+            return rows
+        return rows.sort_values(self.t, kind="stable")
 
     def _log(self, rows: Any) -> Any:
         return read_log(rows, t=self.t, r=self.r, y=self.y, units=self.units, cycle=self.cycle, aux=self.aux,

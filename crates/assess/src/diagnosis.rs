@@ -39,7 +39,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{AssessError, Result};
 use crate::health::tolerance_factor;
 use crate::matrix::{Matrix, MatrixRef};
-use crate::model_file::{read_text, write_atomically};
+use crate::model_file::{in_file, read_text, write_atomically};
 use crate::mts::MahalanobisSpace;
 
 /// The label of a spot that is not in alarm.
@@ -936,7 +936,7 @@ impl Diagnoser {
     /// Reads a diagnoser file from disk.
     pub fn load(path: &Path) -> Result<Self> {
         let text = read_text(path)?;
-        Self::from_json(&text)
+        Self::from_json(&text).map_err(|e| in_file(path, e))
     }
 
     /// Writes the diagnoser file atomically, as a model file is written.

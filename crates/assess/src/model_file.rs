@@ -246,7 +246,7 @@ impl Assessor {
     /// Reads a model file from disk.
     pub fn load(path: &Path) -> Result<Self> {
         let text = read_text(path)?;
-        Self::from_json(&text)
+        Self::from_json(&text).map_err(|e| in_file(path, e))
     }
 
     /// Writes the model file so that `path` holds either the old file or
@@ -319,6 +319,16 @@ pub(crate) fn io_error(path: &Path, err: &std::io::Error) -> AssessError {
 
 /// The text of a model or diagnoser file; a binary file (a history, a
 /// Parquet log given in its place) is an error saying so.
+/// A model or diagnoser file's error, naming the file.
+pub(crate) fn in_file(path: &Path, error: AssessError) -> AssessError {
+    match error {
+        AssessError::ModelFile(detail) => {
+            AssessError::ModelFile(format!("{}: {detail}", path.display()))
+        }
+        other => other,
+    }
+}
+
 pub(crate) fn read_text(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).map_err(|e| {
         if e.kind() == std::io::ErrorKind::InvalidData {

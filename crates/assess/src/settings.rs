@@ -214,9 +214,10 @@ impl AssessorConfig {
             return Err(AssessError::setting(
                 "false_alarm_rate",
                 self.false_alarm_rate,
-                "must be in [1e-12, 0.5): a rarer alarm than once in 1e12 healthy spots is \
-                 beyond double precision for the normal quantile of its limit (and beyond \
-                 what any training run can show)",
+                "must be in [1e-12, 0.5): an alarm on half the healthy spots or more tells \
+                 nothing, and one rarer than once in 1e12 healthy spots is beyond double \
+                 precision for the normal quantile of its limit (and beyond what any \
+                 training run can show)",
             ));
         }
         not_negative("observer_goal", self.observer_goal)?;

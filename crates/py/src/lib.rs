@@ -44,6 +44,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
         py.get_type::<errors::IntegrationError>(),
     )?;
     m.add("FileError", errors::file_error_type(py)?)?;
+    m.add("MAX_WINDOW", hsa_assess::method::MAX_WINDOW)?;
     m.add(
         "SCENARIOS",
         pyo3::types::PyTuple::new(py, hsa_plant::Scenario::NAMES)?,
