@@ -3,7 +3,6 @@ results as a loop of Assessor.assess, on a local Dask cluster too (and when
 a worker dies mid-run), and clear errors for bad frames."""
 
 import json
-import os
 import pickle
 
 import numpy as np
