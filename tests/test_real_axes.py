@@ -300,6 +300,12 @@ def test_the_command_line_takes_cyclic_logs_channels_and_conditions(tmp_path, tr
     # without --cycle the restarting time is an error that says what to do
     done = _cli("assess", str(model), str(tmp_path / "leak.csv"))
     assert done.returncode == 2 and "time runs backwards" in done.stderr and "--cycle" in done.stderr, done.stderr
+    # one move without a cycle column is one cycle, and the command says so
+    one = pd.read_csv(tmp_path / "leak.csv").query("cycle == 7").drop(columns="cycle")
+    one.to_csv(tmp_path / "one.csv", index=False)
+    done = _cli("assess", str(model), str(tmp_path / "one.csv"))
+    assert done.returncode == 0 and "1 spots" in done.stdout, (done.stdout, done.stderr)
+    assert "without --cycle this log is one cycle, one spot" in done.stderr, done.stderr
     # one model per condition: a fleet file, each row to its condition's
     fleet = tmp_path / "fleet.json"
     done = _cli("fit", str(tmp_path / "a.csv"), str(tmp_path / "b.csv"), "--cycle", "cycle", "--aux", "pa",

@@ -313,6 +313,9 @@ def _assess(args: argparse.Namespace) -> int:
             raise
         raise type(err)(f"{err} (the model was fitted on a cyclic log, one spot per cycle: "
                         "name the log's cycle column with --cycle)") from None
+    if assessor.spot_ == "cycle" and not log.cycles and not args.quiet:
+        print("note: the model was fitted on a cyclic log, one spot per cycle; without --cycle this log is one "
+              "cycle, one spot", file=sys.stderr)
     result = assessor.assess(log)
     faults, fault = diagnoser.named(result) if diagnoser is not None else (None, None)
     if history is not None:
