@@ -188,7 +188,9 @@ def test_bad_use_is_a_clear_error(plain, hydraulic):
     # one name is one fault, not its letters
     with pytest.raises(hsa.ParameterError, match="unknown fault 'bearing'"):
         hsa.signatures(model, faults="bearing")
-    for severities in (4, (2.0,), (True,)):
+    with pytest.raises(hsa.ParameterError, match="faults must be one value or a sequence"):
+        hsa.signatures(model, faults=3)
+    for severities in (4, 2.0, (2.0,), (True,)):
         with pytest.raises(hsa.ParameterError, match="severity must be 1, 2 or 3"):
             hsa.signatures(model, faults="leakage", severities=severities)
     # a healthy run has (nearly) no spot in alarm to learn from

@@ -463,9 +463,11 @@ def test_the_cli_records_runs_and_shows_the_trend(tmp_path, capsys):
     assert cli.main(["assess", str(tmp_path / "m.json"), str(tmp_path / "day0.csv"), "--at", "2026-12-05"]) == 2
     assert "--at is the time of the run recorded with --history" in capsys.readouterr().err
     # a mistyped history is an error, and not made
-    for axis in ([], ["A7"]):
-        assert cli.main(["trend", str(tmp_path / "plnat.db"), *axis]) == 2
-        assert "no history at" in capsys.readouterr().err and not (tmp_path / "plnat.db").exists()
+    for target in (str(tmp_path / "plnat.db"), f"sqlite:///{tmp_path / 'plnat.db'}"):
+        for axis in ([], ["A7"]):
+            assert cli.main(["trend", target, *axis]) == 2
+            assert "no history at" in capsys.readouterr().err and not (tmp_path / "plnat.db").exists()
+    assert cli.main(["trend", f"sqlite:///{db}", "A7"]) == 0  # the URL of one that is there
 
 
 def test_a_fleet_records_every_axis_run_in_one_go(target):
@@ -549,9 +551,6 @@ def test_a_history_and_a_forecast_pickle(tmp_path, model_and_runs):
               "logarithmic", "runs", "last", "model")
     assert [getattr(again, f) for f in fields] == [getattr(forecast, f) for f in fields]
     assert forecast.time is not None and again.time == forecast.time
-    # a value: equal to its copy, not to another forecast
-    assert again == forecast and not again != forecast
-    assert history.forecast("A7", limit=0.25) != forecast
 
 
 def test_a_history_in_a_missing_folder_or_behind_a_password_says_so_plainly(tmp_path):

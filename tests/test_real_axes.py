@@ -117,8 +117,14 @@ def test_several_files_keep_apart_by_name_and_share_a_kind_of_stamp(tmp_path, tr
         (tmp_path / folder).mkdir()
         np.savetxt(tmp_path / folder / "day.csv", rows, delimiter=",", header="t,r,y", comments="")
     a, b = str(tmp_path / "a" / "day.csv"), str(tmp_path / "b" / "day.csv")
-    assert [c.id for c in hsa.read_log([a, b]).cycles] == [a, b]
-    assert [c.id for c in hsa.read_log([a, a]).cycles] == ["day.csv #1", "day.csv #2"]
+    np.savetxt(tmp_path / "other.csv", rows, delimiter=",", header="t,r,y", comments="")
+    other = str(tmp_path / "other.csv")
+    ids = lambda sources: [c.id for c in hsa.read_log(sources).cycles]  # noqa: E731
+    assert ids([a, b, other]) == [a, b, "other.csv"]
+    assert ids([a, a, other]) == ["day.csv #1", "day.csv #2", "other.csv"]
+    assert ids([a, b, a]) == [f"{a} #1", b, f"{a} #2"]
+    frame = {"t": rows[:, 0], "r": rows[:, 1], "y": rows[:, 2]}
+    assert ids([frame, frame]) == ["run 0", "run 1"]
     # a file of date-times beside one of plain seconds: no common clock
     start = np.datetime64("2026-01-01T00:00:00", "ms")
     stamps = [str(start + np.timedelta64(int(round(t * 1000)), "ms")) for t in rows[:, 0]]

@@ -390,9 +390,6 @@ class Spot:
 class Forecast:
     """When an axis reaches a limit (docs/prognosis.md)."""
 
-    def __eq__(self, other: object) -> bool:
-        """Equal to another of the same fields (a value: a copy or an unpickled one)."""
-
     def __init__(
         self,
         times: tuple[float | None, float | None, float | None, float | None],
@@ -438,9 +435,6 @@ class Forecast:
 
 class Calibration:
     """The interval's levels learned from axes that reached the limit (docs/prognosis.md)."""
-
-    def __eq__(self, other: object) -> bool:
-        """Equal to another of the same fields (a value: a copy or an unpickled one)."""
 
     def __init__(
         self,

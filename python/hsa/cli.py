@@ -353,7 +353,8 @@ def _assess(args: argparse.Namespace) -> int:
 def _trend(args: argparse.Namespace) -> int:
     if args.plot:
         check_figure_path(args.plot)
-    if "://" not in args.history and not os.path.exists(args.history):
+    file = _sqlite_file(args.history)
+    if file is not None and not os.path.exists(file):
         # reading a history: a mistyped path is not a new, empty one
         raise hsa.FileError(f"no history at {args.history!r} (hsa assess --history writes one)")
     history = hsa.History(args.history)
@@ -388,6 +389,19 @@ def _soonest(forecast: "hsa.Forecast | None") -> float:
     if forecast is not None and forecast.reached:
         return float("-inf")  # past the limit already: first
     return forecast.time if forecast is not None and forecast.time is not None else float("inf")
+
+
+def _sqlite_file(target: str) -> str | None:
+    """The file of a history given as a path or an SQLite URL; None for a
+    server's URL or an in-memory database."""
+    if "://" not in target:
+        return target
+    if not target.startswith("sqlite"):
+        return None
+    from sqlalchemy.engine import make_url
+
+    database = make_url(target).database
+    return database if database and database != ":memory:" else None
 
 
 def _limit(args: argparse.Namespace) -> float:

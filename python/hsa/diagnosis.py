@@ -171,6 +171,13 @@ class Diagnoser(_Estimator):
         return diagnoser
 
 
+def _listed(values: Any, what: str) -> list:
+    try:
+        return list(values)
+    except TypeError:
+        raise _core.ParameterError(f"{what} must be one value or a sequence of them, got {values!r}") from None
+
+
 def signatures(
     assessor: Assessor,
     faults: Sequence[str] | None = None,
@@ -195,11 +202,11 @@ def signatures(
     """
     if "model_" not in assessor.__dict__:
         raise NotFittedError("the assessor is not fitted yet: call fit() first")
-    names = list(FAULTS) if faults is None else [faults] if isinstance(faults, str) else list(faults)
+    names = list(FAULTS) if faults is None else [faults] if isinstance(faults, str) else _listed(faults, "faults")
     unknown = [f for f in names if f not in FAULTS]
     if unknown:
         raise _core.ParameterError(f"unknown fault {unknown[0]!r}; the simulator's: {', '.join(FAULTS)}")
-    severities = [severities] if isinstance(severities, (int, np.integer)) else list(severities)
+    severities = [severities] if isinstance(severities, (int, float, np.number)) else _listed(severities, "severities")
     for severity in severities:
         if not isinstance(severity, (int, np.integer)) or isinstance(severity, bool) or severity not in (1, 2, 3):
             raise _core.ParameterError(f"severity must be 1, 2 or 3, got {severity!r}")

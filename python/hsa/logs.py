@@ -22,6 +22,7 @@ import datetime
 import math
 import os
 import warnings
+from collections import Counter
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -210,9 +211,9 @@ def read_log(
 
     A list of sources is several runs: each file is one cycle (or its
     cycles, with ``cycle``), their ids prefixed with the file's name (its
-    path where two share a name, ``name #i`` for the i-th of one file
-    given twice). The files share a sample time and a kind of time stamp
-    (date-times or plain seconds).
+    path where two files share a name, and ``#n`` for the n-th time one
+    file is given; frames are ``run i``). The files share a sample time
+    and a kind of time stamp (date-times or plain seconds).
 
     Returns
     -------
@@ -349,6 +350,25 @@ def _plain_label(value: Any) -> Any:
     return value
 
 
+def _run_names(sources: list[str]) -> list[str]:
+    """Each run's name: its file's name; where two files share a name, their
+    paths (where the paths differ); a file given more than once, ``#n`` for
+    its n-th time. Runs that are not files (frames) are ``run i``."""
+    if not any(os.path.isfile(s) for s in sources):
+        names = [os.path.basename(s) or f"run {i}" for i, s in enumerate(sources)]
+        return names if len(set(names)) == len(names) else [f"run {i}" for i in range(len(sources))]
+    base = [os.path.basename(s) for s in sources]
+    names, seen = [], Counter()
+    for name, source in zip(base, sources):
+        clashing = [s for b, s in zip(base, sources) if b == name]
+        label = name if len(set(clashing)) == 1 else source
+        if len(clashing) > 1 and sources.count(source) > 1:
+            seen[source] += 1
+            label = f"{label} #{seen[source]}"
+        names.append(label)
+    return names
+
+
 def _join(logs: list[Log]) -> Log:
     """Several logs as one of several runs: each log's cycles (or the log as
     one cycle), their ids prefixed with the log's name."""
@@ -361,11 +381,7 @@ def _join(logs: list[Log]) -> Log:
             dated, plain = (log, first) if log.epoch else (first, log)
             raise _core.DataError(f"{dated.source} is stamped with date-times, {plain.source} in plain seconds: "
                                   "the runs of one log share one kind of time stamp")
-    names = [os.path.basename(log.source) or f"run {i}" for i, log in enumerate(logs)]
-    if len(set(names)) < len(names):
-        # the same name in two folders: the paths; the same file twice: its place
-        full = [log.source for log in logs]
-        names = full if len(set(full)) == len(full) else [f"{name} #{i + 1}" for i, name in enumerate(names)]
+    names = _run_names([log.source for log in logs])
     cycles, gaps, start = [], [], 0
     for name, log in zip(names, logs):
         own = log.cycles or (Cycle(id=None, start=0, samples=len(log), start_time=float(log.t[0])),)

@@ -165,30 +165,35 @@ impl MahalanobisSpace {
                 }
             }
         }
-        if inverse_spd(k, c).is_none() {
+        let Some(recomputed) = inverse_spd(k, c) else {
             return bad("the correlation matrix is not positive definite".into());
-        }
-        // what a fit accepts, a file may hold: the fit's condition limit,
-        // and C C^-1 = I to the accuracy an inverse of that condition has
-        // (a residual up to about k eps cond(C), Higham 2002, section 14.1)
-        let condition = norm_1(k, c) * norm_1(k, self.inverse.as_slice());
+        };
+        let inverse = self.inverse.as_slice();
+        let condition = norm_1(k, c) * norm_1(k, inverse);
         if condition > MAX_CONDITION {
             return bad(format!(
                 "the correlation matrix is numerically singular (condition number {})",
                 crate::error::readable(condition)
             ));
         }
-        let tolerance = f64::max(1e-6, 16.0 * k as f64 * f64::EPSILON * condition);
-        for a in 0..k {
-            for b in 0..k {
-                let product: f64 = (0..k)
-                    .map(|c| self.correlation.get(a, c) * self.inverse.get(c, b))
-                    .sum();
-                let identity = if a == b { 1.0 } else { 0.0 };
-                if (product - identity).abs() > tolerance {
-                    return bad("the inverse does not invert the correlation matrix".into());
-                }
-            }
+        // C C^-1 = I to 1e-6; or, for a space near the fit's condition
+        // limit (whose inverse's own rounding leaves a larger residual,
+        // about k eps cond(C), Higham 2002, section 14.1), the inverse the
+        // fit makes of C, to 1e-12 of its size (the fit's inverse is that
+        // one to the bit: no CPU dispatch in it)
+        let inverts = (0..k * k).all(|ab| {
+            let (a, b) = (ab / k, ab % k);
+            let product: f64 = (0..k).map(|j| c[a * k + j] * inverse[j * k + b]).sum();
+            (product - if a == b { 1.0 } else { 0.0 }).abs() <= 1e-6
+        });
+        let size = inverse.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let tolerance = 1e-12 * size;
+        let is_the_fits = inverse
+            .iter()
+            .zip(&recomputed)
+            .all(|(x, y)| (x - y).abs() <= tolerance);
+        if !(inverts || is_the_fits) {
+            return bad("the inverse does not invert the correlation matrix".into());
         }
         Ok(())
     }
@@ -429,11 +434,15 @@ mod tests {
             .fold(0.0, f64::max);
         assert!(worst > 1e-6, "{worst:e}: a residual the old check refused");
         ms.validate(k).unwrap();
-        let mut changed = ms.clone();
-        let mut inverse = changed.inverse.as_slice().to_vec();
-        inverse[1] *= 1.01;
-        inverse[k] *= 1.01;
-        changed.inverse = Matrix::new(k, k, inverse).unwrap();
-        assert!(changed.validate(k).is_err());
+        // an inverse changed by 0.1 % in every entry, or 1 % in one pair, is not
+        for (entries, factor) in [(vec![1, k], 1.01), ((0..k * k).collect(), 1.001)] {
+            let mut changed = ms.clone();
+            let mut inverse = changed.inverse.as_slice().to_vec();
+            for i in entries {
+                inverse[i] *= factor;
+            }
+            changed.inverse = Matrix::new(k, k, inverse).unwrap();
+            assert!(changed.validate(k).is_err(), "{factor}");
+        }
     }
 }

@@ -14,8 +14,7 @@ use crate::errors::{ParameterError, assess_error, guard, interruptible};
 /// posterior mean `power` of S (0 exponential, 1 linear, 2 slowing), the
 /// posterior probability `logarithmic` of the powers of e^S, `runs`
 /// (those the trend is fitted to: the later half), `last`, `model`.
-#[pyclass(frozen, eq, module = "hsa._core", name = "Forecast")]
-#[derive(PartialEq)]
+#[pyclass(frozen, module = "hsa._core", name = "Forecast")]
 pub struct PyForecast(pub Forecast);
 
 #[pymethods]
@@ -162,8 +161,7 @@ impl PyForecast {
 /// (`calibrate`; docs/prognosis.md): `levels`, the `confidence`, the
 /// `forecasts` and `axes` they come from, and the `limit` and `on` they
 /// were made for.
-#[pyclass(frozen, eq, module = "hsa._core", name = "Calibration")]
-#[derive(PartialEq)]
+#[pyclass(frozen, module = "hsa._core", name = "Calibration")]
 pub struct PyCalibration(pub Calibration);
 
 #[pymethods]
