@@ -278,8 +278,8 @@ class Fleet:
         return [(_plain(axis), self._in_time_order(rows)) for axis, rows in frame.groupby(self.by, sort=True)]
 
     def _in_time_order(self, rows: Any) -> Any:
-        """An axis's rows sorted by time; as they are where they are in order
-        already or a stamp is missing (sorting would move it to the end, and
+        """An axis's rows sorted by time; left as they are when already in
+        order, or when a stamp is missing (sorting would move it to the end;
         read_log names it where it is)."""
         t = rows[self.t]
         if t.is_monotonic_increasing or t.isna().any():

@@ -358,11 +358,14 @@ def _run_names(sources: list[str]) -> list[str]:
         names = [os.path.basename(s) or f"run {i}" for i, s in enumerate(sources)]
         return names if len(set(names)) == len(names) else [f"run {i}" for i in range(len(sources))]
     base = [os.path.basename(s) for s in sources]
-    names, seen = [], Counter()
+    paths: dict[str, set[str]] = {}
     for name, source in zip(base, sources):
-        clashing = [s for b, s in zip(base, sources) if b == name]
-        label = name if len(set(clashing)) == 1 else source
-        if len(clashing) > 1 and sources.count(source) > 1:
+        paths.setdefault(name, set()).add(source)
+    given, seen = Counter(sources), Counter()
+    names = []
+    for name, source in zip(base, sources):
+        label = name if len(paths[name]) == 1 else source
+        if given[source] > 1:
             seen[source] += 1
             label = f"{label} #{seen[source]}"
         names.append(label)

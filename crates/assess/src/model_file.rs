@@ -317,8 +317,6 @@ pub(crate) fn io_error(path: &Path, err: &std::io::Error) -> AssessError {
     }
 }
 
-/// The text of a model or diagnoser file; a binary file (a history, a
-/// Parquet log given in its place) is an error saying so.
 /// A model or diagnoser file's error, naming the file.
 pub(crate) fn in_file(path: &Path, error: AssessError) -> AssessError {
     match error {
@@ -329,6 +327,8 @@ pub(crate) fn in_file(path: &Path, error: AssessError) -> AssessError {
     }
 }
 
+/// The text of a model or diagnoser file; a binary file (a history, a
+/// Parquet log given in its place) is an error saying so.
 pub(crate) fn read_text(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).map_err(|e| {
         if e.kind() == std::io::ErrorKind::InvalidData {
