@@ -113,6 +113,18 @@ impl Envelope {
         Ok(())
     }
 
+    /// Whether a sample (SI) lies within [`UNITS_RATIO`] training spans of
+    /// the training ranges: one beyond would make its run fail
+    /// [`Self::check_units`] by itself, so the stream, which cannot refuse
+    /// a run, counts it a bad sample (a glitch of the bus, or another unit).
+    pub fn holds(&self, r: f64, y: f64) -> bool {
+        let near = |[lo, hi]: [f64; 2], v: f64| {
+            let reach = UNITS_RATIO * (hi - lo);
+            v >= lo - reach && v <= hi + reach
+        };
+        near(self.r, r) && near(self.y, y)
+    }
+
     /// Whether a spot whose command spans `r_span` and position `y_span`
     /// (m) stands still: [`STANDING_COMMAND`] and [`STANDING_POSITION`] of
     /// the training spans.

@@ -269,7 +269,7 @@ impl RbfNetwork {
         self.predict_scaled_into(x, self.largest_center(), out)
     }
 
-    /// The largest |centre coordinate| (for [`input_scale`]).
+    /// The largest |centre coordinate| (for `input_scale`).
     pub fn largest_center(&self) -> f64 {
         self.centers
             .as_slice()

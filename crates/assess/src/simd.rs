@@ -4,12 +4,12 @@
 //! The kernels ([`crate::rbf`] training and prediction) work on fixed
 //! groups of lanes with pulp's vectors of the level (2, 4 or 8 lanes a
 //! vector), every lane with the operations the scalar code uses (IEEE +,
-//! -, x; the exponential through [`Batch`], which is
+//! -, x; the exponential through `Batch`, which is
 //! [`hsa_math::Lanewise`]) and every sum in a fixed order: every level
 //! gives bit-identical results, only the speed differs. (Fused
 //! multiply-adds, rounded once, only in the RBF selection's ranking
 //! entries, which the baseline computes exactly instead, [`Level::fuses`]:
-//! they only rank, the networks are the same bits.) [`dispatch`] runs such
+//! they only rank, the networks are the same bits.) `dispatch` runs such
 //! a kernel compiled for the level in force.
 //!
 //! The level is the best the CPU offers, or the one named by the

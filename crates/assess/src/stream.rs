@@ -45,7 +45,9 @@ pub enum SpotOutcome {
         /// a direction.
         fault: Option<Fault>,
     },
-    /// The spot held non-finite samples; no value.
+    /// The spot held bad samples: not finite, overflowing in output
+    /// units, or beyond [`crate::envelope::Envelope::holds`] (a sample
+    /// the batch would refuse its run for); no value.
     Invalid { bad_samples: usize },
     /// A window with zero energy or an exactly predictable one (Burg's
     /// recursion breaks down): no AR model, no value.
@@ -214,8 +216,12 @@ impl Stream {
     /// Takes one sample (r, y in SI); every `window` samples returns the
     /// spot they make up.
     pub fn push(&mut self, r: f64, y: f64) -> Option<Spot> {
-        // as in the batch: a position that overflows in output units is bad too
-        if r.is_finite() && (y * self.model.config.output_scale).is_finite() {
+        // as in the batch: a position that overflows in output units is bad
+        // too; and a sample the batch would refuse its run for (envelope)
+        if r.is_finite()
+            && (y * self.model.config.output_scale).is_finite()
+            && self.model.envelope.is_none_or(|e| e.holds(r, y))
+        {
             if self.bad_samples == 0 {
                 self.step(r, y);
                 widen(&mut self.r_range, r);

@@ -1,0 +1,342 @@
+//! Unattended use: whatever samples arrive, and whatever a damaged model
+//! file holds, the batch assessor and the stream return a value or an
+//! error (never a panic), and what they report as assessed is in range.
+#![cfg(feature = "train")]
+
+use std::sync::OnceLock;
+
+use hsa_assess::diagnosis::{DiagnoserConfig, Example};
+use hsa_assess::{
+    Assessment, Assessor, AssessorConfig, Diagnoser, SpotOutcome, SpotStatus, Stream,
+};
+use hsa_plant::{Run, Scenario, Simulation};
+use proptest::prelude::*;
+use proptest::test_runner::RngSeed;
+use serde_json::Value;
+
+fn healthy(seed: u64) -> Run {
+    let mut sim = Simulation::scenario(Scenario::Normal);
+    sim.config.noise_std = 2e-4;
+    sim.config.seed = Some(seed);
+    sim.run().unwrap()
+}
+
+fn model() -> &'static Assessor {
+    static MODEL: OnceLock<Assessor> = OnceLock::new();
+    MODEL.get_or_init(|| {
+        let train = healthy(1);
+        AssessorConfig::default()
+            .fit(&train.r, &train.y)
+            .unwrap()
+            .assessor
+    })
+}
+
+/// The first 2000 samples (four spots) of a healthy run of another seed.
+fn later() -> &'static (Vec<f64>, Vec<f64>) {
+    static RUN: OnceLock<(Vec<f64>, Vec<f64>)> = OnceLock::new();
+    RUN.get_or_init(|| {
+        let run = healthy(7);
+        (run.r[..2000].to_vec(), run.y[..2000].to_vec())
+    })
+}
+
+/// A diagnoser of the amplifier and leakage faults through [`model`], and
+/// 20 spots of a leak (from its onset at 150 s on) to name.
+fn diagnoser() -> &'static (Diagnoser, Vec<f64>, Vec<f64>) {
+    static DIAGNOSER: OnceLock<(Diagnoser, Vec<f64>, Vec<f64>)> = OnceLock::new();
+    DIAGNOSER.get_or_init(|| {
+        let runs: Vec<(Scenario, Assessment)> = [Scenario::Amplifier, Scenario::Leakage]
+            .into_iter()
+            .map(|s| {
+                let mut sim = Simulation::scenario(s);
+                sim.config.noise_std = 2e-4;
+                sim.config.seed = Some(21);
+                let run = sim.run().unwrap();
+                (s, model().assess(&run.r, &run.y).unwrap())
+            })
+            .collect();
+        let examples: Vec<Example<'_>> = runs
+            .iter()
+            .map(|(s, a)| Example {
+                label: s.name(),
+                deviation: a.deviation.as_ref().unwrap().view(),
+                alarm: a.alarm.as_ref().unwrap(),
+            })
+            .collect();
+        let diagnoser = DiagnoserConfig::default()
+            .fit(model().health_feature_names(), &examples)
+            .unwrap();
+        let mut sim = Simulation::scenario(Scenario::Leakage);
+        sim.config.noise_std = 2e-4;
+        sim.config.seed = Some(22);
+        let run = sim.run().unwrap();
+        let w = model().config.window;
+        let part = 30 * w..50 * w;
+        (
+            diagnoser,
+            run.r[part.clone()].to_vec(),
+            run.y[part].to_vec(),
+        )
+    })
+}
+
+/// Values a sensor, a bus or a bug can deliver.
+fn nasty() -> impl Strategy<Value = f64> {
+    prop_oneof![
+        Just(f64::NAN),
+        Just(f64::INFINITY),
+        Just(f64::NEG_INFINITY),
+        Just(f64::MAX),
+        Just(f64::MIN),
+        Just(f64::MIN_POSITIVE),
+        Just(-f64::MIN_POSITIVE / 4.0), // subnormal
+        Just(0.0),
+        Just(-0.0),
+        Just(1e300),
+        Just(-1e12),
+        -1.0f64..1.0,
+    ]
+}
+
+/// Every assessed spot of the stream over `r`, `y` is in range; with
+/// `numbers`, each value is a number too (a damaged model file may give
+/// NaN: its numbers are not checked for sense, only for being finite).
+fn check_stream(
+    model: &Assessor,
+    r: &[f64],
+    y: &[f64],
+    numbers: bool,
+) -> Result<(), TestCaseError> {
+    let mut stream = model
+        .stream()
+        .map_err(|e| TestCaseError::fail(e.to_string()))?;
+    for (&r, &y) in r.iter().zip(y) {
+        if let Some(spot) = stream.push(r, y) {
+            if let SpotOutcome::Assessed {
+                md,
+                cv,
+                severity,
+                health,
+                ..
+            } = spot.outcome
+            {
+                prop_assert!(!(md < 0.0 || md == f64::INFINITY), "stream md {md}");
+                prop_assert!(cv.is_nan() || (0.0..=1.0).contains(&cv), "stream cv {cv}");
+                if let Some(h) = health {
+                    prop_assert!(h.is_nan() || (0.0..=1.0).contains(&h), "stream health {h}");
+                }
+                if numbers {
+                    prop_assert!(
+                        !(md.is_nan() || cv.is_nan() || severity.is_nan()),
+                        "stream NaN"
+                    );
+                    prop_assert!(!health.is_some_and(f64::is_nan), "stream health NaN");
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Every spot the batch calls assessed is in range (and a number, with
+/// `numbers`), and every other spot has no value.
+fn check_batch(a: &Assessment, numbers: bool) -> Result<(), TestCaseError> {
+    for (k, status) in a.status.iter().enumerate() {
+        if *status == SpotStatus::Assessed {
+            let (md, cv) = (a.md[k], a.cv[k]);
+            prop_assert!(!(md < 0.0 || md == f64::INFINITY), "md {md}");
+            prop_assert!(cv.is_nan() || (0.0..=1.0).contains(&cv), "cv {cv}");
+            let h = a.health.as_ref().map(|h| h[k]);
+            if let Some(h) = h {
+                prop_assert!(h.is_nan() || (0.0..=1.0).contains(&h), "health {h}");
+            }
+            if numbers {
+                prop_assert!(
+                    !(md.is_nan() || cv.is_nan() || a.severity[k].is_nan()),
+                    "NaN at spot {k}"
+                );
+                prop_assert!(!h.is_some_and(f64::is_nan), "health NaN at spot {k}");
+            }
+        } else {
+            prop_assert!(
+                a.md[k].is_nan() && a.cv[k].is_nan(),
+                "{status:?} spot {k} has a value"
+            );
+        }
+    }
+    Ok(())
+}
+
+proptest! {
+    // fixed seed: the same cases on every run and machine
+    #![proptest_config(ProptestConfig {
+        cases: 256,
+        rng_seed: RngSeed::Fixed(20261225),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
+
+    /// A run with a few samples replaced by anything, or scaled or shifted
+    /// as a wrong unit or a drifting offset would.
+    #[test]
+    fn any_samples_give_values_in_range_or_an_error(
+        hits in proptest::collection::vec((0usize..2000, nasty(), any::<bool>()), 0..6),
+        scale in prop_oneof![Just(1.0), 1e-6f64..1e6],
+        offset in prop_oneof![Just(0.0), -1.0f64..1.0],
+    ) {
+        let (r0, y0) = later();
+        let (mut r, mut y) = (r0.clone(), y0.iter().map(|v| v * scale + offset).collect::<Vec<_>>());
+        for (at, value, on_r) in hits {
+            if on_r { r[at] = value } else { y[at] = value }
+        }
+        check_stream(model(), &r, &y, true)?;
+        if let Ok(a) = model().assess(&r, &y) {
+            check_batch(&a, true)?;
+        }
+    }
+
+    /// A model file with one number changed to anything JSON can hold
+    /// either loads and assesses in range, or is refused.
+    #[test]
+    fn any_damaged_model_file_loads_and_assesses_in_range_or_is_an_error(
+        pick in any::<prop::sample::Index>(),
+        value in prop_oneof![
+            Just(0.0), Just(-1.0), Just(1.0), Just(3.0), Just(1e308), Just(-1e308),
+            Just(1e-308), Just(1e20), -1e3f64..1e3,
+        ],
+    ) {
+        static LEAVES: OnceLock<(Value, usize)> = OnceLock::new();
+        let (good, count) = LEAVES.get_or_init(|| {
+            let good: Value = serde_json::from_str(&model().to_json().unwrap()).unwrap();
+            let count = numbers(&good).len();
+            (good, count)
+        });
+        let mut damaged = good.clone();
+        let target = pick.index(*count);
+        let mut seen = 0;
+        set_number(&mut damaged, target, &mut seen, value);
+        let text = serde_json::to_string(&damaged).unwrap();
+        if let Ok(loaded) = Assessor::from_json(&text) {
+            let (r, y) = later();
+            check_stream(&loaded, r, y, false)?;
+            if let Ok(a) = loaded.assess(r, y) {
+                check_batch(&a, false)?;
+            }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 64,
+        rng_seed: RngSeed::Fixed(20261225),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
+
+    /// A diagnoser file with one number changed either loads and names
+    /// spots with probabilities in [0, 1], or is refused.
+    #[test]
+    fn any_damaged_diagnoser_file_names_in_range_or_is_an_error(
+        pick in any::<prop::sample::Index>(),
+        value in prop_oneof![
+            Just(0.0), Just(-1.0), Just(1.0), Just(1e308), Just(-1e308), Just(1e-308), Just(1e20),
+            -1e3f64..1e3,
+        ],
+    ) {
+        let (diagnoser, r, y) = diagnoser();
+        let good: Value = serde_json::from_str(&diagnoser.to_json().unwrap()).unwrap();
+        let mut damaged = good.clone();
+        let target = pick.index(numbers(&good).len());
+        set_number(&mut damaged, target, &mut 0, value);
+        let text = serde_json::to_string(&damaged).unwrap();
+        let Ok(loaded) = Diagnoser::from_json(&text) else { return Ok(()) };
+        let Ok(mut stream) = Stream::with_diagnoser(model(), &loaded) else { return Ok(()) };
+        for (&r, &y) in r.iter().zip(y) {
+            if stream.push(r, y).is_some() {
+                for p in stream.probabilities() {
+                    prop_assert!(p.is_nan() || (0.0..=1.0).contains(p), "probability {p}");
+                }
+            }
+        }
+    }
+}
+
+/// The numbers of a JSON value, depth first.
+fn numbers(v: &Value) -> Vec<f64> {
+    match v {
+        Value::Number(n) => vec![n.as_f64().unwrap_or(0.0)],
+        Value::Array(a) => a.iter().flat_map(numbers).collect(),
+        Value::Object(o) => o.values().flat_map(numbers).collect(),
+        _ => Vec::new(),
+    }
+}
+
+/// Replaces the `target`-th number (depth first, as [`numbers`] counts).
+fn set_number(v: &mut Value, target: usize, seen: &mut usize, value: f64) {
+    match v {
+        Value::Number(n) => {
+            if *seen == target {
+                // an integer field gets an integer (saturating: 1e308 is
+                // i64::MAX, a size to refuse before allocating it)
+                *v = if n.is_f64() {
+                    serde_json::Number::from_f64(value).map_or(Value::Null, Value::Number)
+                } else {
+                    Value::from(value as i64)
+                };
+            }
+            *seen += 1;
+        }
+        Value::Array(a) => a
+            .iter_mut()
+            .for_each(|x| set_number(x, target, seen, value)),
+        Value::Object(o) => o
+            .values_mut()
+            .for_each(|x| set_number(x, target, seen, value)),
+        _ => {}
+    }
+}
+
+#[test]
+fn a_sample_the_batch_would_refuse_its_run_for_is_a_bad_sample_of_the_stream() {
+    let (r, y0) = later();
+    let mut y = y0.clone();
+    y[3] = 1e300; // finite, and 1000 x 1e300 too (mm)
+    assert!(model().assess(r, &y).is_err());
+    let mut stream = model().stream().unwrap();
+    let spots: Vec<_> = r
+        .iter()
+        .zip(&y)
+        .filter_map(|(r, y)| stream.push(*r, *y))
+        .collect();
+    assert_eq!(spots[0].outcome, SpotOutcome::Invalid { bad_samples: 1 });
+    // a sample just within 100 training spans is assessed (and far out of health)
+    let envelope = model().envelope.unwrap();
+    y[3] = envelope.y[1] + 99.0 * (envelope.y[1] - envelope.y[0]);
+    let mut stream = model().stream().unwrap();
+    let first = r
+        .iter()
+        .zip(&y)
+        .find_map(|(r, y)| stream.push(*r, *y))
+        .unwrap();
+    let SpotOutcome::Assessed { health, alarm, .. } = first.outcome else {
+        panic!("{first:?}")
+    };
+    assert!(health.unwrap() < 0.5 && alarm == Some(true), "{first:?}");
+}
+
+/// The fuzzed diagnoser files name spots: the undamaged one names most of
+/// the leak's 20 spots (so the property above exercises the naming).
+#[test]
+fn the_leak_the_diagnoser_files_are_tried_on_is_named() {
+    let (diagnoser, r, y) = diagnoser();
+    let mut stream = Stream::with_diagnoser(model(), diagnoser).unwrap();
+    let named = r
+        .iter()
+        .zip(y)
+        .filter_map(|(r, y)| stream.push(*r, *y))
+        .filter(|s| matches!(s.outcome, SpotOutcome::Assessed { fault: Some(_), .. }))
+        .count();
+    assert!(named >= 15, "{named} of 20 named");
+}
