@@ -95,7 +95,7 @@ def _log_arguments(parser: argparse.ArgumentParser) -> None:
                         f"{_core.REPORTED_JITTER:g}")
     parser.add_argument("--cycle", metavar="NAME", help="column naming each row's cycle (a move): time may "
                         "restart at each, and each cycle is one spot")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar, only errors")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar, only warnings and errors")
 
 
 def _read(args: argparse.Namespace, aux: list[str] | tuple[str, ...] = ()) -> "hsa.Log":
@@ -605,7 +605,7 @@ def main(argv: list[str] | None = None) -> int:
     sig.add_argument("--time-units", default="s", choices=sorted(TIME_UNITS), help="unit of t of the --learn logs")
     sig.add_argument("--jitter", type=float, default=DEFAULT_JITTER, help=argparse.SUPPRESS)
     sig.add_argument("--cycle", metavar="NAME", help="cycle column of the --learn logs")
-    sig.add_argument("--quiet", action="store_true", help="only errors")
+    sig.add_argument("--quiet", action="store_true", help="only warnings and errors")
     sig.set_defaults(func=_signatures)
 
     diag = sub.add_parser("diagnose", help="name the fault of a log's spots in alarm")
