@@ -55,6 +55,18 @@ def test_non_finite_samples_invalidate_their_spot_and_the_stream_goes_on(model):
     np.testing.assert_array_equal([s.cv for s in spots[:10]], model.assess(run.r, run.y).cv[:10])
 
 
+def test_a_glitch_the_batch_would_refuse_its_run_for_invalidates_its_spot_of_the_stream(model):
+    run = hsa.simulate("normal", duration=30.0, noise_std=2e-4, seed=8)
+    y = run.y.copy()
+    y[7] = 1e300  # finite, as a bus glitch can be
+    with pytest.raises(hsa.DataError, match="position y"):
+        model.assess(run.r, y)
+    spots = model.stream().push_many(run.r, y)
+    assert [s.status for s in spots] == ["invalid"] + ["assessed"] * 5
+    assert spots[0].bad_samples == 1 and math.isnan(spots[0].health)
+    np.testing.assert_array_equal([s.cv for s in spots[1:]], model.assess(run.r[50:], run.y[50:]).cv)
+
+
 def test_push_many_rejects_unequal_lengths(model):
     with pytest.raises(hsa.DataError):
         model.stream().push_many([0.0, 0.1], [0.0])

@@ -382,6 +382,9 @@ class Spot:
     health: float | None
     alarm: bool | None
     status: Literal["assessed", "invalid", "degenerate", "standing", "unmatched"]
+    #: Samples of the spot that were not finite, or more than 100 training
+    #: spans outside the training run's range (a glitch, or another unit):
+    #: the spot is "invalid" when there are any.
     bad_samples: int
     #: The fault a stream with a diagnoser names the spot with (a label or
     #: "unknown"); None without one or for a spot it does not name.
