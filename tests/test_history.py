@@ -291,6 +291,12 @@ def test_times_are_read_as_date_times_and_bad_ones_refused(target, model_and_run
     for bad in ("yesterday", float("nan"), [1, 2]):
         with pytest.raises(hsa.ParameterError):
             history.record("A", runs[0], at=bad)
+    # beyond pandas' time stamps (trend could not give them): refused, nothing written
+    for far in (1e15, -1e300, datetime.datetime(9999, 1, 1)):
+        with pytest.raises(hsa.ParameterError, match="outside the dates a history holds"):
+            history.record("A", runs[0], at=far)
+    history.record("A", runs[0], at=datetime.datetime(2262, 4, 10))
+    assert len(history.trend("A")) == 3
     for unknown in (history.trend, history.forecast):
         with pytest.raises(hsa.ParameterError, match="no axis 'B'.*recorded: A"):
             unknown("B")
@@ -551,6 +557,12 @@ def test_a_history_and_a_forecast_pickle(tmp_path, model_and_runs):
               "logarithmic", "runs", "last", "model")
     assert [getattr(again, f) for f in fields] == [getattr(forecast, f) for f in fields]
     assert forecast.time is not None and again.time == forecast.time
+    # the constructors pickling goes through refuse a negative count
+    args = forecast.__reduce__()[1]
+    with pytest.raises(hsa.ParameterError, match="runs is a count, not -1"):
+        hsa.Forecast(*args[:6], -1, *args[7:])
+    with pytest.raises(hsa.ParameterError, match="forecasts is a count, not -1"):
+        hsa.Calibration((0.1, 0.9), 0.35, "health", 0.9, -1, 2)
 
 
 def test_a_history_in_a_missing_folder_or_behind_a_password_says_so_plainly(tmp_path):

@@ -8,7 +8,7 @@
 //! that does not parse.
 #![no_main]
 
-use hsa_assess::samples::{Columns, LineError};
+use hsa_assess::samples::{Columns, DEFAULT_NAMES, LineError};
 use libfuzzer_sys::fuzz_target;
 
 fn same(a: f64, b: f64) -> bool {
@@ -58,7 +58,9 @@ fuzz_target!(|data: &[u8]| {
     let text = String::from_utf8_lossy(data);
     let mut lines = text.split_inclusive('\n');
     let header = lines.next().unwrap_or("");
-    let parsed = Columns::from_header(header);
+    // the default names (t, r, y): an error for a header without r or y,
+    // None for a line of numbers (no header)
+    let parsed = Columns::from_header(header, &DEFAULT_NAMES).ok().flatten();
     if let Some(c) = parsed {
         assert!(
             c.r != c.y && Some(c.r) != c.t && Some(c.y) != c.t,

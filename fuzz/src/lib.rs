@@ -105,6 +105,7 @@ pub fn check_spots(model: &Assessor, r: &[f64], y: &[f64], checks: Checks) -> us
                     severity,
                     health,
                     alarm,
+                    ..
                 } if checks.values => {
                     assert!(
                         md.is_finite() && md >= -1e-9,
@@ -159,6 +160,7 @@ pub fn check_spots(model: &Assessor, r: &[f64], y: &[f64], checks: Checks) -> us
                     severity,
                     health,
                     alarm,
+                    ..
                 } => {
                     assert!(
                         same(md, batch.md[i]) && same(cv, batch.cv[i]),
@@ -186,7 +188,7 @@ pub fn check_spots(model: &Assessor, r: &[f64], y: &[f64], checks: Checks) -> us
                 SpotOutcome::Invalid { bad_samples } => {
                     assert_eq!(bad_samples, batch.bad_samples[i], "spot {i}: bad samples");
                 }
-                SpotOutcome::Degenerate => {}
+                SpotOutcome::Degenerate | SpotOutcome::Standing => {}
             }
             if status != SpotStatus::Invalid {
                 assert_eq!(batch.bad_samples[i], 0, "spot {i}: batch bad samples");

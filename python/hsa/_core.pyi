@@ -382,8 +382,8 @@ class Spot:
     health: float | None
     alarm: bool | None
     status: Literal["assessed", "invalid", "degenerate", "standing", "unmatched"]
-    #: Samples of the spot that were not finite, or more than 100 training
-    #: spans outside the training run's range (a glitch, or another unit):
+    #: Samples of the spot that were not finite, or that took its span of r
+    #: or y beyond 100 times the training run's (a glitch, or another unit):
     #: the spot is "invalid" when there are any.
     bad_samples: int
     #: The fault a stream with a diagnoser names the spot with (a label or

@@ -98,7 +98,16 @@ def _epoch(at: Any) -> float:
         raise _core.ParameterError(f"at = {at!r} is neither a date-time nor a number of epoch seconds") from None
     if not np.isfinite(seconds):
         raise _core.ParameterError(f"at = {at!r} is not a time")
+    if not _EARLIEST <= seconds <= _LATEST:
+        raise _core.ParameterError(
+            f"at = {at!r} is outside the dates a history holds (1677-09-22 to 2262-04-11: "
+            "pandas' time stamps, in which trend gives them)"
+        )
     return float(seconds)
+
+
+# the epoch seconds of pandas' nanosecond time stamps (int64 ns)
+_EARLIEST, _LATEST = -9223372036.0, 9223372036.0
 
 
 # a run row's and a spot row's columns, in the order of their inserts

@@ -300,7 +300,7 @@ fn write_spot(
         }
         SpotOutcome::Invalid { bad_samples } => {
             note(format_args!(
-                "spot {}: {bad_samples} non-finite samples",
+                "spot {}: {bad_samples} bad samples (not finite, or beyond 100 training spans)",
                 spot.index
             ));
             writeln!(out, "{},{},,,,,{}", spot.index, time, named(None))

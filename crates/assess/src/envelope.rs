@@ -57,6 +57,12 @@ fn range(x: &[f64]) -> [f64; 2] {
     out
 }
 
+/// Whether a span `given` is more than [`UNITS_RATIO`] times a `trained`
+/// one (never, for a training run that did not move).
+fn too_wide(trained: f64, given: f64) -> bool {
+    trained > 0.0 && given / trained > UNITS_RATIO
+}
+
 /// max - min, 0 for an empty range.
 pub(crate) fn span([lo, hi]: [f64; 2]) -> f64 {
     if hi >= lo { hi - lo } else { 0.0 }
@@ -97,7 +103,7 @@ impl Envelope {
                 continue;
             }
             let ratio = given / trained;
-            if ratio > UNITS_RATIO || (low && ratio < 1.0 / UNITS_RATIO) {
+            if too_wide(trained, given) || (low && ratio < 1.0 / UNITS_RATIO) {
                 return Err(AssessError::OutOfRange {
                     what,
                     position: "the run".into(),
@@ -113,16 +119,14 @@ impl Envelope {
         Ok(())
     }
 
-    /// Whether a sample (SI) lies within [`UNITS_RATIO`] training spans of
-    /// the training ranges: one beyond would make its run fail
-    /// [`Self::check_units`] by itself, so the stream, which cannot refuse
-    /// a run, counts it a bad sample (a glitch of the bus, or another unit).
-    pub fn holds(&self, r: f64, y: f64) -> bool {
-        let near = |[lo, hi]: [f64; 2], v: f64| {
-            let reach = UNITS_RATIO * (hi - lo);
-            v >= lo - reach && v <= hi + reach
-        };
-        near(self.r, r) && near(self.y, y)
+    /// Whether samples spanning `r` and `y` (ranges, SI) stay within
+    /// [`UNITS_RATIO`] times the training spans. The stream, which cannot
+    /// refuse a run, counts a sample that would take its spot beyond a bad
+    /// sample (a glitch of the bus, or another unit): the run holding that
+    /// spot spans at least as much, and [`Self::check_units`] would refuse
+    /// it.
+    pub fn holds(&self, r: [f64; 2], y: [f64; 2]) -> bool {
+        !too_wide(span(self.r), span(r)) && !too_wide(span(self.y), span(y))
     }
 
     /// Whether a spot whose command spans `r_span` and position `y_span`
@@ -153,6 +157,20 @@ impl Envelope {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn holds_compares_spans_as_check_units_does() {
+        let e = Envelope {
+            r: [-0.1, 0.1],
+            y: [2.0, 2.0], // a position that never moved: no limit, as in check_units
+        };
+        assert!(e.holds([-0.1, 0.1], [2.0, 2.0]));
+        assert!(e.holds([30.0, 50.0], [-1e9, 1e9])); // 100 spans, anywhere
+        assert!(!e.holds([30.0, 50.1], [2.0, 2.0]));
+        assert!(e.check_units(&[0.0, 20.0], &[-1e9, 1e9]).is_ok());
+        assert!(e.check_units(&[0.0, 20.1], &[2.0]).is_err());
+        assert!(e.holds(EMPTY, EMPTY));
+    }
 
     #[test]
     fn another_unit_is_refused_and_a_still_spot_stands() {

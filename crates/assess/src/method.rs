@@ -605,7 +605,16 @@ impl Assessor {
         let mut z = vec![0.0; k];
         for i in 0..n {
             let input = spots.health_inputs.row(i);
-            if spots.status[i] != SpotStatus::Assessed || input.iter().any(|v| !v.is_finite()) {
+            if spots.status[i] != SpotStatus::Assessed {
+                continue;
+            }
+            if input.iter().any(|v| !v.is_finite()) {
+                // no place in the health space (an exactly predictable
+                // window: Fisher's z infinite; a power beyond the floating
+                // range): no healthy spot is so, so beyond the healthy range
+                if self.health.is_some() {
+                    (health[i], alarm[i]) = (0.0, true);
+                }
                 continue;
             }
             severity[i] = input[p];

@@ -6,15 +6,18 @@
 //! nothing. On clean data the results equal [`Assessor::assess`] on the
 //! same samples exactly.
 //!
-//! Non-finite samples (or positions that overflow in output units) do not
-//! stop the stream. The spot that contains them
+//! Bad samples do not stop the stream: non-finite ones, positions that
+//! overflow in output units, and samples that would take their spot's span
+//! of r or y beyond [`crate::envelope::UNITS_RATIO`] times the training
+//! run's (a glitch; the batch refuses a run that spans so much,
+//! [`crate::envelope::Envelope::holds`]). The spot that contains them
 //! is reported as [`SpotOutcome::Invalid`] with the number of bad samples,
 //! and the next spot starts clean: its first sample restarts the observer's
 //! lags as at the start of a run (values before it repeat it). A spot
 //! where the axis stands still is [`SpotOutcome::Standing`], as in the
-//! batch. The stream does not see a whole run, so it does not check the
-//! run's units against the model's envelope as the batch does
-//! ([`crate::envelope::Envelope::check_units`]).
+//! batch. The stream does not see a whole run, so it does not refuse a
+//! run in another unit as the batch does
+//! ([`crate::envelope::Envelope::check_units`]): only its spots' spans.
 
 use crate::ar::BurgWorkspace;
 use crate::cv;
@@ -31,8 +34,9 @@ use crate::spot::SpotStatus;
 pub enum SpotOutcome {
     /// Mahalanobis distance and confidence value (Eq. 17), severity (dB),
     /// health and alarm ([`crate::health`]; health and alarm `None`
-    /// without a health calibration, severity NaN and health NaN if the
-    /// settled window has no AR model, as in the batch).
+    /// without a health calibration; severity NaN, health 0 and in alarm
+    /// if the health input has no value, as in the batch: an exactly
+    /// predictable window, whose Fisher z is infinite).
     Assessed {
         md: f64,
         cv: f64,
@@ -46,8 +50,10 @@ pub enum SpotOutcome {
         fault: Option<Fault>,
     },
     /// The spot held bad samples: not finite, overflowing in output
-    /// units, or beyond [`crate::envelope::Envelope::holds`] (a sample
-    /// the batch would refuse its run for); no value.
+    /// units, or taking the spot's span beyond
+    /// [`crate::envelope::Envelope::holds`] (the batch would refuse the
+    /// run); no value. A first sample that far from the rest makes the
+    /// rest the bad ones.
     Invalid { bad_samples: usize },
     /// A window with zero energy or an exactly predictable one (Burg's
     /// recursion breaks down): no AR model, no value.
@@ -218,14 +224,19 @@ impl Stream {
     pub fn push(&mut self, r: f64, y: f64) -> Option<Spot> {
         // as in the batch: a position that overflows in output units is bad
         // too; and a sample the batch would refuse its run for (envelope)
+        let (mut r_range, mut y_range) = (self.r_range, self.y_range);
+        widen(&mut r_range, r);
+        widen(&mut y_range, y);
         if r.is_finite()
             && (y * self.model.config.output_scale).is_finite()
-            && self.model.envelope.is_none_or(|e| e.holds(r, y))
+            && self
+                .model
+                .envelope
+                .is_none_or(|e| e.holds(r_range, y_range))
         {
             if self.bad_samples == 0 {
                 self.step(r, y);
-                widen(&mut self.r_range, r);
-                widen(&mut self.y_range, y);
+                (self.r_range, self.y_range) = (r_range, y_range);
             }
         } else {
             self.bad_samples += 1;
@@ -330,7 +341,8 @@ impl Stream {
                 Ok(d) => (Some(model.health_at(d)), Some(model.alarm(s, d))),
                 Err(_) => (Some(f64::NAN), Some(model.alarm(s, 0.0))),
             },
-            (Some(_), None) => (Some(f64::NAN), Some(false)),
+            // no place in the health space: beyond the healthy range, as in the batch
+            (Some(_), None) => (Some(0.0), Some(true)),
         };
         let fault = match &mut self.diagnosis {
             Some(d) => {

@@ -32,7 +32,7 @@ fn model() -> &'static Assessor {
     })
 }
 
-/// The first 2000 samples (four spots) of a healthy run of another seed.
+/// The first 2000 samples (40 spots) of a healthy run of another seed.
 fn later() -> &'static (Vec<f64>, Vec<f64>) {
     static RUN: OnceLock<(Vec<f64>, Vec<f64>)> = OnceLock::new();
     RUN.get_or_init(|| {
@@ -298,32 +298,86 @@ fn set_number(v: &mut Value, target: usize, seen: &mut usize, value: f64) {
     }
 }
 
+/// The spots a fresh stream makes of `r`, `y`.
+fn streamed(model: &Assessor, r: &[f64], y: &[f64]) -> Vec<SpotOutcome> {
+    let mut stream = model.stream().unwrap();
+    r.iter()
+        .zip(y)
+        .filter_map(|(r, y)| stream.push(*r, *y))
+        .map(|s| s.outcome)
+        .collect()
+}
+
 #[test]
 fn a_sample_the_batch_would_refuse_its_run_for_is_a_bad_sample_of_the_stream() {
-    let (r, y0) = later();
-    let mut y = y0.clone();
-    y[3] = 1e300; // finite, and 1000 x 1e300 too (mm)
-    assert!(model().assess(r, &y).is_err());
-    let mut stream = model().stream().unwrap();
-    let spots: Vec<_> = r
-        .iter()
-        .zip(&y)
-        .filter_map(|(r, y)| stream.push(*r, *y))
-        .collect();
-    assert_eq!(spots[0].outcome, SpotOutcome::Invalid { bad_samples: 1 });
-    // a sample just within 100 training spans is assessed (and far out of health)
+    let (r0, y0) = later();
     let envelope = model().envelope.unwrap();
-    y[3] = envelope.y[1] + 99.0 * (envelope.y[1] - envelope.y[0]);
-    let mut stream = model().stream().unwrap();
-    let first = r
-        .iter()
-        .zip(&y)
-        .find_map(|(r, y)| stream.push(*r, *y))
-        .unwrap();
-    let SpotOutcome::Assessed { health, alarm, .. } = first.outcome else {
-        panic!("{first:?}")
+    let spans = [envelope.r[1] - envelope.r[0], envelope.y[1] - envelope.y[0]];
+    for (channel, glitch) in [(0, 1e300), (1, 1e300), (0, -1e3), (1, 101.0 * spans[1])] {
+        let (mut r, mut y) = (r0.clone(), y0.clone());
+        [&mut r, &mut y][channel][3] = glitch;
+        assert!(model().assess(&r, &y).is_err(), "{channel} {glitch}");
+        let spots = streamed(model(), &r, &y);
+        assert_eq!(
+            spots[0],
+            SpotOutcome::Invalid { bad_samples: 1 },
+            "{channel} {glitch}"
+        );
+    }
+    // within 100 spans: assessed (and far out of health)
+    let mut y = y0.clone();
+    y[3] = envelope.y[1] + 90.0 * spans[1];
+    let SpotOutcome::Assessed { health, alarm, .. } = streamed(model(), r0, &y)[0] else {
+        panic!("not assessed")
     };
-    assert!(health.unwrap() < 0.5 && alarm == Some(true), "{first:?}");
+    assert!(health.unwrap() < 0.5 && alarm == Some(true), "{health:?}");
+    // the spans count, not where they lie: a whole run 101 spans off the
+    // training range is assessed by both, the same
+    let shifted: Vec<f64> = y0.iter().map(|v| v + 101.0 * spans[1]).collect();
+    let batch = model().assess(r0, &shifted).unwrap();
+    for (k, spot) in streamed(model(), r0, &shifted).iter().enumerate() {
+        let SpotOutcome::Assessed { md, .. } = spot else {
+            panic!("spot {k}: {spot:?}")
+        };
+        assert_eq!(*md, batch.md[k], "spot {k}");
+    }
+}
+
+/// An axis far off the training envelope (the command and the position
+/// 10 m away, about 50 training spans: within the units check): the
+/// observer's output is a constant there, the residual window exactly
+/// predictable, and its Fisher z infinite. Such a spot has no place in the
+/// health space; it is in alarm with health 0, in the batch and the stream.
+#[test]
+fn a_spot_without_a_health_input_is_in_alarm() {
+    let (r0, y0) = later();
+    let r: Vec<f64> = r0.iter().map(|v| v + 10.0).collect();
+    let y: Vec<f64> = y0.iter().map(|v| v + 10.0).collect();
+    let batch = model().assess(&r, &y).unwrap();
+    let (health, alarm) = (batch.health.unwrap(), batch.alarm.unwrap());
+    let without: Vec<usize> = (0..batch.md.len())
+        .filter(|&k| batch.status[k] == SpotStatus::Assessed && batch.severity[k].is_nan())
+        .collect();
+    assert!(
+        without.len() > 10,
+        "{} spots without a health input",
+        without.len()
+    );
+    for &k in &without {
+        assert!(health[k] == 0.0 && alarm[k], "spot {k}");
+    }
+    for (k, spot) in streamed(model(), &r, &y).iter().enumerate() {
+        if let SpotOutcome::Assessed {
+            health: h,
+            alarm: a,
+            severity,
+            ..
+        } = spot
+        {
+            assert_eq!((h.unwrap(), a.unwrap()), (health[k], alarm[k]), "spot {k}");
+            assert!(severity.is_nan() == batch.severity[k].is_nan(), "spot {k}");
+        }
+    }
 }
 
 /// The fuzzed diagnoser files name spots: the undamaged one names most of

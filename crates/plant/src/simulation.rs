@@ -341,6 +341,13 @@ impl SimulationConfig {
         let steps_per_sample = multiple_of("sample_time", self.sample_time, self.dt, "dt")?;
         let samples = multiple_of("duration", self.duration, self.sample_time, "sample_time")?;
         let first_step = multiple_of("start_time", self.start_time, self.dt, "dt")?;
+        if samples == 0 {
+            return Err(PlantError::invalid(
+                "duration",
+                self.duration,
+                "is shorter than one sample_time: the run would have no sample",
+            ));
+        }
         if samples > MAX_SAMPLES as u64 {
             return Err(PlantError::invalid(
                 "duration",
@@ -726,6 +733,21 @@ mod tests {
             err.contains("sample_time") && err.contains("multiple of dt"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn a_run_of_no_sample_is_refused() {
+        for (duration, sample_time) in [(1e-12, None), (1.0, Some(1e10))] {
+            let mut sim = short(duration);
+            if let Some(t) = sample_time {
+                (sim.config.sample_time, sim.config.dt) = (t, t);
+            }
+            let err = sim.run().unwrap_err().to_string();
+            assert!(
+                err.contains("duration") && err.contains("no sample"),
+                "{err}"
+            );
+        }
     }
 
     #[test]

@@ -32,12 +32,13 @@ impl PyForecast {
         levels: (f64, f64),
         rates: (f64, f64),
         shape: (f64, f64),
-        runs: usize,
+        runs: i64,
         last: f64,
-    ) -> Self {
+    ) -> PyResult<Self> {
         let ((time, low, high, remaining), (rate, rate_se), (power, logarithmic)) =
             (times, rates, shape);
-        PyForecast(Forecast {
+        let runs = count("runs", runs)?;
+        Ok(PyForecast(Forecast {
             time,
             low,
             high,
@@ -51,7 +52,7 @@ impl PyForecast {
             logarithmic,
             runs,
             last,
-        })
+        }))
     }
     /// Pickling: the class and its fields, in the order of `new`.
     #[allow(clippy::type_complexity)]
@@ -173,9 +174,10 @@ impl PyCalibration {
         limit: f64,
         on: &str,
         confidence: f64,
-        forecasts: usize,
-        axes: usize,
+        forecasts: i64,
+        axes: i64,
     ) -> PyResult<Self> {
+        let (forecasts, axes) = (count("forecasts", forecasts)?, count("axes", axes)?);
         let (low, high) = levels;
         if !(0.0..=1.0).contains(&low) || !(low..=1.0).contains(&high) {
             return Err(ParameterError::new_err(format!(
@@ -315,4 +317,10 @@ pub fn forecast(
         .map(PyForecast)
         .map_err(assess_error)
     })
+}
+
+/// A count given from Python (a pickle's field): not negative.
+fn count(name: &str, value: i64) -> PyResult<usize> {
+    usize::try_from(value)
+        .map_err(|_| ParameterError::new_err(format!("{name} is a count, not {value}")))
 }

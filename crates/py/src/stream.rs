@@ -9,8 +9,9 @@ use std::sync::{Mutex, MutexGuard, TryLockError};
 use crate::convert::{real, signal};
 use crate::errors::{DataError, HsaError, SignalCheck, guard};
 
-/// One spot of a stream. `status` is "assessed", "invalid" (non-finite
-/// samples, counted in `bad_samples`) or "degenerate"; md, cv, severity and
+/// One spot of a stream. `status` is "assessed", "invalid" (bad samples,
+/// counted in `bad_samples`: non-finite, or beyond 100 training spans) or
+/// "degenerate"; md, cv, severity and
 /// health are NaN and alarm False unless assessed; health and alarm are
 /// None for a version-1 model (no health calibration). `fault` is the label
 /// a stream with a diagnoser names the spot with (None without one, or for
@@ -124,7 +125,8 @@ impl PyStream {
 #[pymethods]
 impl PyStream {
     /// One sample (SI); a Spot every `window` samples, else None. A
-    /// non-finite sample makes its spot invalid.
+    /// non-finite sample, or one taking its spot's span of r or y beyond
+    /// 100 times the training run's, makes its spot invalid.
     fn push(
         &self,
         py: Python<'_>,
