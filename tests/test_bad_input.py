@@ -921,6 +921,21 @@ def test_assess_one_nan_gives_an_invalid_spot(assessor, test_run):
     assert np.all((result.cv[assessed] >= 0) & (result.cv[assessed] <= 1))
 
 
+def test_a_masked_sample_is_missing_as_nan_is(assessor, test_run):
+    mask = np.zeros(len(test_run.y), dtype=bool)
+    mask[75] = True
+    y = test_run.y.copy()
+    y[75] = np.nan
+    nan = assessor.assess(test_run.r, y)
+    result = assessor.assess(test_run.r, np.ma.masked_array(test_run.y, mask))
+    assert list(result.bad_samples) == [0, 1, 0, 0, 0, 0]
+    np.testing.assert_array_equal(result.cv, nan.cv)
+    spots = assessor.stream().push_many(np.ma.masked_array(test_run.r, mask), test_run.y)
+    assert [s.bad_samples for s in spots] == [0, 1, 0, 0, 0, 0]
+    expect(DataError, lambda: assessor.assess(test_run.r, np.ma.masked_array(test_run.y, mask), strict=True),
+           "position y", "sample 75")
+
+
 def test_assess_one_nan_strict_is_a_data_error(assessor, test_run):
     y = test_run.y.copy()
     y[75] = np.nan

@@ -1,7 +1,8 @@
 //! Python values -> Rust values, each failure an `hsa` error naming the
 //! argument: arrays of numbers through numpy (lists, tuples, pandas
-//! Series and numpy arrays of any real dtype; never complex, boolean,
-//! text or objects), counts and real numbers (never booleans).
+//! Series and numpy arrays of any real dtype, a masked array's masked
+//! values as NaN; never complex, boolean, text or objects), counts and real
+//! numbers (never booleans).
 
 use hsa_assess::Matrix;
 use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
@@ -17,14 +18,33 @@ fn float_array<'py>(
     name: &str,
     ndim: usize,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let py = value.py();
+    let numpy = py.import("numpy")?;
+    // a masked array's masked values are missing, as NaN is (its plain
+    // values would otherwise be read, the mask dropped)
+    let filled;
+    let value = if value.is_instance(&numpy.getattr("ma")?.getattr("MaskedArray")?)?
+        && matches!(
+            value
+                .getattr("dtype")?
+                .getattr("kind")?
+                .extract::<String>()?
+                .as_str(),
+            "f" | "i" | "u"
+        ) {
+        filled = value
+            .call_method1("astype", ("float64",))?
+            .call_method1("filled", (f64::NAN,))?;
+        &filled
+    } else {
+        value
+    };
     // a float64 array of the right shape passes every check below as it is
     if value.cast::<numpy::PyArray1<f64>>().is_ok()
         || (ndim == 2 && value.cast::<numpy::PyArray2<f64>>().is_ok())
     {
         return Ok(value.clone());
     }
-    let py = value.py();
-    let numpy = py.import("numpy")?;
     let array = numpy.call_method1("asarray", (value,)).map_err(|e| {
         DataError::new_err(format!("{name} cannot be read as an array of numbers: {e}"))
     })?;
