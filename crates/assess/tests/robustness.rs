@@ -3,78 +3,36 @@
 //! error (never a panic), and what they report as assessed is in range.
 #![cfg(feature = "train")]
 
+mod common;
+
 use std::sync::OnceLock;
 
-use hsa_assess::diagnosis::{DiagnoserConfig, Example};
-use hsa_assess::{
-    Assessment, Assessor, AssessorConfig, Diagnoser, SpotOutcome, SpotStatus, Stream,
-};
-use hsa_plant::{Run, Scenario, Simulation};
+use common::{model, simulate};
+use hsa_assess::{Assessment, Assessor, Diagnoser, SpotOutcome, SpotStatus, Stream};
+use hsa_plant::Scenario;
 use proptest::prelude::*;
 use proptest::test_runner::RngSeed;
 use serde_json::Value;
-
-fn healthy(seed: u64) -> Run {
-    let mut sim = Simulation::scenario(Scenario::Normal);
-    sim.config.noise_std = 2e-4;
-    sim.config.seed = Some(seed);
-    sim.run().unwrap()
-}
-
-fn model() -> &'static Assessor {
-    static MODEL: OnceLock<Assessor> = OnceLock::new();
-    MODEL.get_or_init(|| {
-        let train = healthy(1);
-        AssessorConfig::default()
-            .fit(&train.r, &train.y)
-            .unwrap()
-            .assessor
-    })
-}
 
 /// The first 2000 samples (40 spots) of a healthy run of another seed.
 fn later() -> &'static (Vec<f64>, Vec<f64>) {
     static RUN: OnceLock<(Vec<f64>, Vec<f64>)> = OnceLock::new();
     RUN.get_or_init(|| {
-        let run = healthy(7);
+        let run = simulate(Scenario::Normal, 7);
         (run.r[..2000].to_vec(), run.y[..2000].to_vec())
     })
 }
 
-/// A diagnoser of the amplifier and leakage faults through [`model`], and
-/// 20 spots of a leak (from its onset at 150 s on) to name.
+/// The shared diagnoser of the amplifier and leakage faults, and 20 spots
+/// of a leak (from its onset at 150 s on) to name.
 fn diagnoser() -> &'static (Diagnoser, Vec<f64>, Vec<f64>) {
     static DIAGNOSER: OnceLock<(Diagnoser, Vec<f64>, Vec<f64>)> = OnceLock::new();
     DIAGNOSER.get_or_init(|| {
-        let runs: Vec<(Scenario, Assessment)> = [Scenario::Amplifier, Scenario::Leakage]
-            .into_iter()
-            .map(|s| {
-                let mut sim = Simulation::scenario(s);
-                sim.config.noise_std = 2e-4;
-                sim.config.seed = Some(21);
-                let run = sim.run().unwrap();
-                (s, model().assess(&run.r, &run.y).unwrap())
-            })
-            .collect();
-        let examples: Vec<Example<'_>> = runs
-            .iter()
-            .map(|(s, a)| Example {
-                label: s.name(),
-                deviation: a.deviation.as_ref().unwrap().view(),
-                alarm: a.alarm.as_ref().unwrap(),
-            })
-            .collect();
-        let diagnoser = DiagnoserConfig::default()
-            .fit(model().health_feature_names(), &examples)
-            .unwrap();
-        let mut sim = Simulation::scenario(Scenario::Leakage);
-        sim.config.noise_std = 2e-4;
-        sim.config.seed = Some(22);
-        let run = sim.run().unwrap();
+        let run = simulate(Scenario::Leakage, 22);
         let w = model().config.window;
         let part = 30 * w..50 * w;
         (
-            diagnoser,
+            common::diagnoser().clone(),
             run.r[part.clone()].to_vec(),
             run.y[part].to_vec(),
         )

@@ -3,28 +3,11 @@
 #![cfg(feature = "train")]
 #![allow(clippy::needless_range_loop)]
 
-use std::sync::OnceLock;
+mod common;
 
-use hsa_assess::{Assessment, Assessor, AssessorConfig, Spot, SpotOutcome};
-use hsa_plant::{Run, Scenario, Simulation};
-
-fn simulate(scenario: Scenario, seed: u64) -> Run {
-    let mut sim = Simulation::scenario(scenario);
-    sim.config.noise_std = 2e-4;
-    sim.config.seed = Some(seed);
-    sim.run().unwrap()
-}
-
-fn model() -> &'static Assessor {
-    static MODEL: OnceLock<Assessor> = OnceLock::new();
-    MODEL.get_or_init(|| {
-        let train = simulate(Scenario::Normal, 1);
-        AssessorConfig::default()
-            .fit(&train.r, &train.y)
-            .unwrap()
-            .assessor
-    })
-}
+use common::{model, simulate};
+use hsa_assess::{Assessment, Assessor, Spot, SpotOutcome};
+use hsa_plant::Scenario;
 
 /// The spots of a fresh stream over `r`, `y`.
 fn streamed(r: &[f64], y: &[f64]) -> Vec<Spot> {
@@ -50,25 +33,7 @@ fn assessed(batch: &Assessment, k: usize) -> SpotOutcome {
 #[test]
 fn a_stream_with_a_diagnoser_names_spots_as_the_batch() {
     use hsa_assess::Stream;
-    use hsa_assess::diagnosis::{DiagnoserConfig, Example};
-    let runs: Vec<(Scenario, Assessment)> = [Scenario::Amplifier, Scenario::Leakage]
-        .into_iter()
-        .map(|s| {
-            let run = simulate(s, 21);
-            (s, model().assess(&run.r, &run.y).unwrap())
-        })
-        .collect();
-    let examples: Vec<Example<'_>> = runs
-        .iter()
-        .map(|(s, a)| Example {
-            label: s.name(),
-            deviation: a.deviation.as_ref().unwrap().view(),
-            alarm: a.alarm.as_ref().unwrap(),
-        })
-        .collect();
-    let diagnoser = DiagnoserConfig::default()
-        .fit(model().health_feature_names(), &examples)
-        .unwrap();
+    let diagnoser = common::diagnoser();
     let run = simulate(Scenario::Leakage, 22);
     let batch = model().assess(&run.r, &run.y).unwrap();
     let (faults, probabilities) = diagnoser
@@ -78,7 +43,7 @@ fn a_stream_with_a_diagnoser_names_spots_as_the_batch() {
             false,
         )
         .unwrap();
-    let mut stream = Stream::with_diagnoser(model(), &diagnoser).unwrap();
+    let mut stream = Stream::with_diagnoser(model(), diagnoser).unwrap();
     let mut named = 0;
     for (k, (r, y)) in run.r.iter().zip(&run.y).enumerate() {
         if let Some(spot) = stream.push(*r, *y) {
