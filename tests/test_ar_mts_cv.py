@@ -383,8 +383,20 @@ def test_distance_with_the_wrong_number_of_features_is_an_error():
 
 def test_impossible_calibration_is_an_error():
     # median MD 0.02 < tan(0.05 pi) = 0.158: CV(median, a) > 0.9 for every a >= 0
-    with pytest.raises(hsa.HsaError, match=r"(?i)median|calibrat|cannot|small"):
+    with pytest.raises(hsa.DataError, match=r"median training distance = 0.02 .* tan\(\(1 - 0.9\) pi/2\) = 0.158"):
         hsa.calibrate_shape([0.01, 0.02, 0.03])
+
+
+def test_a_training_run_without_noise_is_a_clear_error_and_a_shape_fits_it():
+    # a noise-free simulation: most spots alike, a few far; the median MD is
+    # below 0.158 and no shape gives it CV 0.9 (it was a bare "numerical
+    # failure"); with the shape given, or the run's noise, it fits
+    run = hsa.simulate("normal", duration=300.0)
+    with pytest.raises(hsa.DataError, match="a run without measurement noise"):
+        hsa.Assessor().fit(run.r, run.y)
+    assert hsa.Assessor(shape=1.0).fit(run.r, run.y).shape_ == 1.0
+    noisy = hsa.simulate("normal", duration=300.0, noise_std=2e-4, seed=1)
+    assert hsa.Assessor().fit(noisy.r, noisy.y).shape_ > 0
 
 
 @pytest.mark.parametrize("level", [0.0, 1.0, 1.5])

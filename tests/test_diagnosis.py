@@ -181,8 +181,9 @@ def test_bad_use_is_a_clear_error(plain, hydraulic):
     for reserved in ("normal", "unknown", ""):
         with pytest.raises(hsa.DataError, match="fault label"):
             hsa.Diagnoser().fit(assessments[:1], [reserved])
-    with pytest.raises(hsa.ParameterError, match="unknown_rate"):
-        hsa.Diagnoser(unknown_rate=0.7).fit(assessments, labels)
+    for rate in (0.7, 1e-17):  # 1 - 1e-17 is 1: it said the spots were too few
+        with pytest.raises(hsa.ParameterError, match="unknown_rate"):
+            hsa.Diagnoser(unknown_rate=rate).fit(assessments, labels)
     with pytest.raises(hsa.ParameterError, match="unknown fault"):
         hsa.signatures(model, faults=["bearing"])
     # one name is one fault, not its letters

@@ -217,8 +217,8 @@ def test_a_history_calibrates_on_its_axes_that_reached_the_limit(target, model_a
     middle, worn = worn[0], worn[1:]
     assert 0.35 < np.median(middle.health) < 0.6 and all(np.median(a.health) <= 0.35 for a in worn)
     history = hsa.History(target)
-    # C is heading for the limit, A and B reach it at their fifth run
-    for axis, order in (("C", [0, 1, 3, 2]), ("A", [0, 1, 2, 3]), ("B", [1, 0, 2, 3])):
+    # C is heading for the limit, A and B reach it at their 21st run
+    for axis, order in (("C", [0, 1, 3, 2]), ("A", [0, 1, 2, 3] * 5), ("B", [1, 0, 2, 3] * 5)):
         assessments = [runs[i] for i in order] + ([middle] if axis == "C" else worn)
         history.record_many([(axis, a, 1.8e9 + d * DAY) for d, a in enumerate(assessments)])
         if axis == "C":  # no other axis to learn from yet
@@ -232,7 +232,10 @@ def test_a_history_calibrates_on_its_axes_that_reached_the_limit(target, model_a
     assert (ours.time, ours.low, ours.high, ours.levels) == (expected.time, expected.low, expected.high,
                                                              expected.levels)
     assert history.calibration(excluding="C").levels == expected.levels
-    assert history.calibration().forecasts == 2 * 2  # each of A, B: forecasts from runs 1-3 and 1-4
+    assert history.calibration().forecasts == 2 * 10  # each of A, B: forecasts from runs 1-11 ... 1-20
+    # one of them alone has 10 forecasts, fewer than the 20 that place the 5 % and 95 % levels
+    with pytest.raises(hsa.DataError, match="calibration's forecasts .* too short: 20 needed, 10 given"):
+        hsa.calibrate(series[:1], limit=0.35)
     if "://" not in target:  # the CLI, on the SQLite file
         capsys.readouterr()
         assert cli.main(["trend", target, "C", "--calibrate"]) == 0

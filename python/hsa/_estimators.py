@@ -453,7 +453,10 @@ class Assessor(_Estimator):
         hsa.DataError
             Too short a run, non-finite or out-of-range samples, a Log whose
             sample time differs from a ``sample_time`` setting or that has
-            gaps.
+            gaps; a training run whose median spot distance is so small
+            (at or below tan(0.05 pi) = 0.158 for ``reference_level`` 0.9)
+            that no shape a >= 0 gives it the reference level (a simulated
+            run without measurement noise: pass ``noise_std``, or ``shape``).
         hsa.ParameterError
             A bad setting; ``spot_seconds`` that is not a whole number of
             sample times.

@@ -375,7 +375,8 @@ class History:
         """The interval's levels learned from every recorded axis (but
         ``excluding``) that has reached ``limit``: the forecasts each made
         before it got there, and the probability they gave the true time
-        (an ``hsa.Calibration``; docs/prognosis.md)."""
+        (an ``hsa.Calibration``; docs/prognosis.md). A DataError with
+        fewer than 2/(1 - confidence) such forecasts (20 at 0.9)."""
         limit = _limit(on, limit)
         series = [self._series(name, on) for name in self.axes() if name != excluding]
         return _core.calibrate(series, limit=limit, on=on, confidence=confidence)

@@ -118,4 +118,7 @@ def calibration(axes, limit, on="health", confidence=0.9):
         for j in range(first, k):
             probabilities.append(forecast(times[: j + 1], values[: j + 1], limit, on, at=times[k]))
     tail = (1 - confidence) / 2
+    # at least one probability expected beyond each level: n (1 - c)/2 >= 1
+    if len(probabilities) * tail < 1 - 1e-9:
+        raise ValueError(f"{len(probabilities)} forecasts, fewer than 2/(1 - confidence)")
     return tuple(np.quantile(probabilities, [tail, 1 - tail])), len(probabilities), used

@@ -1,6 +1,6 @@
 //! The confidence value (spec `method.md` section 6; the paper's Eq. 17).
 
-use crate::error::{AssessError, Result, check_finite};
+use crate::error::{AssessError, Result, check_finite, readable};
 
 use crate::math::atan;
 
@@ -98,10 +98,18 @@ pub fn calibrate_shape(reference_distances: &[f64], level: f64) -> Result<f64> {
     let m = median(reference_distances)?;
     let f = |a: f64| confidence_value(m, a) - level;
     if f(0.0) >= 0.0 {
-        return Err(AssessError::Numerical(format!(
-            "the median reference distance {m} already has CV >= {level} at a = 0; \
-             no shape a >= 0 gives the level"
-        )));
+        let lowest = ((1.0 - level) * std::f64::consts::FRAC_PI_2).tan();
+        return Err(AssessError::OutOfRange {
+            what: "the median training distance",
+            position: "the training spots".into(),
+            value: m,
+            reason: format!(
+                "at or below tan((1 - {level}) pi/2) = {}, its CV is {level} or more for every \
+                 shape a >= 0 (the distances are mostly near 0 and a few far: a run without \
+                 measurement noise?); fit on a run with its noise, or pass the shape a directly",
+                readable(lowest)
+            ),
+        });
     }
     let mut hi = 1.0;
     while f(hi) < 0.0 {
@@ -174,7 +182,14 @@ mod tests {
         let d = [0.2, 0.9, 0.5, 1.4, 0.7, 3.0];
         let a = calibrate_shape(&d, 0.9).unwrap();
         assert!((confidence_value(0.8, a) - 0.9).abs() < 1e-12, "median 0.8");
-        assert!(calibrate_shape(&[0.01, 0.02], 0.9).is_err());
+        let low = calibrate_shape(&[0.01, 0.02], 0.9).unwrap_err();
+        assert!(
+            matches!(low, AssessError::OutOfRange { value, .. } if value == 0.015),
+            "{low}"
+        );
+        // just above tan(0.05 pi) = 0.1584 a shape exists
+        assert!(calibrate_shape(&[0.159], 0.9).is_ok());
+        assert!(calibrate_shape(&[0.158], 0.9).is_err());
         assert!(calibrate_shape(&d, 1.0).is_err());
     }
 }

@@ -41,6 +41,7 @@ use crate::health::tolerance_factor;
 use crate::matrix::{Matrix, MatrixRef};
 use crate::model_file::{in_file, read_text, write_atomically};
 use crate::mts::MahalanobisSpace;
+use crate::settings::MIN_FALSE_ALARM_RATE;
 
 /// The label of a spot that is not in alarm.
 pub const NORMAL: &str = "normal";
@@ -417,11 +418,12 @@ fn renormalise(x: &mut f64, exponent: &mut f64) {
 impl DiagnoserConfig {
     /// Checks the settings.
     pub fn validate(&self) -> Result<()> {
-        if !(self.unknown_rate > 0.0 && self.unknown_rate < 0.5) {
+        if !(self.unknown_rate >= MIN_FALSE_ALARM_RATE && self.unknown_rate < 0.5) {
             return Err(AssessError::setting(
                 "unknown_rate",
                 self.unknown_rate,
-                "must lie in (0, 0.5)",
+                "must lie in [1e-12, 0.5): one rarer than once in 1e12 spots is beyond \
+                 double precision for the normal quantile of its limit",
             ));
         }
         if !(self.confidence >= 0.5 && self.confidence < 1.0) {
@@ -1257,11 +1259,25 @@ mod tests {
             assert!(all.fit(names(), &[example(reserved)]).is_err());
         }
         assert!(all.fit(vec!["phi1".into()], &[example("wear")]).is_err());
-        let rate = DiagnoserConfig {
-            unknown_rate: 0.0,
-            ..Default::default()
-        };
-        assert!(rate.fit(names(), &[example("wear")]).is_err());
+        // a rate whose 1 - rate rounds away (1e-17) names the setting, not
+        // the spots (it said "training spots for the alarm limit is too short")
+        for unknown_rate in [0.0, 1e-17, 5e-324, 0.5] {
+            let rate = DiagnoserConfig {
+                unknown_rate,
+                ..Default::default()
+            };
+            let err = rate.fit(names(), &[example("wear")]).unwrap_err();
+            assert!(
+                matches!(
+                    err,
+                    AssessError::InvalidSetting {
+                        name: "unknown_rate",
+                        ..
+                    }
+                ),
+                "{unknown_rate}: {err}"
+            );
+        }
         // learnt through a model's health features (the severity aside), a
         // diagnoser names only through a model with the same ones: a
         // version-4 model's AR coefficients are not a version-5 model's z

@@ -318,8 +318,22 @@ impl Calibration {
                 got: 0,
             });
         }
-        probabilities.sort_by(f64::total_cmp);
+        // the (1 − c)/2 quantile of fewer than 1/((1 − c)/2) probabilities
+        // is their lowest, or a share of the way to the next: one forecast
+        // gave an interval of no width
         let tail = (1.0 - confidence) / 2.0;
+        let needed = min_forecasts(confidence);
+        if probabilities.len() < needed {
+            return Err(AssessError::TooShort {
+                what: "the calibration's forecasts (the interval's levels are their \
+                       probabilities' (1 - confidence)/2 and (1 + confidence)/2 quantiles, \
+                       which need at least 2/(1 - confidence) of them; from the axes that \
+                       reached the limit, after their third run)",
+                needed,
+                got: probabilities.len(),
+            });
+        }
+        probabilities.sort_by(f64::total_cmp);
         Ok(Calibration {
             index,
             limit,
@@ -332,6 +346,15 @@ impl Calibration {
             axes: used,
         })
     }
+}
+
+/// The fewest forecasts a calibration at `confidence` learns from:
+/// 2/(1 − confidence) (20 at 0.9), so that at least one probability is
+/// expected beyond each level and the levels' sample quantiles are not
+/// the lowest and highest probability, or one probability alone.
+pub fn min_forecasts(confidence: f64) -> usize {
+    // 2/(1 − 0.9) is 20.000000000000004 in floating point
+    (2.0 / (1.0 - confidence) * (1.0 - 1e-12)).ceil() as usize
 }
 
 /// `error` of the history of axis `axis` (of several), saying which.
@@ -934,30 +957,43 @@ mod tests {
 
     #[test]
     fn a_calibration_learns_from_the_axes_that_reached_the_limit() {
-        // health 0.35 at ln S = 0.62: the first axis reaches it at run 15,
+        // health 0.35 at ln S = 0.62: the first axis reaches it at run 29,
         // the second never does in its 20 runs
-        let (t1, h1) = falling(20, 0.2);
+        let (t1, h1) = falling(40, 0.1);
         let (t2, h2) = falling(20, 0.05);
         let reached = h1.iter().position(|&h| h <= 0.35).unwrap();
-        assert_eq!(reached, 15);
+        assert_eq!(reached, 29);
         let axes = [(&t1[..], &h1[..]), (&t2[..], &h2[..])];
         let c = Calibration::fit(&axes, Index::Health, 0.35, 0.8).unwrap();
-        // forecasts from runs 0..=7 through 0..=14 of the first axis
-        assert_eq!((c.axes, c.forecasts), (1, 8));
-        let mut p: Vec<f64> = (7..reached)
+        // forecasts from runs 0..=14 through 0..=28 of the first axis
+        assert_eq!((c.axes, c.forecasts), (1, 15));
+        let mut p: Vec<f64> = (14..reached)
             .map(|last| {
                 probability(&t1[..=last], &h1[..=last], Index::Health, 0.35, t1[reached]).unwrap()
             })
             .collect();
         p.sort_by(f64::total_cmp);
-        // type 7: h = 7 · 0.1 = 0.7 between the first two, 6.3 between the
-        // last two
-        let low = p[0] + 0.7 * (p[1] - p[0]);
-        let high = p[6] + 0.3 * (p[7] - p[6]);
+        // type 7: h = 14 · 0.1 = 1.4 between the second and third, 12.6
+        // between the thirteenth and fourteenth
+        let low = p[1] + 0.4 * (p[2] - p[1]);
+        let high = p[12] + 0.6 * (p[13] - p[12]);
         assert!(
             (c.levels.0 - low).abs() < 1e-15 && (c.levels.1 - high).abs() < 1e-15,
             "{c:?}"
         );
+        // fewer forecasts than 2/(1 − c) (10 at 0.8, 20 at 0.9) place no
+        // level: the 8 of an axis that reaches the limit at run 15 (one
+        // alone gave an interval of no width)
+        assert_eq!((min_forecasts(0.8), min_forecasts(0.9)), (10, 20));
+        let (t3, h3) = falling(20, 0.2);
+        assert!(matches!(
+            Calibration::fit(&[(&t3[..], &h3[..])], Index::Health, 0.35, 0.8),
+            Err(AssessError::TooShort {
+                needed: 10,
+                got: 8,
+                ..
+            })
+        ));
         // the calibrated forecast takes its interval at those levels
         let f = calibrated_forecast(&t2, &h2, Index::Health, 0.35, &c).unwrap();
         assert_eq!((f.levels, f.confidence), (c.levels, 0.8));

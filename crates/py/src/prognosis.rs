@@ -256,7 +256,8 @@ fn index_of(on: &str) -> PyResult<Index> {
 }
 
 /// The interval's levels from `axes` (a list of (times, values) pairs, one
-/// per axis): the forecasts each made before it reached `limit`.
+/// per axis): the forecasts each made before it reached `limit`, at least
+/// 2/(1 − confidence) of them.
 #[pyfunction]
 #[pyo3(signature = (axes, *, limit, on = "health", confidence = None))]
 pub fn calibrate(
