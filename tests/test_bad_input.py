@@ -1483,3 +1483,21 @@ def test_reproduce_bad_arguments(tmp_path, kwargs, cls, word):
 
 def test_reproduce_out_under_a_file(a_file):
     expect(FileError, lambda: hsa.reproduce(a_file / "sub", progress=False), "sub")
+
+
+# ------------------------------------- arguments of the wrong kind (a new user's trial)
+
+
+def test_arguments_of_the_wrong_kind_are_parameter_errors_naming_them(train, assessor):
+    # each was a TypeError or AttributeError from deep inside
+    frame = pd.DataFrame({"axis": 1, "t": train.t, "r": train.r, "y": train.y})
+    expect(ParameterError, lambda: hsa.Assessor().fit(train.r, train.y, aux={1: train.pa}), "channel's name", "1")
+    expect(ParameterError, lambda: hsa.Fleet(settings=[1]).fit(frame), "settings", "[1]")
+    expect(ParameterError, lambda: hsa.signatures("x"), "hsa.Assessor", "str")
+    one = assessor.assess(train.r, train.y)
+    expect(ParameterError, lambda: hsa.Diagnoser().fit(one, ["x"]), "sequence of Assessments")
+
+
+def test_a_boolean_column_of_a_log_is_refused_as_a_boolean_array_is(train, assessor):
+    expect(DataError, lambda: hsa.read_log({"t": train.t, "r": train.r, "y": train.y > 0}), "'y' is boolean")
+    expect(DataError, lambda: assessor.assess(train.r, train.y > 0), "boolean")

@@ -234,7 +234,7 @@ def test_monotonicity_needs_two_finite_values(values):
 
 @pytest.mark.parametrize("setting, value", [
     ("settle_samples", 47), ("health_level", 1.0), ("health_level", 0.0), ("false_alarm_rate", 0.0),
-    ("false_alarm_rate", 0.5), ("alarm_confidence", 1.0), ("settle_samples", -1),
+    ("false_alarm_rate", 0.5), ("alarm_confidence", 1.0), ("alarm_confidence", 0.1), ("settle_samples", -1),
 ])
 def test_bad_health_settings_are_parameter_errors(runs, setting, value):
     with pytest.raises(hsa.ParameterError, match=setting):

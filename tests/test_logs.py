@@ -200,10 +200,27 @@ def test_resample_brings_a_log_to_a_slower_rate(run):
     inner = slice(20, -20)
     span = np.ptp(run.r)
     assert np.max(np.abs(slow.r[inner] - run.r[::10][inner])) < 0.01 * span
-    with pytest.raises(hsa.ParameterError, match="whole multiple"):
-        hsa.resample(log, 0.015)
+    for bad in (0.015, float("nan"), float("inf"), -0.1):
+        with pytest.raises(hsa.ParameterError, match="whole multiple"):
+            hsa.resample(log, bad)
+    with pytest.raises(hsa.ParameterError, match="a number of seconds, not 'x'"):
+        hsa.resample(log, "x")
     with pytest.raises(hsa.ParameterError, match="takes a Log"):
         hsa.resample(run, 0.1)
+
+
+def test_a_resampled_logs_gaps_and_jitter_are_in_its_own_sample_times():
+    # 10 s missing from a 0.1-s log: 100 of its samples, 20 of 0.5 s (it
+    # kept the 100); the jitter, in sample times, shrinks with them
+    t = np.arange(3000) * 0.1
+    kept = (t < 100) | (t >= 110)
+    wobble = np.where(np.arange(kept.sum()) % 10 == 5, 0.002, 0.0)
+    t = t[kept] + wobble
+    log = hsa.read_log({"t": t, "r": np.sin(t / 6.28), "y": np.sin(t / 6.28)})
+    slow = hsa.resample(log, 0.5)
+    assert [(g.missing, g.duration) for g in log.gaps] == [(100, pytest.approx(10.0))]
+    assert [(g.missing, g.duration) for g in slow.gaps] == [(20, pytest.approx(10.0))]
+    assert log.jitter == pytest.approx(0.02, abs=1e-3) and slow.jitter == pytest.approx(log.jitter / 5)
 
 
 def test_spot_seconds_must_be_whole_samples(run):
@@ -441,3 +458,17 @@ def test_the_report_shows_date_times(dated_run, tmp_path):
     write_report(path, result, log=log, model=model)
     page = path.read_text()
     assert "2024-12-17 10:00:" in page and "1.73443e+09" not in page
+
+
+def test_a_log_whose_stamps_jitter_fits_with_spots_of_whole_seconds(run):
+    # stamps off by up to 2 % of a sample time: the measured sample time is
+    # off by a few 1e-6, within what the jitter allows; 5-s spots are 50
+    # samples of it (it was "not a whole number of sample times")
+    wobble = np.random.default_rng(1).uniform(-0.02, 0.02, len(run.t)) * 0.01
+    wobble[[0, -1]] = -0.0002, 0.0002  # the span 0.04 sample times long
+    log = hsa.read_log({"t": run.t + wobble, "r": run.r, "y": run.y})
+    assert 2e-6 < log.sample_time / 0.01 - 1 < 1e-5
+    model = hsa.Assessor(spot_seconds=0.5).fit(log)
+    assert model.window_ == 50 and model.sample_time_ == log.sample_time
+    with pytest.raises(hsa.ParameterError, match="not a whole number"):
+        hsa.Assessor(spot_seconds=0.505).fit(log)

@@ -19,7 +19,7 @@ import numpy as np
 
 from hsa import _core
 from hsa.assessment import Assessment
-from hsa.logs import Log
+from hsa.logs import Log, rate_tolerance
 
 
 #: The spec's sample time, s (method.md), for runs given as plain arrays.
@@ -80,6 +80,10 @@ def _channels(data: Any, aux: Any, names: list[str] | None, what: str) -> tuple[
         if aux is not None and not isinstance(aux, dict):
             raise _core.ParameterError(f"{what}: aux is a dict of channel name -> samples, got {type(aux).__name__}")
         given = aux or {}
+        named = [name for name in given if not isinstance(name, str)]
+        if named:
+            raise _core.ParameterError(f"{what}: aux is a dict of channel name -> samples; "
+                                       f"a channel's name is a str, not {named[0]!r}")
     if names is None:
         return list(given), [given[name] for name in given]
     missing = [name for name in names if name not in given]
@@ -94,6 +98,15 @@ def _channels(data: Any, aux: Any, names: list[str] | None, what: str) -> tuple[
         raise _core.DataError(f"{what}: the model has no channel {', '.join(map(repr, extra))} "
                               f"(its channels: {', '.join(names) or 'none'})")
     return list(names), [given[name] for name in names]
+
+
+def _read_only(assessment: Assessment) -> Assessment:
+    """``assessment`` with its arrays made read-only (the model keeps it)."""
+    for value in vars(assessment).values():
+        for array in value.values() if isinstance(value, dict) else [value]:
+            if isinstance(array, np.ndarray):
+                array.flags.writeable = False
+    return assessment
 
 
 def _result(values: dict, data: Any, model: "_core.Assessor") -> Assessment:
@@ -119,8 +132,10 @@ def _result(values: dict, data: Any, model: "_core.Assessor") -> Assessment:
                                   "health_feature_names": tuple(model.health_feature_names)})
 
 
-def _window(spot_seconds: Any, sample_time: float) -> int:
-    """Samples per spot of ``spot_seconds``: a whole number of sample times."""
+def _window(spot_seconds: Any, sample_time: float, tolerance: float = 1e-6) -> int:
+    """Samples per spot of ``spot_seconds``: a whole number of sample times,
+    to within ``tolerance`` of their number (a log's measured sample time
+    is off by up to its :func:`hsa.logs.rate_tolerance`)."""
     try:
         ratio = float(spot_seconds) / sample_time
     except (TypeError, ValueError):
@@ -131,7 +146,7 @@ def _window(spot_seconds: Any, sample_time: float) -> int:
         raise _core.ParameterError(f"spot_seconds = {spot_seconds} s is {ratio:.4g} samples of {sample_time:g} s: "
                                    f"a spot holds at most {_core.MAX_WINDOW}")
     window = round(ratio)
-    if window < 1 or abs(ratio - window) > 1e-6 * ratio:
+    if window < 1 or abs(ratio - window) > tolerance * ratio:
         raise _core.ParameterError(
             f"spot_seconds = {spot_seconds} s is not a whole number of sample times of {sample_time:g} s"
         )
@@ -476,7 +491,7 @@ class Assessor(_Estimator):
         data = r
         names, channels = _channels(data, aux, None, "fit")
         r, y, sample_time = _signals(r, y, self.sample_time, "fit")
-        params = self._resolved(sample_time)
+        params = self._resolved(sample_time, rate_tolerance(data.jitter, len(data)) if isinstance(data, Log) else 1e-6)
         cyclic = isinstance(data, Log) and data.cycle_column is not None
         if self.spot not in ("auto", "window", "cycle"):
             raise _core.ParameterError(f"spot must be 'auto', 'window' or 'cycle', got {self.spot!r}")
@@ -495,7 +510,7 @@ class Assessor(_Estimator):
                 neurons.close()
         else:
             model, training, not_synchronous = _core.fit_assessor(r, y, **params)
-        self.model_, self._training = model, _result(training, data, model)
+        self.model_, self._training = model, _read_only(_result(training, data, model))
         if not_synchronous is not None:
             warnings.warn(
                 f"{of}fitted without the synchronous average: {not_synchronous}; "
@@ -514,15 +529,16 @@ class Assessor(_Estimator):
             )
         return self
 
-    def _resolved(self, sample_time: float | None) -> dict[str, Any]:
+    def _resolved(self, sample_time: float | None, tolerance: float = 1e-6) -> dict[str, Any]:
         """The settings for the core: the sample time (the data's, else
-        the spec's 0.1 s) and the window (from ``spot_seconds`` if given)."""
+        the spec's 0.1 s) and the window (from ``spot_seconds`` if given,
+        a whole number of sample times to ``tolerance``)."""
         params = self.get_params()
         spot_seconds = params.pop("spot_seconds")
         params.pop("spot")
         params["sample_time"] = SPEC_SAMPLE_TIME if sample_time is None else sample_time
         if spot_seconds is not None:
-            params["window"] = _window(spot_seconds, params["sample_time"])
+            params["window"] = _window(spot_seconds, params["sample_time"], tolerance)
         return params
 
     @property
@@ -553,8 +569,14 @@ class Assessor(_Estimator):
 
     @property
     def training_(self) -> Assessment:
-        """The assessment of the training run (what ``assess`` gives on it)."""
-        return self._fitted("_training")
+        """The assessment of the training run (what ``assess`` gives on it;
+        its arrays are read-only: they are the model's). A model read from a
+        file (``load``) has none: assess its training run again."""
+        self._fitted("model_")
+        if "_training" not in self.__dict__:
+            raise AttributeError("training_: a model read from a file does not keep the assessment of its "
+                                 "training run; assess that run again")
+        return self.__dict__["_training"]
 
     def assess(self, r: Any, y: Any = None, strict: bool = False, aux: Any = None) -> Assessment:
         """Assesses a run with the fitted model.

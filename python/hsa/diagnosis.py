@@ -79,7 +79,9 @@ class Diagnoser(_Estimator):
         learn from (in alarm unless ``all_spots``), assessments of models
         with other features, or a label "normal", "unknown" or empty;
         ``hsa.ParameterError`` for a bad setting."""
-        assessments = list(assessments)
+        if isinstance(assessments, Assessment):
+            raise _core.ParameterError("fit takes a sequence of Assessments (one label each), not one Assessment")
+        assessments = _listed(assessments, "assessments")
         labels = [str(label) for label in labels] if not isinstance(labels, str) else [labels]
         if len(labels) != len(assessments):
             raise _core.DataError(
@@ -200,6 +202,8 @@ def signatures(
     assessed. Returns the Assessments and their labels (the fault names).
     A user with no labelled history of their own starts from the twin.
     """
+    if not isinstance(assessor, Assessor):
+        raise _core.ParameterError(f"signatures takes a fitted hsa.Assessor, not {type(assessor).__name__}")
     if "model_" not in assessor.__dict__:
         raise NotFittedError("the assessor is not fitted yet: call fit() first")
     names = list(FAULTS) if faults is None else [faults] if isinstance(faults, str) else _listed(faults, "faults")

@@ -24,7 +24,7 @@ import inspect
 import json
 import os
 from concurrent.futures import ThreadPoolExecutor
-from typing import Any, Iterator
+from typing import Any, Iterator, Mapping
 
 import numpy as np
 
@@ -98,6 +98,8 @@ class Fleet:
         if not groups:
             raise _core.DataError("the frame has no rows: no axis to fit")
         given = self.settings or {}
+        if not isinstance(given, Mapping):
+            raise _core.ParameterError(f"settings is a dict of Assessor settings, not {given!r}")
         # the paper's 5 s spots at any rate, unless the spot is set
         settings = given if {"window", "spot_seconds"} & set(given) else {"spot_seconds": 5.0, **given}
         unknown = sorted(set(settings) - set(inspect.signature(Assessor).parameters))

@@ -51,7 +51,8 @@ class Gap:
     after: float
     #: Number of samples missing.
     missing: int
-    #: Length of the gap, s (``missing`` sample times).
+    #: Length of the gap, s (``missing`` sample times; in a resampled log
+    #: the length it had, and ``missing`` the new samples within it).
     duration: float
     #: The id of the cycle it is in (None for a log without cycles).
     cycle: Any = None
@@ -156,8 +157,13 @@ def same_rate(measured: float, sample_time: float, jitter: float, samples: int) 
     jitter by up to ``jitter`` sample times is ``sample_time``: the span of
     the stamps is off by up to twice the jitter, so the sample time by
     that over the samples (and by 1e-6 of rounding in any case)."""
-    tolerance = max(1e-6, 2.0 * jitter / max(samples - 1, 1))
-    return math.isclose(measured, sample_time, rel_tol=tolerance)
+    return math.isclose(measured, sample_time, rel_tol=rate_tolerance(jitter, samples))
+
+
+def rate_tolerance(jitter: float, samples: int) -> float:
+    """How far, relatively, a sample time measured over ``samples`` stamps
+    that jitter by up to ``jitter`` sample times may be off (:func:`same_rate`)."""
+    return max(1e-6, 2.0 * jitter / max(samples - 1, 1))
 
 
 def read_log(
@@ -422,9 +428,11 @@ def resample(log: Log, sample_time: float) -> Log:
     rate you log."""
     if not isinstance(log, Log):
         raise _core.ParameterError(f"resample takes a Log (hsa.read_log), got {type(log).__name__}")
+    if isinstance(sample_time, (bool, np.bool_)) or not isinstance(sample_time, (int, float, np.number)):
+        raise _core.ParameterError(f"sample_time is a number of seconds, not {sample_time!r}")
     ratio = float(sample_time) / log.sample_time
-    factor = round(ratio)
-    if not (math.isfinite(ratio) and factor >= 1 and abs(ratio - factor) <= 1e-6 * ratio):
+    factor = round(ratio) if math.isfinite(ratio) else 0
+    if not (factor >= 1 and abs(ratio - factor) <= 1e-6 * ratio):
         raise _core.ParameterError(
             f"sample_time {sample_time} s is not a whole multiple of the log's {log.sample_time} s"
         )
@@ -440,14 +448,24 @@ def resample(log: Log, sample_time: float) -> Log:
             aux[name].append(_core.decimate(values[rows], factor))
         cycles.append(replace(cycle, start=start, samples=len(t[-1])))
         start += len(t[-1])
+    t = np.concatenate(t)
+    rows_of = {c.id: slice(c.start, c.start + c.samples) for c in cycles} if log.cycles else {}
+
+    def inside(gap: Gap) -> int:
+        """The gap's missing samples in the new sample times: those within it."""
+        times = t[rows_of.get(gap.cycle, slice(None))]
+        return int(np.sum((times > gap.after) & (times <= gap.after + gap.duration * (1 + 1e-9))))
+
     return replace(
         log,
-        t=np.concatenate(t),
+        t=t,
         r=np.concatenate(r),
         y=np.concatenate(y),
         aux={name: np.concatenate(parts) for name, parts in aux.items()},
         cycles=tuple(cycles) if log.cycles else (),
         sample_time=log.sample_time * factor,
+        gaps=tuple(replace(gap, missing=inside(gap)) for gap in log.gaps),
+        jitter=log.jitter / factor,  # in sample times
     )
 
 
@@ -675,6 +693,8 @@ def _from_frame(
         if name == time:
             out[name], epoch = _seconds(values, name, description)
             continue
+        if np.asarray(values).dtype.kind == "b":  # as the arrays of assess: True is not a position
+            raise _core.DataError(f"{description}: column {name!r} is boolean; pass numbers")
         try:
             array = np.asarray(values, dtype=np.float64)
         except (TypeError, ValueError):

@@ -123,7 +123,11 @@ fn name_spots(c: &mut Criterion) {
         c.bench_function(&name, |b| {
             b.iter(|| {
                 test.chunks_exact(k)
-                    .filter_map(|d| diagnoser.name_into(black_box(d), &mut p, &mut scratch))
+                    .filter_map(|d| {
+                        diagnoser
+                            .name_into(black_box(d), &mut p, &mut scratch)
+                            .unwrap()
+                    })
                     .count()
             })
         });

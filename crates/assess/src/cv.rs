@@ -107,7 +107,8 @@ pub fn calibrate_shape(reference_distances: &[f64], level: f64) -> Result<f64> {
                 "at or below tan((1 - {level}) pi/2) = {}, its CV is {level} or more for every \
                  shape a >= 0 (the distances are mostly near 0 and a few far: a run without \
                  measurement noise?); fit on a run with its noise, or pass the shape a directly",
-                readable(lowest)
+                readable(lowest),
+                level = readable(level)
             ),
         });
     }
@@ -116,7 +117,9 @@ pub fn calibrate_shape(reference_distances: &[f64], level: f64) -> Result<f64> {
         hi *= 2.0;
         if hi > 1e12 {
             return Err(AssessError::Numerical(format!(
-                "no shape a below 1e12 gives CV({m}) = {level}"
+                "no shape a below 1e12 gives CV({}) = {}",
+                readable(m),
+                readable(level)
             )));
         }
     }

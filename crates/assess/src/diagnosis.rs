@@ -669,11 +669,34 @@ impl Diagnoser {
         Ok(())
     }
 
-    /// Names one spot from its deviation: the probabilities of the labels
-    /// into `probabilities` (NaN if the spot has no direction), and its
-    /// fault, None if it has no direction. `scratch` holds
-    /// [`Self::scratch_len`] numbers. Allocates nothing.
+    /// Names one spot from its deviation ([`Self::n_features`] numbers):
+    /// the probabilities of the labels into `probabilities` (one per label;
+    /// NaN if the spot has no direction), and its fault, None if it has no
+    /// direction. `scratch` holds [`Self::scratch_len`] numbers. Allocates
+    /// nothing; other lengths are an [`AssessError::Shape`].
     pub fn name_into(
+        &self,
+        deviation: &[f64],
+        probabilities: &mut [f64],
+        scratch: &mut [f64],
+    ) -> Result<Option<Fault>> {
+        let k = self.n_features();
+        let lengths = [
+            ("deviation", deviation.len(), k),
+            ("probabilities", probabilities.len(), self.signatures.len()),
+            ("scratch", scratch.len(), self.scratch_len()),
+        ];
+        if let Some((what, given, needed)) = lengths.into_iter().find(|(_, g, n)| g != n) {
+            return Err(AssessError::Shape {
+                what: "Diagnoser::name_into",
+                detail: format!("{what} has {given} numbers, the diagnoser's {needed}"),
+            });
+        }
+        Ok(self.name_checked(deviation, probabilities, scratch))
+    }
+
+    /// [`Self::name_into`] on buffers of the right lengths.
+    fn name_checked(
         &self,
         deviation: &[f64],
         probabilities: &mut [f64],
@@ -813,7 +836,7 @@ impl Diagnoser {
                     deviation.row(i),
                     &mut probabilities[i * labels..(i + 1) * labels],
                     &mut scratch,
-                );
+                )?;
             }
         }
         Ok((faults, Matrix::new(n, labels, probabilities)?))
@@ -1285,6 +1308,19 @@ mod tests {
         let d = all.fit(health.clone(), &[example("wear")]).unwrap();
         assert_eq!(d.feature_names, ["z1", "z2", "z3"]);
         assert_eq!(d.n_features(), 4);
+        // buffers of other lengths are errors (one more probability than
+        // labels panicked, one fewer was filled in part)
+        let (mut p, mut scratch) = (vec![0.0; 1], vec![0.0; d.scratch_len()]);
+        assert!(d.name_into(&[0.5; 4], &mut p, &mut scratch).is_ok());
+        for (labels, deviations, extra) in [(2, 4, 0), (0, 4, 0), (1, 3, 0), (1, 4, 1)] {
+            let mut p = vec![0.0; labels];
+            let mut scratch = vec![0.0; d.scratch_len() + extra];
+            let err = d.name_into(&vec![0.5; deviations], &mut p, &mut scratch);
+            assert!(
+                matches!(err, Err(AssessError::Shape { .. })),
+                "{labels} {deviations} {extra}"
+            );
+        }
         assert!(d.check_features(&health).is_ok());
         let old: Vec<String> = ["phi1", "phi2", "phi3", "severity"]
             .map(String::from)

@@ -96,8 +96,18 @@ impl Envelope {
     /// standing).
     pub fn check_units(&self, r: &[f64], y: &[f64]) -> Result<()> {
         for (what, trained, given, low) in [
-            ("command r", span(self.r), span(range(r)), true),
-            ("position y", span(self.y), span(range(y)), false),
+            (
+                "the span of the command r",
+                span(self.r),
+                span(range(r)),
+                true,
+            ),
+            (
+                "the span of the position y",
+                span(self.y),
+                span(range(y)),
+                false,
+            ),
         ] {
             if trained <= 0.0 || given <= 0.0 {
                 continue;
@@ -109,9 +119,11 @@ impl Envelope {
                     position: "the run".into(),
                     value: given,
                     reason: format!(
-                        "it spans {given:.4e} m, {ratio:.3e} times the {trained:.4e} m of the \
-                         run the model was fitted on: are r and y in the unit the model was \
-                         fitted in? (hsa.read_log units=, hsa fit/assess --units)"
+                        "{ratio:.3e} times the {trained:.4e} m of the run the model was fitted \
+                         on: are r and y in the unit the model was fitted in? (hsa.read_log \
+                         units=, hsa fit/assess --units) A glitch of one sample so far out \
+                         makes the run's span too; the stream (hsa.Stream) counts it as a bad \
+                         sample of its spot"
                     ),
                 });
             }

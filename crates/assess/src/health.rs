@@ -64,8 +64,16 @@ pub fn severity(residual: &[f64], threshold: &[f64]) -> f64 {
 /// above `mean + k sd` (Natrella 1963, Experimental Statistics 2-14:
 /// `k = (z_p + sqrt(z_p^2 - a b)) / a`, `a = 1 - z_c^2 / (2 (n - 1))`,
 /// `b = z_p^2 - z_c^2 / n`; 3.396 for n = 120, alpha 1e-3, c 0.9 against
-/// the exact 3.400 of the noncentral t).
+/// the exact 3.400 of the noncentral t). `confidence` in [0.5, 1): the
+/// formula takes z_c², the same for c and 1 − c.
 pub fn tolerance_factor(n: usize, alpha: f64, confidence: f64) -> Result<f64> {
+    if !(confidence >= 0.5 && confidence < 1.0) {
+        return Err(AssessError::setting(
+            "confidence",
+            confidence,
+            "must be in [0.5, 1) for a tolerance factor",
+        ));
+    }
     let zp = hsa_math::normal_quantile(1.0 - alpha);
     let zc = hsa_math::normal_quantile(confidence);
     let nf = n as f64;
@@ -448,6 +456,9 @@ mod tests {
         assert!(tolerance_factor(30, 1e-3, 0.9).unwrap() > k);
         assert!(tolerance_factor(120, 1e-4, 0.9).unwrap() > k);
         assert!(tolerance_factor(2, 1e-3, 0.9).is_err());
+        // it took 0.1 for 0.9 (z_c² is the same)
+        assert!(tolerance_factor(120, 1e-3, 0.1).is_err());
+        assert!(tolerance_factor(120, 1e-3, 0.5).unwrap() < k);
     }
 
     #[test]

@@ -341,13 +341,16 @@ fn check_signals(r: &[f64], y: &[f64], scale: f64) -> Result<()> {
 
 impl Assessor {
     /// Assesses a run (r, y in SI), as the stream does: a spot holding
-    /// non-finite samples (or positions that overflow in output units) is
-    /// [`SpotStatus::Invalid`] and the next spot
+    /// non-finite samples is [`SpotStatus::Invalid`] and the next spot
     /// starts clean, its lags restarting at its first sample; a window
     /// where Burg's recursion breaks down is [`SpotStatus::Degenerate`].
     /// Such spots have NaN features, MD and CV (and NaN residual and
     /// threshold over invalid spots). A trailing partial spot is not
-    /// assessed.
+    /// assessed. A run whose command or position spans more than
+    /// [`crate::envelope::UNITS_RATIO`] times the training run's (another
+    /// unit, or a glitch that far out: the stream counts such a sample as a
+    /// bad sample of its spot), or whose positions overflow in output
+    /// units, is an error ([`AssessError::OutOfRange`]).
     pub fn assess(&self, r: &[f64], y: &[f64]) -> Result<Assessment> {
         self.assess_recording(&Recording::plain(r, y), false)
     }

@@ -193,9 +193,12 @@ impl Columns {
     /// is not there, [`find_column`]), t by name if the header has it (with
     /// a name other than the default `t`, it must); `Ok(None)` if every
     /// field of the line is a number (no header: the line is data, `r,y`,
-    /// which only the default names allow).
+    /// which only the default names allow). A UTF-8 byte-order mark before
+    /// the header is not part of its first name (a spreadsheet's CSV);
+    /// names that pick one column for two of t, r and y are an error.
     pub fn from_header(line: &str, names: &ColumnNames<'_>) -> Result<Option<Self>> {
         let line = line.trim_end_matches(['\r', '\n']);
+        let line = line.strip_prefix('\u{feff}').unwrap_or(line);
         let delimiter = delimiter(line);
         let header: Vec<&str> = line.split(delimiter).collect();
         if header.iter().all(|h| h.trim().parse::<f64>().is_ok()) {
@@ -215,6 +218,22 @@ impl Columns {
             Err(_) if names.t == DEFAULT_NAMES.t => None,
             Err(err) => return Err(err),
         };
+        for (column, name, other, other_name) in [
+            (Some(r), names.r, Some(y), names.y),
+            (t, names.t, Some(r), names.r),
+            (t, names.t, Some(y), names.y),
+        ] {
+            if column.is_some() && column == other {
+                return Err(AssessError::Column {
+                    name: name.to_string(),
+                    detail: format!(
+                        "it is column {} of the header, which {other_name:?} names too: \
+                         t, r and y are three columns",
+                        column.unwrap_or(0)
+                    ),
+                });
+            }
+        }
         Ok(Some(Self {
             r,
             y,
@@ -309,6 +328,23 @@ mod tests {
         // a named time column must be there; data without a header too
         assert!(Columns::from_header("cmd,pos", &named).is_err());
         assert!(Columns::from_header("0.1,0.2", &named).is_err());
+        // a spreadsheet's byte-order mark is not part of the first name
+        // (it dropped the time column)
+        let marked = header("\u{feff}t,r,y").unwrap();
+        assert_eq!((marked.t, marked.r, marked.y), (Some(0), 1, 2));
+        assert!(header("\u{feff}r,y").is_some());
+        // one column for two signals
+        for (t, r, y) in [
+            ("t", "pos", "pos"),
+            ("pos", "cmd", "pos"),
+            ("cmd", "cmd", "pos"),
+        ] {
+            let err = Columns::from_header("t,cmd,pos", &ColumnNames { t, r, y }).unwrap_err();
+            assert!(
+                err.to_string().contains("three columns"),
+                "{t} {r} {y}: {err}"
+            );
+        }
     }
 
     #[test]

@@ -240,6 +240,8 @@ pub struct Clock {
     last: Option<f64>,
     first: Option<f64>,
     jitter: f64,
+    /// Sample times from the first stamp to the last, gaps included.
+    count: usize,
 }
 
 impl Clock {
@@ -254,6 +256,7 @@ impl Clock {
             last: None,
             first: None,
             jitter: 0.0,
+            count: 0,
         })
     }
 
@@ -272,7 +275,12 @@ impl Clock {
     /// sample, and for the first stamp). A stamp that is not finite, not
     /// after the previous one, not a whole number of sample times after it
     /// (within the jitter) or more than [`MAX_FILLED`] of them is an error,
-    /// and the clock stays at the previous stamp.
+    /// and the clock stays at the previous stamp. So is a stamp that puts
+    /// the stamps so far at another rate than the sample time, as a log of
+    /// them would be refused (`hsa.logs.same_rate`: the span over the
+    /// sample times in it within `max(1e-6, 2 jitter / count)` of the
+    /// sample time, the jitter the largest seen): each step within the
+    /// jitter, a logger at 0.104 s for a model's 0.1 s drifts off the grid.
     pub fn tick(&mut self, t: f64) -> Result<usize> {
         if !t.is_finite() {
             return Err(AssessError::NonFinite {
@@ -330,7 +338,30 @@ impl Clock {
                 ),
             });
         }
-        self.jitter = self.jitter.max(off_grid(t - last, self.sample_time));
+        let jitter = self.jitter.max(off_grid(t - last, self.sample_time));
+        let count = self.count + steps;
+        let first = self.first.unwrap_or(last);
+        let measured = (t - first) / count as f64;
+        let tolerance = (2.0 * jitter / count as f64).max(1e-6);
+        if (measured - self.sample_time).abs() > tolerance * measured.max(self.sample_time) {
+            return Err(self.with_hint(
+                AssessError::OutOfRange {
+                    what: "time stamp",
+                    position: self.position(),
+                    value: t,
+                    reason: format!(
+                        "the stamps so far are {count} sample times over {} s, {} s each: \
+                         the log is sampled at another rate than the model's {} s",
+                        readable(t - first),
+                        readable(measured),
+                        self.sample_time
+                    ),
+                },
+                measured,
+            ));
+        }
+        self.jitter = jitter;
+        self.count = count;
         self.last = Some(t);
         Ok(steps - 1)
     }
@@ -484,6 +515,21 @@ mod tests {
             );
         }
         assert_eq!(clock.tick(7.6).unwrap(), 0);
+        // each step within the jitter, the rate another: 0.104 s drifts
+        // off a 0.1 s grid (it ran on for ever); the batch refuses such a
+        // log (hsa.logs.same_rate)
+        let mut clock = Clock::new(0.1, DEFAULT_JITTER).unwrap();
+        let ticks: Vec<_> = (0..20).map(|k| clock.tick(k as f64 * 0.104)).collect();
+        let refused = ticks.iter().position(|t| t.is_err()).unwrap();
+        assert!(refused <= 3, "{refused}");
+        let err = ticks[refused].as_ref().unwrap_err().to_string();
+        assert!(err.contains("another rate"), "{err}");
+        // a clock within the rounding of the stamps (1e-9 s) runs on
+        let mut clock = Clock::new(0.1, DEFAULT_JITTER).unwrap();
+        for k in 0..100_000 {
+            let t = k as f64 * 0.1 + 1e-9 * ((k * 7919) % 3) as f64;
+            assert_eq!(clock.tick(t).unwrap(), 0, "{k}");
+        }
         assert!(Clock::new(0.0, 0.01).is_err());
         assert!(Clock::new(0.1, 0.5).is_err());
     }

@@ -202,13 +202,21 @@ impl AssessorConfig {
                 "must leave more than `order` samples of the first window",
             ));
         }
-        for (name, value) in [
-            ("health_level", self.health_level),
-            ("alarm_confidence", self.alarm_confidence),
-        ] {
-            if !(value > 0.0 && value < 1.0) {
-                return Err(AssessError::setting(name, value, "must be in (0, 1)"));
-            }
+        if !(self.health_level > 0.0 && self.health_level < 1.0) {
+            return Err(AssessError::setting(
+                "health_level",
+                self.health_level,
+                "must be in (0, 1)",
+            ));
+        }
+        // Natrella's factor takes z_c², which is the same for c and 1 − c:
+        // below ½ it gave the limits of 1 − c
+        if !(self.alarm_confidence >= 0.5 && self.alarm_confidence < 1.0) {
+            return Err(AssessError::setting(
+                "alarm_confidence",
+                self.alarm_confidence,
+                "must be in [0.5, 1): a tolerance bound holds with at least even odds",
+            ));
         }
         if !(self.false_alarm_rate >= MIN_FALSE_ALARM_RATE && self.false_alarm_rate < 0.5) {
             return Err(AssessError::setting(

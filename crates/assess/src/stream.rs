@@ -205,9 +205,9 @@ impl Stream {
         self.diagnosis.as_ref().map(|d| &d.diagnoser)
     }
 
-    /// The label probabilities of the last spot named (in the order of
-    /// [`Diagnoser::labels`]; NaN if it was not named); empty without a
-    /// diagnoser.
+    /// The label probabilities of the last spot (in the order of
+    /// [`Diagnoser::labels`]; NaN if it was not named, whatever its
+    /// outcome, as the batch's); empty without a diagnoser.
     pub fn probabilities(&self) -> &[f64] {
         self.diagnosis
             .as_ref()
@@ -244,6 +244,9 @@ impl Stream {
         self.position += 1;
         if self.position < self.model.config.window {
             return None;
+        }
+        if let Some(d) = &mut self.diagnosis {
+            d.probabilities.fill(f64::NAN); // until this spot is named
         }
         let outcome = if self.bad_samples > 0 {
             self.primed = false; // the next spot starts clean
@@ -346,13 +349,13 @@ impl Stream {
         };
         let fault = match &mut self.diagnosis {
             Some(d) => {
-                d.probabilities.fill(f64::NAN);
                 let named = alarm == Some(true) || d.diagnoser.config.all_spots;
                 if named && severity.is_some() && health.is_some_and(f64::is_finite) {
                     d.whitening
                         .deviation_into(&self.health_input, &mut d.z, &mut d.deviation);
                     d.diagnoser
                         .name_into(&d.deviation, &mut d.probabilities, &mut d.scratch)
+                        .unwrap_or(None) // sized by with_diagnoser: never an error
                 } else {
                     None
                 }

@@ -35,7 +35,11 @@ fn a_stream_with_a_diagnoser_names_spots_as_the_batch() {
     use hsa_assess::Stream;
     let diagnoser = common::diagnoser();
     let run = simulate(Scenario::Leakage, 22);
-    let batch = model().assess(&run.r, &run.y).unwrap();
+    // spot 40, in alarm, invalid: its probabilities are NaN (they were the
+    // spot before's)
+    let mut y = run.y.clone();
+    y[2000] = f64::NAN;
+    let batch = model().assess(&run.r, &y).unwrap();
     let (faults, probabilities) = diagnoser
         .name(
             batch.deviation.as_ref().unwrap().view(),
@@ -45,10 +49,12 @@ fn a_stream_with_a_diagnoser_names_spots_as_the_batch() {
         .unwrap();
     let mut stream = Stream::with_diagnoser(model(), diagnoser).unwrap();
     let mut named = 0;
-    for (k, (r, y)) in run.r.iter().zip(&run.y).enumerate() {
+    for (k, (r, y)) in run.r.iter().zip(&y).enumerate() {
         if let Some(spot) = stream.push(*r, *y) {
-            let SpotOutcome::Assessed { fault, .. } = spot.outcome else {
-                panic!("spot {} not assessed", spot.index)
+            let fault = match spot.outcome {
+                SpotOutcome::Assessed { fault, .. } => fault,
+                SpotOutcome::Invalid { .. } if spot.index == 40 => None,
+                _ => panic!("spot {} not assessed", spot.index),
             };
             assert_eq!(fault, faults[spot.index], "spot {}", spot.index);
             let row = probabilities.row(spot.index);
@@ -58,6 +64,10 @@ fn a_stream_with_a_diagnoser_names_spots_as_the_batch() {
                 .zip(row)
                 .all(|(a, b)| a == b || (a.is_nan() && b.is_nan()));
             assert!(same, "spot {} at sample {k}", spot.index);
+            if spot.index == 40 {
+                assert!(row.iter().all(|p| p.is_nan()));
+                assert!(stream.probabilities().iter().all(|p| p.is_nan()));
+            }
             named += fault.is_some() as usize;
         }
     }

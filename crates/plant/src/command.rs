@@ -115,7 +115,8 @@ impl Command {
         Ok(())
     }
 
-    /// The command at time t, m.
+    /// The command at time t, m (NaN for a sampled command of no samples,
+    /// which [`Self::validate`] refuses).
     pub fn at(&self, t: f64) -> f64 {
         match self {
             Self::Sine {
@@ -128,7 +129,9 @@ impl Command {
                 interval,
                 interpolation,
             } => {
-                let last = values.len() - 1;
+                let Some(last) = values.len().checked_sub(1) else {
+                    return f64::NAN;
+                };
                 let position = (t - start_time) / interval;
                 if position <= 0.0 {
                     return values[0];
@@ -188,5 +191,14 @@ mod tests {
             .to_string();
         assert!(err.contains("sample 1"), "{err}");
         assert!(Command::sampled(vec![0.0], 0.0, 0.0, Interpolation::Hold).is_err());
+        // built by hand, not through `sampled`: no command, no panic
+        let empty = Command::Sampled {
+            values: vec![],
+            start_time: 0.0,
+            interval: 0.1,
+            interpolation: Interpolation::Hold,
+        };
+        assert!(empty.validate().is_err());
+        assert!(empty.at(1.0).is_nan() && empty.at(-1.0).is_nan());
     }
 }

@@ -13,7 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::command::Command;
 use crate::cylinder::{self, Cylinder};
-use crate::error::{PlantError, Result};
+use crate::error::{PlantError, Result, readable};
 use crate::integrator::rk4_step;
 use crate::load::{self, FrictionMode};
 use crate::params::PlantParams;
@@ -339,7 +339,12 @@ impl SimulationConfig {
             ));
         }
         let steps_per_sample = multiple_of("sample_time", self.sample_time, self.dt, "dt")?;
-        let samples = multiple_of("duration", self.duration, self.sample_time, "sample_time")?;
+        // shorter than a sample is said so, not "not a whole multiple"
+        let samples = if self.duration < self.sample_time * (1.0 - 1e-9) {
+            0
+        } else {
+            multiple_of("duration", self.duration, self.sample_time, "sample_time")?
+        };
         let first_step = multiple_of("start_time", self.start_time, self.dt, "dt")?;
         if samples == 0 {
             return Err(PlantError::invalid(
@@ -599,7 +604,7 @@ impl Simulation {
                     value,
                     reason,
                 } => PlantError::InvalidParameter {
-                    name: format!("{name} (fault at {} s)", fault.time),
+                    name: format!("{name} (fault at {} s)", readable(fault.time)),
                     value,
                     reason,
                 },
@@ -737,7 +742,8 @@ mod tests {
 
     #[test]
     fn a_run_of_no_sample_is_refused() {
-        for (duration, sample_time) in [(1e-12, None), (1.0, Some(1e10))] {
+        // 0.05 s of 0.1-s samples said "not a whole multiple of sample_time"
+        for (duration, sample_time) in [(1e-12, None), (1.0, Some(1e10)), (0.05, Some(0.1))] {
             let mut sim = short(duration);
             if let Some(t) = sample_time {
                 (sim.config.sample_time, sim.config.dt) = (t, t);

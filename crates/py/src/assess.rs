@@ -228,7 +228,8 @@ pub fn reflection_coefficients<'py>(
 /// the noise variance of the order-n model, N = len(x).
 ///
 /// Returns an array of max_order values (index 0 is order 1). Raises
-/// DataError as `burg` does, ParameterError for max_order < 1 or >= N.
+/// DataError as `burg` does and for max_order >= N (too short a series),
+/// ParameterError for max_order < 1.
 ///
 /// Example: `hsa.aic(residual, 10).argmin() + 1` is `hsa.aic_order(residual, 10)`.
 #[pyfunction]
@@ -370,8 +371,10 @@ pub fn confidence_values<'py>(
 /// CV(median(reference_distances), a) = level (default 0.9), by bisection.
 ///
 /// reference_distances: the scaled MDs of healthy reference spots (>= 0,
-/// finite). Returns a float. Raises DataError for bad distances and
-/// ParameterError for a level outside (0, 1) or one no a reaches.
+/// finite). Returns a float. Raises DataError for bad distances and for
+/// a median so small that its CV is above the level at every a >= 0 (at or
+/// below tan((1 - level) pi/2), 0.158 at 0.9), ParameterError for a level
+/// outside (0, 1).
 ///
 /// Example: `a = hsa.calibrate_shape(space.distance(training_features), 0.9)`.
 #[pyfunction]

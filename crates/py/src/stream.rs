@@ -10,8 +10,10 @@ use crate::convert::{real, signal};
 use crate::errors::{DataError, HsaError, SignalCheck, guard};
 
 /// One spot of a stream. `status` is "assessed", "invalid" (bad samples,
-/// counted in `bad_samples`: non-finite, or beyond 100 training spans) or
-/// "degenerate"; md, cv, severity and
+/// counted in `bad_samples`: non-finite, or beyond 100 training spans),
+/// "degenerate" (no AR model of its window) or "standing" (the axis stood
+/// still, as in the batch); a stream has no "unmatched" spot (the batch's
+/// cycle of another move than the training's); md, cv, severity and
 /// health are NaN and alarm False unless assessed; health and alarm are
 /// None for a version-1 model (no health calibration). `fault` is the label
 /// a stream with a diagnoser names the spot with (None without one, or for
