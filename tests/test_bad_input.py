@@ -1068,7 +1068,10 @@ def model_path(tmp_path, assessor):
 
 
 def _edit(model_text, tmp_path, edit):
+    """The model file edited by hand (its checksum deleted, as the
+    checksum's message says to: else every edit is "damaged")."""
     data = json.loads(model_text)
+    data.pop("checksum")
     edit(data)
     path = tmp_path / "edited.json"
     path.write_text(json.dumps(data))
@@ -1087,7 +1090,7 @@ MODEL_BAD = [
     ("missing shape", lambda d: d.pop("shape"), ["shape"]),
     ("shape null", lambda d: d.update(shape=None), ["null"]),
     ("missing config.window", lambda d: d["config"].pop("window"), ["window"]),
-    ("version 6", lambda d: d.update(version=6), ["version"]),
+    ("version 7", lambda d: d.update(version=7), ["version"]),
     ("version 2 with the version-3 limits", lambda d: d.update(version=2), ["version-2"]),
     ("version 1 with health", lambda d: d.update(version=1), ["version-1", "health"]),
     ("version 2 without health", lambda d: (d.pop("health"), d.update(version=2)), ["version 2 needs", "health"]),
@@ -1130,7 +1133,7 @@ def test_model_file_not_utf8(tmp_path):
 
 
 def test_model_file_version_message_is_plain(model_text, tmp_path):
-    path = _edit(model_text, tmp_path, lambda d: d.update(version=6))
+    path = _edit(model_text, tmp_path, lambda d: d.update(version=7))
     message = expect(DataError, lambda: hsa.Assessor.load(path), "version")
     assert "Some(" not in message, message
 
@@ -1501,3 +1504,17 @@ def test_arguments_of_the_wrong_kind_are_parameter_errors_naming_them(train, ass
 def test_a_boolean_column_of_a_log_is_refused_as_a_boolean_array_is(train, assessor):
     expect(DataError, lambda: hsa.read_log({"t": train.t, "r": train.r, "y": train.y > 0}), "'y' is boolean")
     expect(DataError, lambda: assessor.assess(train.r, train.y > 0), "boolean")
+
+
+def test_a_model_file_damaged_since_it_was_written_is_refused_and_one_edited_on_purpose_read(model_text, tmp_path):
+    # a digit flipped on disk loaded with other results (1014 of 2419
+    # single-digit changes did); the checksum refuses it, and says how to
+    # keep an edit made on purpose
+    data = json.loads(model_text)
+    assert data["version"] == 6 and list(data)[-1] == "checksum" and list(data)[:2] == ["format", "version"]
+    damaged = tmp_path / "damaged.json"
+    damaged.write_text(model_text.replace(f'"shape": {data["shape"]!r}', f'"shape": {data["shape"] * 1.5!r}'))
+    assert damaged.read_text() != model_text
+    expect(DataError, lambda: hsa.Assessor.load(damaged), "damaged since it was written", 'delete its "checksum" line')
+    edited = _edit(model_text, tmp_path, lambda d: d.update(shape=d["shape"] * 1.5))
+    assert hsa.Assessor.load(edited).shape_ == data["shape"] * 1.5

@@ -167,10 +167,12 @@ def test_python_dash_m_hsa_is_the_command():
          ".txt is not a figure format"),
         (["assess", "{model}", "{train}", "-o", "{folder}/s.parquet"], "the spots are written as CSV"),
         (["diagnose", "{model}", "{model}", "{train}", "-o", "{folder}/s.xlsx"], "the spots are written as CSV"),
+        (["assess", "{model}", "{train}", "--report", "{folder}/s.png"], "the report is an HTML page"),
+        (["assess", "{model}", "{train}", "--history", "{train}/h.db", "--axis", "A"], "is a file, not a folder"),
     ],
     ids=["no-log", "no-column", "named-column", "bad-output", "no-model", "log-as-model", "info-not-model",
          "fit-over-its-log", "assess-over-the-model", "plot-over-the-csv", "plot-not-a-figure", "parquet-output",
-         "xlsx-output"],
+         "xlsx-output", "report-not-html", "history-under-a-file"],
 )
 def test_user_mistakes_are_one_line_and_exit_2(logs, tmp_path, args, message):
     train, _, folder = logs
@@ -265,3 +267,50 @@ def test_a_file_of_another_kind_given_as_a_model_or_diagnoser_says_what_it_is(tm
     with pytest.raises(hsa.DataError, match='no "format" field') as error:
         hsa.Diagnoser.load(model)
     assert "Some(" not in str(error.value) and "None" not in str(error.value)
+
+
+def test_a_failed_assess_leaves_no_history_and_a_bad_option_no_traceback(assessed, logs, tmp_path):
+    model = logs[2] / "model.json"
+    done = hsa_command("assess", model, tmp_path / "nope.csv", "--history", tmp_path / "h.db", "--axis", "A")
+    assert done.returncode == 2 and "no log file" in done.stderr, done.stderr
+    assert not (tmp_path / "h.db").exists()  # hsa trend then listed an empty history
+    done = hsa_command("signatures", model, "-o", tmp_path / "d.json", "--severities", "1,x")
+    assert done.returncode == 2 and "severities are of 1, 2, 3" in done.stderr, done.stderr
+    assert "Traceback" not in done.stderr
+    done = hsa_command("simulate", "foo")
+    assert done.returncode == 2 and "'foo' is not a scenario" in done.stderr and "[]" not in done.stderr
+
+
+def _cyclic_days(folder, scale=1.0):
+    """Two logs of one load (20 kg), each of six 10-s moves numbered from 1,
+    the time restarting at each (as the Cranfield logs are)."""
+    paths = []
+    for day in (1, 2):
+        rows = []
+        for move in range(1, 7):
+            run = hsa.simulate("normal", duration=10.0, noise_std=2e-4, seed=10 * day + move)
+            rows += [(20, move, t, r * scale, y * scale) for t, r, y in zip(run.t, run.r, run.y)]
+        path = folder / f"day{day}.csv"
+        with open(path, "w", newline="") as f:
+            csv.writer(f).writerows([("load", "group", "t", "r", "y"), *rows])
+        paths.append(path)
+    return paths
+
+
+def test_a_fleet_of_several_cyclic_logs_and_todays_log_in_other_units(tmp_path):
+    # several logs are several runs: their moves 1-6 are not each other's
+    # (they were merged into cycles of duplicate time stamps); assess reads
+    # today's log with the options given (--units was silently ignored)
+    days = _cyclic_days(tmp_path)
+    fleet = tmp_path / "fleet.json"
+    done = hsa_command("fit", *days, "--cycle", "group", "--by", "load", "-o", fleet, "--quiet")
+    assert done.returncode == 0, done.stderr
+    (tmp_path / "mm").mkdir()
+    in_mm = _cyclic_days(tmp_path / "mm", scale=1000.0)
+    done = hsa_command("assess", fleet, in_mm[0], "--units", "mm", "-o", tmp_path / "s.csv")
+    assert done.returncode == 0, done.stderr
+    with open(tmp_path / "s.csv") as f:
+        spots = list(csv.DictReader(f))
+    assert len(spots) == 6 and all(s["status"] == "assessed" for s in spots)
+    done = hsa_command("assess", fleet, in_mm[0], "-o", tmp_path / "s.csv")  # read in m: 1000 times too wide
+    assert done.returncode == 2 and "in the unit the model was fitted in" in done.stderr, done.stderr

@@ -159,8 +159,12 @@ def test_it_pickles_saves_and_loads(plain, tmp_path):
     for other in (copy, loaded):
         np.testing.assert_array_equal(other.predict_proba(assessments[0]), diagnoser.predict_proba(assessments[0]))
     document = json.loads(path.read_text())
-    assert document["format"] == "hsa-diagnoser" and document["version"] == 1
+    assert document["format"] == "hsa-diagnoser" and document["version"] == 2
     document["signatures"][0]["components"][0]["limit"] = -1.0
+    path.write_text(json.dumps(document))
+    with pytest.raises(hsa.DataError, match="damaged since it was written"):  # the checksum
+        hsa.Diagnoser.load(path)
+    del document["checksum"]  # edited on purpose: validated as it is
     path.write_text(json.dumps(document))
     with pytest.raises(hsa.DataError, match="out-of-range"):
         hsa.Diagnoser.load(path)
@@ -281,6 +285,7 @@ def test_a_diagnoser_names_only_through_a_model_of_its_health_features(plain):
     diagnoser learnt through one does not name through the other."""
     model, (assessments, labels) = plain
     document = json.loads(model.model_.to_json())
+    del document["checksum"]  # came with version 6
     document["version"] = 4
     del document["health"]["ar_feature"]
     old = hsa.Assessor._from_model(_core.Assessor(json.dumps(document)))

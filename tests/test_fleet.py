@@ -97,21 +97,25 @@ def test_a_fleet_pickles_and_saves(fleet, today, tmp_path):
     for other in (again, loaded):
         pd.testing.assert_frame_equal(other.assess(today), expected)
     path.write_text('{"format": "hsa-fleet", "version": 9}')
-    with pytest.raises(hsa.FileError, match="version 9"):
+    with pytest.raises(hsa.DataError, match="version 9"):  # the file is read; what it holds is not a fleet
         hsa.Fleet.load(path)
     path.write_text("{}")
-    with pytest.raises(hsa.FileError, match="not a fleet file"):
+    with pytest.raises(hsa.DataError, match="not a fleet file"):
         hsa.Fleet.load(path)
     fleet[1].save(path)  # one axis's model file
-    with pytest.raises(hsa.FileError, match=r"its format is 'hsa-assessor'.*hsa.Assessor.load"):
+    with pytest.raises(hsa.DataError, match=r"its format is 'hsa-assessor'.*hsa.Assessor.load"):
         hsa.Fleet.load(path)
     # a damaged model inside names its axis
     fleet.save(path)
     document = json.loads(path.read_text())
     document["axes"][4][1]["version"] = 99
     path.write_text(json.dumps(document))
-    with pytest.raises(hsa.FileError, match=r"the model of axis 4: .*99"):
+    with pytest.raises(hsa.DataError, match=r"the model of axis 4: .*99"):
         hsa.Fleet.load(path)
+    with pytest.raises(hsa.FileError, match="cannot read"):  # a file that cannot be read
+        hsa.Fleet.load(path.parent / "missing.json")
+    fleet.save(path)
+    assert hsa.Fleet.load(path, n_jobs=2).n_jobs == 2  # not kept in the file: given to load
 
 
 def test_a_fleet_reads_a_tracking_error_in_place_of_y(runs, tmp_path):
@@ -192,3 +196,26 @@ def test_a_fleets_settings_set_the_spot_and_its_warnings_name_the_axis(runs):
 def test_rows_out_of_time_order_are_sorted_per_axis(fleet, today):
     shuffled = today.sample(frac=1.0, random_state=0)
     pd.testing.assert_frame_equal(fleet.assess(shuffled), fleet.assess(today))
+
+
+def test_a_fleet_is_an_estimator_with_its_settings():
+    # get_params, set_params and a repr of its settings, as the Assessor's
+    # (scikit-learn's clone is type(f)(**f.get_params()); it raised TypeError)
+    fleet = hsa.Fleet(settings={"order": 3}, n_jobs=2, cycle="group")
+    params = fleet.get_params()
+    assert params["settings"] == {"order": 3} and params["n_jobs"] == 2 and params["by"] == "axis"
+    again = type(fleet)(**params)
+    assert again.get_params() == params and "models_" not in again.__dict__
+    assert repr(fleet) == "Fleet(by='axis', settings={'order': 3}, n_jobs=2, cycle='group')"
+    assert fleet.set_params(by="load") is fleet and fleet.by == "load"
+    with pytest.raises(hsa.ParameterError, match="no setting 'bye'"):
+        fleet.set_params(bye="load")
+
+
+def test_a_spots_bad_samples_are_int64_in_an_assessment_and_a_fleets_table(fleet, runs):
+    # they were uint64 in an Assessment and int64 in the fleet's table
+    today = long_frame(runs, [1], seed=3)
+    table = fleet.assess(today)
+    alone = fleet[1].assess(hsa.read_log(today.drop(columns="axis")))
+    assert alone.bad_samples.dtype == np.int64 == table["bad_samples"].dtype
+    assert alone.to_frame()["bad_samples"].dtype == np.int64

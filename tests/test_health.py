@@ -180,6 +180,7 @@ def test_stream_equals_batch_with_health_and_a_restart(assessor, runs):
 def _version_1(text):
     doc = json.loads(text)
     doc["version"] = 1
+    del doc["checksum"]  # came with version 6
     del doc["health"]
     del doc["envelope"]  # came with version 3
     for key in ("kernel_cache_mb", "settle_samples", "health_level", "false_alarm_rate", "alarm_confidence"):

@@ -385,7 +385,7 @@ def test_model_file_records_the_format_version_and_every_setting(data, half_fits
     doc = json.loads(path.read_text())
     assert isinstance(doc, dict)
     assert doc["format"] == "hsa-assessor"
-    assert doc["version"] == 5
+    assert doc["version"] == 6 and doc["checksum"].startswith("crc32:")
     params = fitted_settings(a)
     # a model file keeps whole_cycles, the resolved form of "spot"
     params["whole_cycles"] = params.pop("spot") == "cycle"

@@ -154,7 +154,7 @@ def test_bad_cyclic_logs_are_clear_errors(training_runs):
     with pytest.raises(hsa.DataError, match="cycle 9.*one sample"):
         hsa.read_log(one, cycle="cycle")
     with pytest.raises(hsa.DataError, match=r'column "current": not in the header \(columns: t, r, y, cycle, pa, pb\); '
-                                            r"it is named with aux= \(hsa fit/assess --aux\)$"):
+                                            r"it is named with aux= \(hsa fit --aux; a model reads its channels by the names it was fitted with\)$"):
         hsa.read_log(good, cycle="cycle", aux=["current"])
     with pytest.raises(hsa.DataError, match=r'column "move": not in .*; it is named with cycle= \(--cycle\)$'):
         hsa.read_log(good, cycle="move")
@@ -219,7 +219,7 @@ def test_a_model_with_channels_needs_them(channel_model, tmp_path):
     path = tmp_path / "m.json"
     channel_model.save(path)
     back = hsa.Assessor.load(path)
-    assert back.channels_ == ["pa", "pb"] and back.model_.file_version == 5
+    assert back.channels_ == ["pa", "pb"] and back.model_.file_version == 6
     aux = {"pa": run.pa, "pb": run.pb}
     np.testing.assert_array_equal(back.assess(run.r, run.y, aux=aux).health,
                                   channel_model.assess(run.r, run.y, aux=aux).health)
@@ -348,7 +348,8 @@ def test_the_command_line_takes_cyclic_logs_channels_and_conditions(tmp_path, tr
     done = _cli("fit", str(tmp_path / "a.csv"), "--cycle", "cycle", "--aux", "current", "-o", str(tmp_path / "x.json"))
     assert done.returncode == 2, done.stderr
     assert 'column "current": not in the header (columns: ' in done.stderr
-    assert "; it is named with aux= (hsa fit/assess --aux)\n" in done.stderr
+    assert "; it is named with aux= (hsa fit --aux; a model reads its channels by the names it was fitted with)\n" \
+        in done.stderr
 
 
 def test_assess_many_treats_a_log_as_assess_does(cyclic_model):
@@ -455,7 +456,7 @@ def test_cycles_of_one_move_are_measured_against_their_synchronous_average():
         plain = hsa.Assessor(synchronous=False).fit(log)
     with pytest.warns(hsa.ShortTrainingWarning):
         model = hsa.Assessor().fit(log)
-    assert model.synchronous_ and not plain.synchronous_ and model.model_.file_version == 5
+    assert model.synchronous_ and not plain.synchronous_ and model.model_.file_version == 6
     raw = {"y": plain.training_.residual.reshape(14, 300), "pa": plain.training_.channel_residuals["pa"].reshape(14, 300)}
     average = {k: ref_health.synchronous_average(v) for k, v in raw.items()}
     np.testing.assert_allclose(model.training_.residual.reshape(14, 300),
@@ -507,7 +508,7 @@ def test_cycles_of_one_move_are_measured_against_their_synchronous_average():
     short = hsa.read_log(_frame(runs[:13] + parts[1:], list(range(14))), cycle="cycle", aux=["pa"])
     with pytest.warns(hsa.NotSynchronousWarning, match=r"training cycle 13 \(counting from 0\) has 173 samples"):
         without = hsa.Assessor().fit(short)
-    assert not without.synchronous_ and without.model_.file_version == 5
+    assert not without.synchronous_ and without.model_.file_version == 6
     with warnings.catch_warnings():
         warnings.simplefilter("error", hsa.NotSynchronousWarning)
         warnings.simplefilter("ignore", hsa.ShortTrainingWarning)

@@ -101,6 +101,7 @@ def test_strict_on_a_gap_names_the_gap(model, train):
 
 def test_a_model_file_field_of_the_wrong_type_is_named(model, tmp_path):
     document = json.loads(_saved(model, tmp_path))
+    del document["checksum"]  # edited by hand
     document["observer"]["centers"] = "x"
     path = tmp_path / "bad.json"
     path.write_text(json.dumps(document))

@@ -1,13 +1,14 @@
 """Type stubs of the Rust extension module ``hsa._core``."""
 
 import os
-from typing import Any, Callable, Literal, Mapping, Sequence
+from typing import Any, Callable, Literal, Mapping, Sequence, SupportsIndex
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
-SCENARIOS: tuple[str, str, str, str]
+_Scenario = Literal["normal", "amplifier", "sensor", "leakage"]
+SCENARIOS: tuple[_Scenario, _Scenario, _Scenario, _Scenario]
 
 ArrayLike = npt.ArrayLike
 FloatArray = npt.NDArray[np.float64]
@@ -24,7 +25,7 @@ class IntegrationError(HsaError):
 class FileError(HsaError, OSError):
     """A file could not be read or written; the message names it."""
 
-def simd_levels() -> list[Literal["baseline", "avx2", "avx512"]]:
+def simd_levels() -> list[str]:
     """The vector levels this CPU runs, lowest first; every level gives bit-identical models."""
 
 def simd_level() -> Literal["baseline", "avx2", "avx512"]:
@@ -122,13 +123,13 @@ class Run:
     def __len__(self) -> int: ...
 
 def simulate(
-    scenario: Literal["normal", "amplifier", "sensor", "leakage"] | None = None,
+    scenario: _Scenario | None = None,
     *,
     duration: float = 600.0,
     dt: float = 5e-5,
     sample_time: float = 0.1,
     noise_std: float = 0.0,
-    seed: int | None = None,
+    seed: SupportsIndex | None = None,
     params: PlantParams | None = None,
     faults: Sequence[Fault] | None = None,
     command: Command | ArrayLike | None = None,
@@ -199,14 +200,14 @@ def train_rbf(
 ) -> RbfNetwork:
     """Forward OLS with newrb semantics (docs/method.md section 1); GIL released."""
 
-def burg(x: ArrayLike, order: int, demean: bool = False) -> tuple[FloatArray, float]:
+def burg(x: ArrayLike, order: SupportsIndex, demean: bool = False) -> tuple[FloatArray, float]:
     """MATLAB arburg: phi with x_t = sum phi_i x_{t-i} + a_t, and the noise variance."""
 
-def reflection_coefficients(x: ArrayLike, order: int) -> FloatArray: ...
-def aic(x: ArrayLike, max_order: int) -> FloatArray:
+def reflection_coefficients(x: ArrayLike, order: SupportsIndex) -> FloatArray: ...
+def aic(x: ArrayLike, max_order: SupportsIndex) -> FloatArray:
     """AIC(n) = N ln sigma^2(n) + 2n for n = 1..max_order (paper Eq. 9)."""
 
-def aic_order(x: ArrayLike, max_order: int) -> int: ...
+def aic_order(x: ArrayLike, max_order: SupportsIndex) -> int: ...
 
 class MahalanobisSpace:
     """A fitted Mahalanobis space (immutable; pickles through its JSON form)."""

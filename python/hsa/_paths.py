@@ -32,6 +32,9 @@ def writable_folder(path: str | os.PathLike[str], what: str = "output folder") -
     """``path`` as a folder that exists (made if needed) and can be written,
     else ``hsa.FileError`` naming it."""
     folder = Path(path)
+    for part in (folder, *folder.parents):
+        if part.exists() and not part.is_dir():
+            raise _core.FileError(f"{what} {str(folder)!r} cannot be made: {str(part)!r} is a file, not a folder")
     try:
         folder.mkdir(parents=True, exist_ok=True)
         with tempfile.NamedTemporaryFile(dir=folder, prefix=".hsa-write-test-"):

@@ -15,12 +15,19 @@ import numpy as np
 
 import hsa
 from hsa import _core
-from hsa.history import forecast_or_none, forecast_text, trend_figure
+from hsa.history import check_target, forecast_or_none, forecast_text, trend_figure
 from hsa._extras import check_figure_path, pyplot
 from hsa._paths import writable_folder, write_file
 from hsa.assessment import SPOT_COLUMNS
 from hsa.logs import DEFAULT_JITTER, TIME_UNITS, UNITS
 from hsa.report import place, write_report
+
+
+def _scenario(name: str) -> str:
+    """A scenario's name (argparse's choices with nargs="*" list an empty one)."""
+    if name not in hsa.SCENARIOS:
+        raise argparse.ArgumentTypeError(f"{name!r} is not a scenario: one of {', '.join(hsa.SCENARIOS)}")
+    return name
 
 
 def _simulate(args: argparse.Namespace) -> int:
@@ -82,14 +89,14 @@ NOT_ASSESSED_STATUS = 4
 def _log_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("log", nargs="+", help="CSV or Parquet log(s) with a header (default columns t,r,y); "
                         "several logs are several runs")
-    parser.add_argument("--t", default="t", metavar="NAME", help="time column, s (default t)")
-    parser.add_argument("--r", default="r", metavar="NAME", help="command column (default r)")
+    parser.add_argument("--t", metavar="NAME", help="time column, s (default t)")
+    parser.add_argument("--r", metavar="NAME", help="command column (default r)")
     parser.add_argument("--y", metavar="NAME", help="measured position column (default y)")
     parser.add_argument("--error", metavar="NAME", help="tracking error column (r - y, a drive's following error), "
                         "for a log that has it in place of the position")
-    parser.add_argument("--units", default="m", choices=sorted(UNITS), help="unit of r and y (default m)")
-    parser.add_argument("--time-units", default="s", choices=sorted(TIME_UNITS), help="unit of t (default s)")
-    parser.add_argument("--jitter", type=float, default=DEFAULT_JITTER, metavar="SAMPLES",
+    parser.add_argument("--units", choices=sorted(UNITS), help="unit of r and y (default m)")
+    parser.add_argument("--time-units", choices=sorted(TIME_UNITS), help="unit of t (default s)")
+    parser.add_argument("--jitter", type=float, metavar="SAMPLES",
                         help=f"tolerated deviation of a stamp from the sample grid, in sample times "
                         f"(default {DEFAULT_JITTER:g}); the largest found is printed when above "
                         f"{_core.REPORTED_JITTER:g}")
@@ -98,11 +105,23 @@ def _log_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bar, only warnings and errors")
 
 
+#: The log options' defaults (None in the parsers: a fleet file applies only those given).
+LOG_DEFAULTS = {"t": "t", "r": "r", "units": "m", "time_units": "s", "jitter": DEFAULT_JITTER}
+
+
+def _option(args: argparse.Namespace, name: str) -> Any:
+    """A log option as given, else its default."""
+    value = getattr(args, name, None)
+    return LOG_DEFAULTS.get(name) if value is None else value
+
+
 def _read(args: argparse.Namespace, aux: list[str] | tuple[str, ...] = ()) -> "hsa.Log":
     source = args.log if len(args.log) > 1 else args.log[0]
+    jitter = _option(args, "jitter")
     try:
-        log = hsa.read_log(source, t=args.t, r=args.r, y=args.y, error=args.error, units=args.units,
-                           time_units=args.time_units, jitter=args.jitter, cycle=args.cycle, aux=aux)
+        log = hsa.read_log(source, t=_option(args, "t"), r=_option(args, "r"), y=args.y, error=args.error,
+                           units=_option(args, "units"), time_units=_option(args, "time_units"), jitter=jitter,
+                           cycle=args.cycle, aux=aux)
     except hsa.DataError as err:
         if args.cycle is not None or "runs backwards" not in str(err):
             raise
@@ -112,7 +131,7 @@ def _read(args: argparse.Namespace, aux: list[str] | tuple[str, ...] = ()) -> "h
         print(repr(log))
         if log.jitter > _core.REPORTED_JITTER:
             print(f"  jitter: time steps up to {log.jitter:.3g} sample times off the grid (accepted up to "
-                  f"{args.jitter:g}, --jitter)")
+                  f"{jitter:g}, --jitter)")
         for gap in log.gaps:
             print(f"  gap: {gap.duration:g} s ({gap.missing} samples) missing after {gap.place(log.epoch)}")
     return log
@@ -136,6 +155,12 @@ def _check_outputs(args: argparse.Namespace, inputs: dict[str, str]) -> None:
 
 # names of files of another format than the CSV that -o writes
 _NOT_CSV = (".parquet", ".pq", ".feather", ".arrow", ".xlsx", ".xls", ".json", ".h5", ".hdf5")
+
+
+def _check_report_output(path: str | None) -> None:
+    """``--report`` writes HTML: a name that says another format is refused."""
+    if path and os.path.splitext(path)[1].lower() not in ("", ".html", ".htm"):
+        raise hsa.FileError(f"--report {path!r}: the report is an HTML page; name the file .html")
 
 
 def _check_csv_output(path: str | None) -> None:
@@ -164,13 +189,19 @@ def _aux(values: list[str] | None) -> list[str]:
     return [name for value in values or [] for name in value.split(",") if name]
 
 
-def _frame(args: argparse.Namespace) -> object:
-    """The logs as one long frame (pandas), for a fleet (``--by``)."""
+def _frame(args: argparse.Namespace, cycle: str | None) -> object:
+    """The logs as one long frame (pandas), for a fleet (``--by``); with a
+    ``cycle`` column and several logs, each cycle id led by its log's name
+    (as ``hsa.read_log`` of several files: several logs are several runs,
+    and their cycles are not one another's)."""
     from hsa import _extras
+    from hsa.logs import _run_names
 
     pandas = _extras.require("pandas", "hsa fit/assess with a fleet (--by)")
-    if args.time_units != "s":
-        raise hsa.ParameterError("--time-units is for a single model; with --by the time column is in s")
+    for option, flag in (("time_units", "--time-units"), ("jitter", "--jitter")):
+        if getattr(args, option, None) is not None:
+            raise hsa.ParameterError(f"{flag} is for a single model's log; with --by the time column is in s "
+                                     "and its stamps are checked with the default jitter")
     parts = []
     for path in args.log:
         try:
@@ -178,6 +209,10 @@ def _frame(args: argparse.Namespace) -> object:
                          else pandas.read_csv(path, sep=None, engine="python"))
         except (OSError, ValueError) as err:
             raise hsa.FileError(f"cannot read {path!r}: {err}") from None
+    if cycle is not None and len(parts) > 1:
+        for name, part in zip(_run_names(args.log), parts):
+            if cycle in part.columns:
+                part[cycle] = [None if pandas.isna(c) else f"{name}/{c}" for c in part[cycle]]
     return pandas.concat(parts, ignore_index=True)
 
 
@@ -185,10 +220,10 @@ def _fit(args: argparse.Namespace) -> int:
     _check_outputs(args, _logs(args))
     aux = _aux(args.aux)
     if args.by:
-        fleet = hsa.Fleet(by=args.by, t=args.t, r=args.r, y=args.y, error=args.error, units=args.units,
-                          cycle=args.cycle, aux=aux,
+        fleet = hsa.Fleet(by=args.by, t=_option(args, "t"), r=_option(args, "r"), y=args.y, error=args.error,
+                          units=_option(args, "units"), cycle=args.cycle, aux=aux,
                           settings={"spot_seconds": args.spot_seconds, "synchronous": not args.no_synchronous})
-        fleet.fit(_frame(args))
+        fleet.fit(_frame(args, args.cycle))
         fleet.save(args.output)
         if not args.quiet:
             for group in fleet:
@@ -220,7 +255,7 @@ def _summary(assessor: "hsa.Assessor") -> str:
     ]
     try:
         training = assessor.training_
-    except hsa.NotFittedError:
+    except AttributeError:
         pass  # a loaded model file keeps the model, not its training run
     else:
         lines.append(f"training run: {training!r}")
@@ -257,8 +292,19 @@ def _assess_fleet(args: argparse.Namespace) -> int:
     fleet = hsa.Fleet.load(args.model)
     if args.axis is not None:
         raise hsa.ParameterError(f"a fleet records each run under its {fleet.by} value: leave out --axis")
+    # today's log is read with the options given, else as the fleet's training logs were
+    for option in ("t", "r", "y", "error", "units", "cycle"):
+        if getattr(args, option) is not None:
+            setattr(fleet, option, getattr(args, option))
+    if args.y is not None or args.error is not None:
+        fleet.error, fleet.y = args.error, args.y  # one of the two
     diagnoser = hsa.Diagnoser.load(args.diagnoser) if args.diagnoser else None
-    table = fleet.assess(_frame(args), unknown=args.unknown, history=args.history, at=args.at, diagnoser=diagnoser)
+    table = fleet.assess(_frame(args, fleet.cycle), unknown=args.unknown, history=args.history, at=args.at,
+                         diagnoser=diagnoser)
+    skipped = table.attrs.get("unknown_axes") or []
+    if skipped and not args.quiet:
+        print(f"hsa: warning: skipped {fleet.by} {', '.join(map(repr, skipped))}: no model in the fleet "
+              "(--unknown skip)", file=sys.stderr)
     if args.output:
         _write_spots(args.output, {name: table[name].to_numpy() for name in table.columns}, tuple(table.columns),
                      len(table))
@@ -291,8 +337,11 @@ def _status(args: argparse.Namespace, alarmed: bool, assessed: bool) -> int:
 def _assess(args: argparse.Namespace) -> int:
     _check_outputs(args, {**_logs(args), "the model file": args.model})
     _check_csv_output(args.output)
+    _check_report_output(args.report)
     if args.at is not None and args.history is None:
         raise hsa.ParameterError("--at is the time of the run recorded with --history")
+    if args.history:
+        check_target(args.history)  # before any work; the history is opened once there is a run to record
     if _is_fleet_file(args.model):
         return _assess_fleet(args)
     if args.unknown != "error":
@@ -303,13 +352,13 @@ def _assess(args: argparse.Namespace) -> int:
         pyplot()  # the report's figure: a missing extra is found before any work
     if (args.history is None) != (args.axis is None):
         raise hsa.ParameterError("--history and --axis go together: the file to record into and the axis's name")
-    history = hsa.History(args.history) if args.history else None
     assessor = hsa.Assessor.load(args.model)
     diagnoser = hsa.Diagnoser.load(args.diagnoser) if args.diagnoser else None
     try:
         log = _read(args, assessor.channels_)
     except hsa.DataError as err:
-        if assessor.spot_ != "cycle" or args.cycle is not None or "--cycle" in str(err):
+        restarts = "runs backwards" in str(err) or "duplicate time stamp" in str(err)  # time restarts at each cycle
+        if assessor.spot_ != "cycle" or args.cycle is not None or "--cycle" in str(err) or not restarts:
             raise
         raise type(err)(f"{err} (the model was fitted on a cyclic log, one spot per cycle: "
                         "name the log's cycle column with --cycle)") from None
@@ -318,6 +367,8 @@ def _assess(args: argparse.Namespace) -> int:
               "cycle, one spot", file=sys.stderr)
     result = assessor.assess(log)
     faults, fault = diagnoser.named(result) if diagnoser is not None else (None, None)
+    # opened once there is a run to record: a log that cannot be read leaves no empty history
+    history = hsa.History(args.history) if args.history else None
     if history is not None:
         at = args.at if args.at is not None else (log if log.epoch else None)
         history.record(args.axis, result, at=at, diagnosis=fault)
@@ -464,15 +515,29 @@ def _learned_examples(args: argparse.Namespace, assessor: "hsa.Assessor") -> tup
     return assessments, labels
 
 
+def _severities(text: str) -> list[int]:
+    """--severities 1,3: of 1, 2, 3."""
+    try:
+        severities = [int(s) for s in text.split(",") if s.strip()]
+    except ValueError:
+        severities = []
+    if not severities or any(s not in (1, 2, 3) for s in severities):
+        raise argparse.ArgumentTypeError(f"severities are of 1, 2, 3, comma-separated, not {text!r}")
+    return severities
+
+
 def _signatures(args: argparse.Namespace) -> int:
     _check_outputs(args, {"the model file": args.model})
     assessor = hsa.Assessor.load(args.model)
     if args.learn:
+        given = [flag for flag, value in (("--faults", args.faults), ("--seed", args.seed != 1),
+                                          ("--severities", args.severities != [1, 2, 3])) if value]
+        if given:
+            raise hsa.ParameterError(f"{given[0]} is for the simulator's faults; --learn learns from the logs given")
         assessments, labels = _learned_examples(args, assessor)
     else:
-        severities = [int(s) for s in args.severities.split(",") if s]
         faults = args.faults.split(",") if args.faults else None
-        assessments, labels = hsa.signatures(assessor, faults=faults, severities=severities, seed=args.seed)
+        assessments, labels = hsa.signatures(assessor, faults=faults, severities=args.severities, seed=args.seed)
     diagnoser = hsa.Diagnoser(unknown_rate=args.unknown_rate, all_spots=args.all_spots).fit(assessments, labels)
     diagnoser.save(args.output)
     if not args.quiet:
@@ -533,7 +598,7 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
 
     sim = sub.add_parser("simulate", help="simulate the paper's tests and print a summary")
-    sim.add_argument("scenario", nargs="*", choices=[*hsa.SCENARIOS, []], metavar="SCENARIO",
+    sim.add_argument("scenario", nargs="*", type=_scenario, metavar="SCENARIO",
                      help=f"one or more of {', '.join(hsa.SCENARIOS)} (default: all four)")
     sim.add_argument("--duration", type=float, default=600.0, help="seconds (default 600)")
     sim.add_argument("--dt", type=float, default=5e-5, help="integration step, s (default 5e-5)")
@@ -592,7 +657,8 @@ def main(argv: list[str] | None = None) -> int:
     sig.add_argument("--learn", action="append", metavar="LABEL=LOG",
                      help="a log of a known fault (repeat); without it the simulator's hydraulic faults")
     sig.add_argument("--faults", help=f"the simulator's faults, comma-separated (default all: {', '.join(hsa.diagnosis.FAULTS)})")
-    sig.add_argument("--severities", default="1,2,3", help="the simulated severities, of 1,2,3 (default all)")
+    sig.add_argument("--severities", default=[1, 2, 3], type=_severities,
+                     help="the simulated severities, of 1,2,3 (default all)")
     sig.add_argument("--seed", type=int, default=1, help="the simulation's noise seed (default 1)")
     sig.add_argument("--unknown-rate", type=float, default=0.01,
                      help="probability that a known fault's spot is named unknown (default 0.01)")

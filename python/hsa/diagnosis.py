@@ -206,6 +206,13 @@ def signatures(
         raise _core.ParameterError(f"signatures takes a fitted hsa.Assessor, not {type(assessor).__name__}")
     if "model_" not in assessor.__dict__:
         raise NotFittedError("the assessor is not fitted yet: call fit() first")
+    if assessor.spot_ == "cycle":
+        # each simulated run would be one spot, or (with the synchronous
+        # average) a cycle unlike the training move, not assessed
+        raise _core.ParameterError(
+            "the model takes one spot per cycle of a cyclic log; the simulator runs no such cycles: "
+            "learn the signatures from logs of known faults (Diagnoser().fit, hsa signatures --learn LABEL=LOG)"
+        )
     names = list(FAULTS) if faults is None else [faults] if isinstance(faults, str) else _listed(faults, "faults")
     unknown = [f for f in names if f not in FAULTS]
     if unknown:

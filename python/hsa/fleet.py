@@ -29,7 +29,7 @@ from typing import Any, Iterator, Mapping
 import numpy as np
 
 from hsa import _core, _extras
-from hsa._estimators import Assessor, NotFittedError
+from hsa._estimators import Assessor, NotFittedError, _Estimator
 from hsa._paths import write_file
 from hsa.assessment import SPOT_COLUMNS
 from hsa.logs import read_log
@@ -40,7 +40,7 @@ RESULT_COLUMNS = SPOT_COLUMNS
 FORMAT, VERSION = "hsa-fleet", 1
 
 
-class Fleet:
+class Fleet(_Estimator):
     """One fitted ``hsa.Assessor`` per axis.
 
     Parameters
@@ -139,8 +139,6 @@ class Fleet:
         run's fault in the history."""
         from hsa.history import History
 
-        if history is not None and not isinstance(history, History):
-            history = History(history)
         models = self._models()
         if unknown not in ("error", "skip"):
             raise _core.ParameterError(f"unknown must be 'error' or 'skip', got {unknown!r}")
@@ -169,6 +167,9 @@ class Fleet:
             for axis, result, _ in assessed
         ]
         if history is not None:
+            # opened once there is something to record: a log that cannot
+            # be read leaves no empty history behind
+            history = history if isinstance(history, History) else History(history)
             history.record_many(
                 [(str(axis), result, when, verdict) for (axis, result, when), (_, verdict) in zip(assessed, named)]
             )
@@ -196,8 +197,12 @@ class Fleet:
         return axis in self._models()
 
     def __repr__(self) -> str:
+        # the settings given (those not at their defaults), as scikit-learn shows them
+        defaults = {name: p.default for name, p in inspect.signature(Fleet.__init__).parameters.items()}
+        shown = [f"{name}={value!r}" for name, value in self.get_params().items()
+                 if name == "by" or not _same(value, defaults.get(name))]
         fitted = f", {len(self.models_)} models" if "models_" in self.__dict__ else ""
-        return f"Fleet(by={self.by!r}{fitted})"
+        return f"Fleet({', '.join(shown)}{fitted})"
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Writes the fleet as one versioned JSON file (each axis's model
@@ -214,36 +219,38 @@ class Fleet:
         write_file(path, json.dumps(document))
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> "Fleet":
-        """Reads a file written by ``save``."""
+    def load(cls, path: str | os.PathLike[str], n_jobs: int | None = None) -> "Fleet":
+        """Reads a file written by ``save`` (``FileError`` if it cannot be
+        read, ``DataError`` if it does not hold a fleet, as for a model
+        file); ``n_jobs`` as in the constructor (not kept in the file)."""
         try:
             with open(path, encoding="utf-8") as f:
                 document = json.load(f)
         except OSError as err:
             raise _core.FileError(f"cannot read {os.fspath(path)!r}: {err.strerror or err}") from None
         except (UnicodeDecodeError, json.JSONDecodeError) as err:
-            raise _core.FileError(f"{os.fspath(path)!r} is not a fleet file: {err}") from None
+            raise _core.DataError(f"{os.fspath(path)!r} is not a fleet file: {err}") from None
         if not isinstance(document, dict) or document.get("format") != FORMAT:
             found = document.get("format") if isinstance(document, dict) else None
-            raise _core.FileError(
+            raise _core.DataError(
                 f"{os.fspath(path)!r} is not a fleet file: its format is {found!r}, a fleet file's {FORMAT!r}"
                 + (" (a single axis's model file: read it with hsa.Assessor.load)" if found == "hsa-assessor" else "")
             )
         if document.get("version") != VERSION:
-            raise _core.FileError(
+            raise _core.DataError(
                 f"fleet file version {document.get('version')!r} is not supported (this hsa reads {VERSION})"
             )
         try:
-            fleet = cls(**document["columns"], settings=document["settings"])
+            fleet = cls(**document["columns"], settings=document["settings"], n_jobs=n_jobs)
             axes = [(axis, model) for axis, model in document["axes"]]
         except (KeyError, TypeError, ValueError) as err:
-            raise _core.FileError(f"{os.fspath(path)!r}: invalid fleet file: {err}") from None
+            raise _core.DataError(f"{os.fspath(path)!r}: invalid fleet file: {err}") from None
         fleet.models_ = {}
         for axis, model in axes:
             try:
                 fleet.models_[axis] = Assessor._from_model(_core.Assessor(json.dumps(model)))
             except (TypeError, ValueError) as err:
-                raise _core.FileError(f"{os.fspath(path)!r}: the model of {fleet.by} {axis!r}: {err}") from None
+                raise _core.DataError(f"{os.fspath(path)!r}: the model of {fleet.by} {axis!r}: {err}") from None
         return fleet
 
     # -- helpers -----------------------------------------------------------
@@ -274,7 +281,8 @@ class Fleet:
         unlabelled = int(frame[self.by].isna().sum())
         if unlabelled:
             raise _core.DataError(
-                f"{unlabelled} rows have no axis id (NaN or None in column {self.by!r}); "
+                f"{unlabelled} rows have no {'axis id' if self.by == 'axis' else repr(self.by) + ' value'} "
+                f"(NaN or None in column {self.by!r}); "
                 "label or drop them"
             )
         return [(_plain(axis), self._in_time_order(rows)) for axis, rows in frame.groupby(self.by, sort=True)]
@@ -298,6 +306,14 @@ class Fleet:
             return [work(item) for item in items]
         with ThreadPoolExecutor(max_workers=jobs) as pool:
             return list(pool.map(work, items))
+
+
+def _same(value: Any, default: Any) -> bool:
+    """Whether a setting is its default (``aux`` given as a list or a tuple alike)."""
+    try:
+        return bool(value == default) or (not value and not default and value is not None and default is not None)
+    except ValueError:  # an array
+        return False
 
 
 def _jobs(n_jobs: Any) -> int:
@@ -328,8 +344,7 @@ def result_frame(results: list[tuple[Any, Any]], by: str = "axis", faults: list[
     if not parts:
         table = empty_result(by)
         return table.assign(fault=pandas.Series(dtype=object)) if faults is not None else table
-    table = pandas.DataFrame({name: np.concatenate([p[name] for p in parts]) for name in names})
-    return table.astype({"bad_samples": np.int64})
+    return pandas.DataFrame({name: np.concatenate([p[name] for p in parts]) for name in names})
 
 
 def empty_result(by: str = "axis", axis_dtype: Any = object) -> Any:

@@ -25,6 +25,7 @@ import contextlib
 import os
 import statistics
 import time
+from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
@@ -137,6 +138,22 @@ def _spot_rows(runs: list[tuple[int, dict[str, np.ndarray]]]) -> list:
     return rows.ravel().tolist()
 
 
+def check_target(target: Any) -> str:
+    """``target`` of ``History(target)`` as a string, else the error it
+    would raise: not a path or URL, or a file in a folder that is not there
+    (nothing is made: a history is opened where it can be)."""
+    if not isinstance(target, (str, os.PathLike)):
+        raise _core.ParameterError(f"a history is a file path or an SQLAlchemy URL, got {type(target).__name__}")
+    target = os.fspath(target)
+    folder = os.path.dirname(os.path.abspath(target))
+    if "://" not in target and not os.path.isdir(folder):
+        above = next((p for p in (folder, *map(str, Path(folder).parents)) if os.path.exists(p)), None)
+        why = f"{above!r} is a file, not a folder" if above and not os.path.isdir(above) else \
+            f"the folder {folder!r} does not exist"
+        raise _core.FileError(f"cannot open history {target!r}: {why}")
+    return target
+
+
 class History:
     """Every recorded assessment of every axis, in an SQL database.
 
@@ -150,12 +167,7 @@ class History:
     def __init__(self, target: Any) -> None:
         sa = _extras.require("sqlalchemy", "hsa.History")
         self._sa = sa
-        if not isinstance(target, (str, os.PathLike)):
-            raise _core.ParameterError(f"a history is a file path or an SQLAlchemy URL, got {type(target).__name__}")
-        target = os.fspath(target)
-        if "://" not in target and not os.path.isdir(os.path.dirname(os.path.abspath(target))):
-            raise _core.FileError(f"cannot open history {target!r}: the folder "
-                                  f"{os.path.dirname(os.path.abspath(target))!r} does not exist")
+        target = check_target(target)
         self.url = target if "://" in target else f"sqlite:///{os.path.abspath(target)}"
         # what messages show of the URL: never its password
         self._shown = _without_password(sa, self.url)

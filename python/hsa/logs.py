@@ -266,7 +266,8 @@ def read_log(
         roles["cycle"] = cycle
     _distinct(roles)
     numeric = [t, r, column, *aux]
-    named_with = {name: "aux= (hsa fit/assess --aux)" for name in aux}
+    named_with = {name: "aux= (hsa fit --aux; a model reads its channels by the names it was fitted with)"
+                  for name in aux}
     if cycle is not None:
         named_with[cycle] = "cycle= (--cycle)"
     columns, description, epoch = _columns(source, numeric, labels=cycle, time=t, named_with=named_with)

@@ -39,7 +39,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{AssessError, Result};
 use crate::health::tolerance_factor;
 use crate::matrix::{Matrix, MatrixRef};
-use crate::model_file::{in_file, read_text, write_atomically};
+use crate::model_file::{in_file, read_text, sealed, unsealed, write_atomically};
 use crate::mts::MahalanobisSpace;
 use crate::settings::MIN_FALSE_ALARM_RATE;
 
@@ -49,8 +49,10 @@ pub const NORMAL: &str = "normal";
 pub const UNKNOWN: &str = "unknown";
 /// Identifies a diagnoser file.
 pub const FORMAT: &str = "hsa-diagnoser";
-/// The diagnoser-file version this build writes and reads.
-pub const VERSION: u32 = 1;
+/// The diagnoser-file version this build writes; it reads 1 and 2.
+/// Version 2 adds the file's `checksum`, as a model file's version 6
+/// ([`crate::model_file::VERSION`]).
+pub const VERSION: u32 = 2;
 /// The fewest spots a signature's component is learnt from.
 pub const MIN_SPOTS: usize = 5;
 /// The most components of one signature (examples of one label).
@@ -955,7 +957,9 @@ impl Diagnoser {
                 })
                 .collect(),
         };
-        serde_json::to_string_pretty(&file).map_err(|e| AssessError::ModelFile(e.to_string()))
+        let document =
+            serde_json::to_value(&file).map_err(|e| AssessError::ModelFile(e.to_string()))?;
+        sealed(document, true)
     }
 
     /// Reads a diagnoser file from disk.
@@ -981,14 +985,19 @@ impl Diagnoser {
             }
             None => return Err(bad(format!("no \"format\" field (expected {FORMAT:?})"))),
         }
-        if header.version != Some(VERSION) {
-            return Err(bad(format!(
-                "version {:?} is not supported (this build reads version {VERSION})",
-                header.version
-            )));
-        }
-        let mut deserializer = serde_json::Deserializer::from_str(text);
-        let file: DiagnoserFile = serde_path_to_error::deserialize(&mut deserializer)
+        let version = match header.version {
+            Some(v @ 1..=VERSION) => v,
+            other => {
+                return Err(bad(format!(
+                    "version {} is not supported (this build reads versions 1 to {VERSION})",
+                    other.map_or("none".to_string(), |v| v.to_string())
+                )));
+            }
+        };
+        let mut document: serde_json::Value = serde_json::from_str(text)
+            .map_err(|e| bad(format!("not a JSON diagnoser file: {e}")))?;
+        unsealed(&mut document, version >= 2).map_err(|e| bad(e.to_string()))?;
+        let file: DiagnoserFile = serde_path_to_error::deserialize(document)
             .map_err(|e| bad(format!("`{}`: {}", e.path(), e.inner())))?;
         file.config.validate().map_err(|e| bad(e.to_string()))?;
         let k = file.feature_names.len() + 1;
@@ -1229,18 +1238,36 @@ mod tests {
         let d = two_faults(&spots(0, 20, 3.0, 1), &spots(1, 20, 3.0, 5));
         let text = d.to_json().unwrap();
         assert_eq!(Diagnoser::from_json(&text).unwrap(), d);
+        // changed since written: the checksum finds it
         let twice = text.replace("\"label\": \"b\"", "\"label\": \"a\"");
+        let err = Diagnoser::from_json(&twice).unwrap_err().to_string();
+        assert!(err.contains("damaged"), "{err}");
+        // edited on purpose (no checksum): validated as it is
+        let mut document: serde_json::Value = serde_json::from_str(&text).unwrap();
+        document
+            .as_object_mut()
+            .unwrap()
+            .remove("checksum")
+            .unwrap();
+        let unsealed = document.to_string();
+        assert_eq!(Diagnoser::from_json(&unsealed).unwrap(), d);
+        let twice = unsealed.replace("\"label\":\"b\"", "\"label\":\"a\"");
         assert!(
             Diagnoser::from_json(&twice)
                 .unwrap_err()
                 .to_string()
                 .contains("twice")
         );
-        let mut document: serde_json::Value = serde_json::from_str(&text).unwrap();
         document["signatures"][0]["components"][0]["covariance"]["data"][1] = 0.5.into();
         let asymmetric = Diagnoser::from_json(&document.to_string()).unwrap_err();
         assert!(asymmetric.to_string().contains("symmetric"), "{asymmetric}");
-        let newer = text.replace("\"version\": 1", "\"version\": 2");
+        // a version-1 file (before the checksum) reads; with one it is refused
+        let mut document: serde_json::Value = serde_json::from_str(&unsealed).unwrap();
+        document["version"] = 1.into();
+        assert!(Diagnoser::from_json(&document.to_string()).is_ok());
+        document["checksum"] = "crc32:00000000".into();
+        assert!(Diagnoser::from_json(&document.to_string()).is_err());
+        let newer = text.replace("\"version\": 2", "\"version\": 3");
         assert!(
             Diagnoser::from_json(&newer)
                 .unwrap_err()

@@ -67,7 +67,7 @@ pub fn severity(residual: &[f64], threshold: &[f64]) -> f64 {
 /// the exact 3.400 of the noncentral t). `confidence` in [0.5, 1): the
 /// formula takes z_c², the same for c and 1 − c.
 pub fn tolerance_factor(n: usize, alpha: f64, confidence: f64) -> Result<f64> {
-    if !(confidence >= 0.5 && confidence < 1.0) {
+    if !(0.5..1.0).contains(&confidence) {
         return Err(AssessError::setting(
             "confidence",
             confidence,

@@ -737,6 +737,19 @@ mod tests {
         assert_eq!(train.spot_time[1], 5.0);
     }
 
+    /// `model`'s file as JSON without its checksum: a file edited by hand
+    /// (or one of a version before the checksum, once its version is set).
+    fn hand_edited(model: &Assessor) -> serde_json::Value {
+        let mut document: serde_json::Value =
+            serde_json::from_str(&model.to_json().unwrap()).unwrap();
+        document
+            .as_object_mut()
+            .unwrap()
+            .remove("checksum")
+            .unwrap();
+        document
+    }
+
     #[test]
     fn model_file_round_trips_exactly() {
         let (r, y) = run(2000, 0.3);
@@ -749,16 +762,26 @@ mod tests {
             back.assess(&r2, &y2).unwrap(),
             fitted.assessor.assess(&r2, &y2).unwrap()
         );
-        let wrong = text.replace("\"version\": 5", "\"version\": 6");
+        let wrong = text.replace("\"version\": 6", "\"version\": 7");
         assert!(
             Assessor::from_json(&wrong)
                 .unwrap_err()
                 .to_string()
-                .contains("version 6")
+                .contains("version 7")
         );
+        // a digit changed on disk is found by the checksum; edited on
+        // purpose (the checksum deleted), the file is read as it is
+        let digit = text.find("\n  \"shape\": ").unwrap() + 12; // the top level's: a number
+        let mut damaged = text.clone().into_bytes();
+        damaged[digit] = if damaged[digit] == b'1' { b'2' } else { b'1' };
+        let err = Assessor::from_json(std::str::from_utf8(&damaged).unwrap()).unwrap_err();
+        assert!(err.to_string().contains("damaged"), "{err}");
+        let mut edited = hand_edited(&fitted.assessor);
+        edited["shape"] = 2.5.into();
+        assert_eq!(Assessor::from_json(&edited.to_string()).unwrap().shape, 2.5);
         assert!(Assessor::from_json(&text[..text.len() / 2]).is_err());
         // version 2 needs the health calibration
-        let mut document: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let mut document = hand_edited(&fitted.assessor);
         let file = document.as_object_mut().unwrap();
         file.remove("health");
         file["version"] = 2.into();
@@ -778,7 +801,7 @@ mod tests {
         };
         let model = fit_with_current(&config, &r, &y).assessor;
         assert!(model.health.is_none() && !model.channels.is_empty());
-        assert_eq!(model.file_version(), 5);
+        assert_eq!(model.file_version(), crate::model_file::VERSION);
         let back = Assessor::from_json(&model.to_json().unwrap()).unwrap();
         assert_eq!(back, model);
         // the same without the channel (5 spots) keeps its envelope
@@ -815,8 +838,7 @@ mod tests {
         let (r, y) = run(2000, 0.3);
         let fitted = AssessorConfig::default().fit(&r, &y).unwrap();
         // a version-1 file as the previous release wrote it
-        let mut document: serde_json::Value =
-            serde_json::from_str(&fitted.assessor.to_json().unwrap()).unwrap();
+        let mut document: serde_json::Value = hand_edited(&fitted.assessor);
         let file = document.as_object_mut().unwrap();
         let health = file.remove("health").unwrap();
         assert!(file.remove("envelope").is_some());
@@ -857,8 +879,7 @@ mod tests {
     fn a_version_2_model_file_alarms_on_the_upper_severity_limit_alone() {
         let (r, y) = run(2000, 0.3);
         let fitted = AssessorConfig::default().fit(&r, &y).unwrap();
-        let mut document: serde_json::Value =
-            serde_json::from_str(&fitted.assessor.to_json().unwrap()).unwrap();
+        let mut document: serde_json::Value = hand_edited(&fitted.assessor);
         let file = document.as_object_mut().unwrap();
         file["version"] = 2.into();
         file["health"]
@@ -914,8 +935,7 @@ mod tests {
         assert!((a.health.as_ref().unwrap()[2] - expected).abs() < 1e-9);
         // the same file as version 4: the health inputs are the paper's
         // features and the severity, the paper's outputs unchanged
-        let mut document: serde_json::Value =
-            serde_json::from_str(&model.to_json().unwrap()).unwrap();
+        let mut document: serde_json::Value = hand_edited(&model);
         document["version"] = 4.into();
         let err = Assessor::from_json(&document.to_string()).unwrap_err();
         assert!(
@@ -1035,7 +1055,7 @@ mod tests {
         // the model file keeps the channel
         let back = Assessor::from_json(&model.to_json().unwrap()).unwrap();
         assert_eq!(back, model);
-        assert_eq!(back.file_version(), 5);
+        assert_eq!(back.file_version(), crate::model_file::VERSION);
         // without the channel, an assessment is an error naming it
         let err = model.assess(&r, &y).unwrap_err().to_string();
         assert!(err.contains("current"), "{err}");
@@ -1158,17 +1178,17 @@ mod tests {
     }
 
     #[test]
-    fn a_synchronous_model_is_version_5_and_an_older_file_has_no_average() {
+    fn a_synchronous_model_is_of_the_latest_version_and_an_older_file_has_no_average() {
         let (r, y, cycles) = moves(25, 200, 0.3);
         let training = Recording {
             cycles: &cycles,
             ..Recording::plain(&r, &y)
         };
         let model = fit_moves(&training, true).assessor;
-        assert_eq!(model.file_version(), 5);
+        assert_eq!(model.file_version(), crate::model_file::VERSION);
         let text = model.to_json().unwrap();
         assert_eq!(Assessor::from_json(&text).unwrap(), model);
-        let mut document: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let mut document = hand_edited(&model);
         let file = document.as_object_mut().unwrap();
         // an average in a model fitted without one is refused
         file["config"]["synchronous"] = false.into();
@@ -1194,8 +1214,7 @@ mod tests {
         // a version-3 model of windows reads with the setting's default
         let (r, y) = run(2000, 0.3);
         let plain = AssessorConfig::default().fit(&r, &y).unwrap().assessor;
-        let mut document: serde_json::Value =
-            serde_json::from_str(&plain.to_json().unwrap()).unwrap();
+        let mut document: serde_json::Value = hand_edited(&plain);
         document["version"] = 3.into();
         document["config"]
             .as_object_mut()

@@ -18,7 +18,9 @@ use crate::synchronous::SynchronousAverage;
 
 /// Identifies a model file.
 pub const FORMAT: &str = "hsa-assessor";
-/// The model-file version this build writes. Version 5 takes the health
+/// The model-file version this build writes. Version 6 adds the file's
+/// `checksum` ([`checksum`]: a file damaged on disk or in transit is
+/// refused; a file without one, edited by hand, is read as it is). Version 5 takes the health
 /// inputs' AR part as Fisher's z of the reflection coefficients
 /// (`health.ar_feature = "fisher_z"`, [`crate::health::ArFeature`]; a
 /// version-4 or older model keeps its coefficients). Version 4 added the setting
@@ -30,7 +32,7 @@ pub const FORMAT: &str = "hsa-assessor";
 /// sides of the severity; version 2 (the alarm on the upper severity limit
 /// alone) and version 1 (the paper's outputs without the health
 /// calibration) are read too, and written for a model that came from one.
-pub const VERSION: u32 = 5;
+pub const VERSION: u32 = 6;
 
 /// The file as written.
 #[derive(Serialize)]
@@ -85,7 +87,7 @@ impl Assessor {
     /// The versioned JSON model file.
     pub fn to_json(&self) -> Result<String> {
         let version = self.file_version();
-        serde_json::to_string_pretty(&Written {
+        let written = serde_json::to_value(Written {
             format: FORMAT,
             version,
             config: &self.config,
@@ -99,7 +101,8 @@ impl Assessor {
             envelope: self.envelope.as_ref().filter(|_| version >= 3),
             synchronous: self.synchronous.as_ref(),
         })
-        .map_err(|e| AssessError::ModelFile(e.to_string()))
+        .map_err(|e| AssessError::ModelFile(e.to_string()))?;
+        sealed(written, version >= 6)
     }
 
     /// The version of the file this model is written as: 1, 2 or 4 for a
@@ -149,6 +152,7 @@ impl Assessor {
         };
         let mut document: serde_json::Value = serde_json::from_str(text)
             .map_err(|e| AssessError::ModelFile(format!("not a JSON model file: {e}")))?;
+        unsealed(&mut document, version >= 6)?;
         check_config(&document, version)?;
         if version < 4 {
             // a model of whole cycles fitted before the synchronous average
@@ -208,14 +212,15 @@ impl Assessor {
                 .is_some_and(|h| h.distance_limit.is_none() || h.severity_low_limit.is_none())
         {
             return Err(AssessError::ModelFile(
-                "health: versions 3 to 5 need \"distance_limit\" and \"severity_low_limit\"".into(),
+                "health: versions 3 and later need \"distance_limit\" and \"severity_low_limit\""
+                    .into(),
             ));
         }
         match (version, file.health.as_ref().map(|h| h.ar_feature)) {
-            (5, Some(ArFeature::Coefficients)) => {
-                return Err(AssessError::ModelFile(
-                    "health: version 5 needs \"ar_feature\": \"fisher_z\"".into(),
-                ));
+            (5.., Some(ArFeature::Coefficients)) => {
+                return Err(AssessError::ModelFile(format!(
+                    "health: version {version} needs \"ar_feature\": \"fisher_z\""
+                )));
             }
             (1..=4, Some(ArFeature::FisherZ)) => {
                 return Err(AssessError::ModelFile(format!(
@@ -256,6 +261,58 @@ impl Assessor {
     pub fn save(&self, path: &Path) -> Result<()> {
         let text = self.to_json()?;
         write_atomically(path, text.as_bytes())
+    }
+}
+
+/// The checksum of a file's JSON `document` (without its `checksum`): the
+/// CRC-32 of its compact text, keys in the file's order, each number as serde_json
+/// writes it (the shortest text that reads back as the same double, so a
+/// file's numbers give the same text again when read), as `crc32:` and 8
+/// hex digits. It finds damage (a changed digit, a lost line), not intent:
+/// anyone may compute it.
+pub(crate) fn checksum(document: &serde_json::Value) -> String {
+    let text = serde_json::to_string(document).unwrap_or_default();
+    format!("crc32:{:08x}", crc32fast::hash(text.as_bytes()))
+}
+
+/// `document` (an object) written as the file's pretty JSON, with its
+/// [`checksum`] last when `seal`.
+pub(crate) fn sealed(mut document: serde_json::Value, seal: bool) -> Result<String> {
+    if seal {
+        let sum = checksum(&document);
+        if let Some(object) = document.as_object_mut() {
+            object.insert("checksum".into(), serde_json::Value::String(sum));
+        }
+    }
+    serde_json::to_string_pretty(&document).map_err(|e| AssessError::ModelFile(e.to_string()))
+}
+
+/// Takes the `checksum` out of a file's `document` and checks it: a file
+/// whose numbers or names changed since it was written is refused. Files
+/// of versions before the checksum (`sealed_version` false) have none; a
+/// later file without one was edited by hand on purpose and is read as it
+/// is (its numbers are still validated).
+pub(crate) fn unsealed(document: &mut serde_json::Value, sealed_version: bool) -> Result<()> {
+    let Some(object) = document.as_object_mut() else {
+        return Ok(()); // not an object: the reader says what is wrong
+    };
+    // shift_remove: the keys after it keep their order (the checksum is
+    // last as written, but a file edited by hand may have moved it)
+    let Some(given) = object.shift_remove("checksum") else {
+        return Ok(());
+    };
+    if !sealed_version {
+        return Err(AssessError::ModelFile(
+            "a file of this version has no \"checksum\"".into(),
+        ));
+    }
+    let expected = checksum(document);
+    match given.as_str() {
+        Some(sum) if sum == expected => Ok(()),
+        _ => Err(AssessError::ModelFile(format!(
+            "the checksum {given} is not the file's ({expected}): it was damaged since it was \
+             written (if you edited it on purpose, delete its \"checksum\" line)"
+        ))),
     }
 }
 

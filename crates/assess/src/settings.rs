@@ -211,7 +211,7 @@ impl AssessorConfig {
         }
         // Natrella's factor takes z_c², which is the same for c and 1 − c:
         // below ½ it gave the limits of 1 − c
-        if !(self.alarm_confidence >= 0.5 && self.alarm_confidence < 1.0) {
+        if !(0.5..1.0).contains(&self.alarm_confidence) {
             return Err(AssessError::setting(
                 "alarm_confidence",
                 self.alarm_confidence,

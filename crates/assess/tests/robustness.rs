@@ -154,8 +154,9 @@ proptest! {
         }
     }
 
-    /// A model file with one number changed to anything JSON can hold
-    /// either loads and assesses in range, or is refused.
+    /// A model file edited by hand (its checksum deleted, as the message
+    /// of a damaged file says to) with one number changed to anything JSON
+    /// can hold either loads and assesses in range, or is refused.
     #[test]
     fn any_damaged_model_file_loads_and_assesses_in_range_or_is_an_error(
         pick in any::<prop::sample::Index>(),
@@ -166,7 +167,7 @@ proptest! {
     ) {
         static LEAVES: OnceLock<(Value, usize)> = OnceLock::new();
         let (good, count) = LEAVES.get_or_init(|| {
-            let good: Value = serde_json::from_str(&model().to_json().unwrap()).unwrap();
+            let good = unsealed(&model().to_json().unwrap());
             let count = numbers(&good).len();
             (good, count)
         });
@@ -193,8 +194,9 @@ proptest! {
         ..ProptestConfig::default()
     })]
 
-    /// A diagnoser file with one number changed either loads and names
-    /// spots with probabilities in [0, 1], or is refused.
+    /// A diagnoser file edited by hand (no checksum) with one number
+    /// changed either loads and names spots with probabilities in [0, 1],
+    /// or is refused.
     #[test]
     fn any_damaged_diagnoser_file_names_in_range_or_is_an_error(
         pick in any::<prop::sample::Index>(),
@@ -204,7 +206,7 @@ proptest! {
         ],
     ) {
         let (diagnoser, r, y) = diagnoser();
-        let good: Value = serde_json::from_str(&diagnoser.to_json().unwrap()).unwrap();
+        let good = unsealed(&diagnoser.to_json().unwrap());
         let mut damaged = good.clone();
         let target = pick.index(numbers(&good).len());
         set_number(&mut damaged, target, &mut 0, value);
@@ -219,6 +221,50 @@ proptest! {
             }
         }
     }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: 256,
+        rng_seed: RngSeed::Fixed(20261225),
+        failure_persistence: None,
+        ..ProptestConfig::default()
+    })]
+
+    /// A model or diagnoser file as written, one number of it changed (on
+    /// disk, in transit): refused by its checksum, whichever number it is.
+    #[test]
+    fn any_change_to_a_file_as_written_is_refused(
+        pick in any::<prop::sample::Index>(),
+        value in prop_oneof![Just(0.0), Just(1.0), Just(1e308), -1e3f64..1e3],
+        which in 0..2usize,
+    ) {
+        let text = if which == 0 { model().to_json() } else { diagnoser().0.to_json() }.unwrap();
+        let good: Value = serde_json::from_str(&text).unwrap();
+        let mut damaged = good.clone();
+        set_number(&mut damaged, pick.index(numbers(&good).len()), &mut 0, value);
+        prop_assume!(damaged != good);
+        let text = serde_json::to_string(&damaged).unwrap();
+        let err = if which == 0 {
+            Assessor::from_json(&text).map(|_| ()).unwrap_err()
+        } else {
+            Diagnoser::from_json(&text).map(|_| ()).unwrap_err()
+        };
+        // the version changed is refused before the checksum is read
+        let same_version = damaged["version"] == good["version"];
+        prop_assert!(!same_version || err.to_string().contains("damaged"), "{err}");
+    }
+}
+
+/// A file's JSON without its checksum (edited by hand).
+fn unsealed(text: &str) -> Value {
+    let mut document: Value = serde_json::from_str(text).unwrap();
+    document
+        .as_object_mut()
+        .unwrap()
+        .remove("checksum")
+        .unwrap();
+    document
 }
 
 /// The numbers of a JSON value, depth first.

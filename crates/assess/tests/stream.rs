@@ -135,9 +135,22 @@ fn bad_samples_invalidate_their_spot_only() {
 
 #[test]
 fn malformed_model_files_are_errors() {
-    let good = model().to_json().unwrap();
+    // edited by hand (the checksum deleted): each fault is found by the
+    // reader's checks, not only by the checksum
+    let sealed = model().to_json().unwrap();
+    let mut document: serde_json::Value = serde_json::from_str(&sealed).unwrap();
+    document
+        .as_object_mut()
+        .unwrap()
+        .shift_remove("checksum")
+        .unwrap();
+    let good = serde_json::to_string_pretty(&document).unwrap();
     assert!(Assessor::from_json(&good).is_ok());
     let cases: Vec<(&str, String)> = vec![
+        (
+            "damaged (a digit of the shape)",
+            sealed.replacen("\"shape\": 5", "\"shape\": 6", 1),
+        ),
         ("truncated", good[..good.len() / 3].to_owned()),
         ("empty", String::new()),
         (
@@ -146,7 +159,7 @@ fn malformed_model_files_are_errors() {
         ),
         (
             "wrong version",
-            good.replacen("\"version\": 5", "\"version\": 7", 1),
+            good.replacen("\"version\": 6", "\"version\": 7", 1),
         ),
         (
             "wrong format",

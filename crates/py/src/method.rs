@@ -39,7 +39,9 @@ fn assessment_dict<'py>(py: Python<'py>, a: Assessment) -> PyResult<Bound<'py, P
     dict.set_item("contributions", to_pyarray2(py, &a.contributions)?)?;
     let status: Vec<Status> = a.status.iter().map(|s| fixed_unicode(s.name())).collect();
     dict.set_item("status", status.into_pyarray(py))?;
-    let bad: Vec<u64> = a.bad_samples.iter().map(|&n| n as u64).collect();
+    // int64, as the spots' other counts and a fleet's table (a spot has
+    // at most MAX_WINDOW samples)
+    let bad: Vec<i64> = a.bad_samples.iter().map(|&n| n as i64).collect();
     dict.set_item("bad_samples", bad.into_pyarray(py))?;
     dict.set_item("severity", a.severity.into_pyarray(py))?;
     dict.set_item("tail_samples", a.tail_samples)?;

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import io
+import math
 import os
 import warnings
 from dataclasses import dataclass, field
@@ -177,6 +178,9 @@ def reproduce(out: str | os.PathLike[str], seeds: int = 1, noise: float = 2e-4, 
     """
     if isinstance(seeds, bool) or not isinstance(seeds, int) or seeds < 1:
         raise hsa.ParameterError(f"seeds must be an integer of at least 1, got {seeds!r}")
+    if isinstance(noise, bool) or not isinstance(noise, (int, float)) or not (math.isfinite(noise) and noise >= 0):
+        # before the folder is made: a bad request leaves nothing behind
+        raise hsa.ParameterError(f"noise must be a standard deviation >= 0, m, got {noise!r}")
     out = writable_folder(out)
     result = Reproduction()
     bar = _extras.progress(seeds, "seed pairs", "pair", progress)
