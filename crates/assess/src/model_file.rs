@@ -19,7 +19,7 @@ use crate::synchronous::SynchronousAverage;
 /// Identifies a model file.
 pub const FORMAT: &str = "hsa-assessor";
 /// The model-file version this build writes. Version 6 adds the file's
-/// `checksum` ([`checksum`]: a file damaged on disk or in transit is
+/// `checksum` (the CRC-32 of its JSON: a file damaged on disk or in transit is
 /// refused; a file without one, edited by hand, is read as it is). Version 5 takes the health
 /// inputs' AR part as Fisher's z of the reflection coefficients
 /// (`health.ar_feature = "fisher_z"`, [`crate::health::ArFeature`]; a
