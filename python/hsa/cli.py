@@ -293,11 +293,11 @@ def _assess_fleet(args: argparse.Namespace) -> int:
     if args.axis is not None:
         raise hsa.ParameterError(f"a fleet records each run under its {fleet.by} value: leave out --axis")
     # today's log is read with the options given, else as the fleet's training logs were
-    for option in ("t", "r", "y", "error", "units", "cycle"):
+    for option in ("t", "r", "units", "cycle"):
         if getattr(args, option) is not None:
             setattr(fleet, option, getattr(args, option))
-    if args.y is not None or args.error is not None:
-        fleet.error, fleet.y = args.error, args.y  # one of the two
+    if args.y is not None or args.error is not None:  # the position, or the tracking error in its place
+        fleet.y, fleet.error = args.y, args.error
     diagnoser = hsa.Diagnoser.load(args.diagnoser) if args.diagnoser else None
     table = fleet.assess(_frame(args, fleet.cycle), unknown=args.unknown, history=args.history, at=args.at,
                          diagnoser=diagnoser)

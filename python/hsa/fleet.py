@@ -310,10 +310,9 @@ class Fleet(_Estimator):
 
 def _same(value: Any, default: Any) -> bool:
     """Whether a setting is its default (``aux`` given as a list or a tuple alike)."""
-    try:
-        return bool(value == default) or (not value and not default and value is not None and default is not None)
-    except ValueError:  # an array
-        return False
+    if isinstance(value, (list, tuple)) and isinstance(default, (list, tuple)):
+        return list(value) == list(default)
+    return value is default or (isinstance(value, (str, int, float)) and value == default)
 
 
 def _jobs(n_jobs: Any) -> int:

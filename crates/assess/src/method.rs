@@ -745,7 +745,7 @@ mod tests {
         document
             .as_object_mut()
             .unwrap()
-            .remove("checksum")
+            .shift_remove("checksum")
             .unwrap();
         document
     }

@@ -7,7 +7,7 @@ mod common;
 
 use std::sync::OnceLock;
 
-use common::{model, simulate};
+use common::{model, simulate, unsealed};
 use hsa_assess::{Assessment, Assessor, Diagnoser, SpotOutcome, SpotStatus, Stream};
 use hsa_plant::Scenario;
 use proptest::prelude::*;
@@ -126,14 +126,18 @@ fn check_batch(a: &Assessment, numbers: bool) -> Result<(), TestCaseError> {
     Ok(())
 }
 
-proptest! {
-    // fixed seed: the same cases on every run and machine
-    #![proptest_config(ProptestConfig {
-        cases: 256,
+/// `cases` cases from a fixed seed: the same on every run and machine.
+fn fixed(cases: u32) -> ProptestConfig {
+    ProptestConfig {
+        cases,
         rng_seed: RngSeed::Fixed(20261225),
         failure_persistence: None,
         ..ProptestConfig::default()
-    })]
+    }
+}
+
+proptest! {
+    #![proptest_config(fixed(256))]
 
     /// A run with a few samples replaced by anything, or scaled or shifted
     /// as a wrong unit or a drifting offset would.
@@ -187,12 +191,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig {
-        cases: 64,
-        rng_seed: RngSeed::Fixed(20261225),
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    })]
+    #![proptest_config(fixed(64))]
 
     /// A diagnoser file edited by hand (no checksum) with one number
     /// changed either loads and names spots with probabilities in [0, 1],
@@ -224,12 +223,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig {
-        cases: 256,
-        rng_seed: RngSeed::Fixed(20261225),
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    })]
+    #![proptest_config(fixed(256))]
 
     /// A model or diagnoser file as written, one number of it changed (on
     /// disk, in transit): refused by its checksum, whichever number it is.
@@ -254,17 +248,6 @@ proptest! {
         let same_version = damaged["version"] == good["version"];
         prop_assert!(!same_version || err.to_string().contains("damaged"), "{err}");
     }
-}
-
-/// A file's JSON without its checksum (edited by hand).
-fn unsealed(text: &str) -> Value {
-    let mut document: Value = serde_json::from_str(text).unwrap();
-    document
-        .as_object_mut()
-        .unwrap()
-        .remove("checksum")
-        .unwrap();
-    document
 }
 
 /// The numbers of a JSON value, depth first.

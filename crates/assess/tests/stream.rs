@@ -5,7 +5,7 @@
 
 mod common;
 
-use common::{model, simulate};
+use common::{model, simulate, unsealed};
 use hsa_assess::{Assessment, Assessor, Spot, SpotOutcome};
 use hsa_plant::Scenario;
 
@@ -138,13 +138,7 @@ fn malformed_model_files_are_errors() {
     // edited by hand (the checksum deleted): each fault is found by the
     // reader's checks, not only by the checksum
     let sealed = model().to_json().unwrap();
-    let mut document: serde_json::Value = serde_json::from_str(&sealed).unwrap();
-    document
-        .as_object_mut()
-        .unwrap()
-        .shift_remove("checksum")
-        .unwrap();
-    let good = serde_json::to_string_pretty(&document).unwrap();
+    let good = serde_json::to_string_pretty(&unsealed(&sealed)).unwrap();
     assert!(Assessor::from_json(&good).is_ok());
     let cases: Vec<(&str, String)> = vec![
         (

@@ -53,3 +53,15 @@ pub fn diagnoser() -> &'static Diagnoser {
             .unwrap()
     })
 }
+
+/// A model or diagnoser file's JSON without its checksum: a file edited by
+/// hand (it is read without the checksum's check, its numbers validated).
+pub fn unsealed(text: &str) -> serde_json::Value {
+    let mut document: serde_json::Value = serde_json::from_str(text).unwrap();
+    document
+        .as_object_mut()
+        .unwrap()
+        .shift_remove("checksum")
+        .unwrap();
+    document
+}
