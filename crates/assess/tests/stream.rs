@@ -141,10 +141,16 @@ fn malformed_model_files_are_errors() {
     let good = serde_json::to_string_pretty(&unsealed(&sealed)).unwrap();
     assert!(Assessor::from_json(&good).is_ok());
     let cases: Vec<(&str, String)> = vec![
-        (
-            "damaged (a digit of the shape)",
-            sealed.replacen("\"shape\": 5", "\"shape\": 6", 1),
-        ),
+        ("damaged (a digit of the shape)", {
+            // the top level's shape (the config's is null), whatever it is
+            let at = sealed.find("\n  \"shape\": ").unwrap() + "\n  \"shape\": ".len();
+            let digit = if sealed.as_bytes()[at] == b'1' {
+                "2"
+            } else {
+                "1"
+            };
+            format!("{}{digit}{}", &sealed[..at], &sealed[at + 1..])
+        }),
         ("truncated", good[..good.len() / 3].to_owned()),
         ("empty", String::new()),
         (
