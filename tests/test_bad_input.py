@@ -407,7 +407,10 @@ BURG_BAD = [
     ("reflection order=10**10", lambda x: hsa.reflection_coefficients(x, 10**10), DataError, ["too short"]),
     ("aic max_order=0", lambda x: hsa.aic(x, 0), ParameterError, ["max_order"]),
     ("aic max_order=10**12", lambda x: hsa.aic(x, 10**12), DataError, ["too short"]),
-    ("aic_order max_order=-1", lambda x: hsa.aic_order(x, -1), ParameterError, ["max_order"]),
+    ("aic_order max_order=-1", lambda x: hsa.aic_order(x, -1), ParameterError, ["max_order = -1 is out of range"]),
+    ("burg order=-1", lambda x: hsa.burg(x, -1), ParameterError, ["order = -1 is out of range"]),
+    ("burg order=0", lambda x: hsa.burg(x, 0), ParameterError, ["order", "at least 1"]),
+    ("burg order=1.0", lambda x: hsa.burg(x, 1.0), ParameterError, ["order must be a non-negative integer"]),
     ("aic_order NaN", lambda x: hsa.aic_order(np.r_[np.nan, x], 5), DataError, ["NaN"]),
     ("aic_order exactly predictable", lambda x: hsa.aic_order(np.tile([1.0, -1.0], 20), 3), DataError, ["order 2"]),
 ]

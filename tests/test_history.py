@@ -200,11 +200,29 @@ def test_a_severity_forecast_crosses_its_limit_in_db():
         ([0, 1, 2], [0.9, 0.8, 0.7], {"limit": 1.2}, hsa.ParameterError),
         ([0, 1, 2], [0.9, 0.8, 0.7], {"confidence": 1.0}, hsa.ParameterError),
         ([0, 1, 2], [0.9, 0.8, 0.7], {"on": "cv"}, hsa.ParameterError),
+        ([0, 1, 2], [0.9, 0.8, 0.7], {"on": 5}, hsa.ParameterError),
+        ([0, 1, 2], [0.9, 0.8, 0.7], {"calibration": "levels"}, hsa.ParameterError),
     ],
 )
 def test_bad_histories_are_clear_errors(times, values, kwargs, error):
     with pytest.raises(error):
         hsa.forecast(times, values, **{"limit": 0.35, **kwargs})
+
+
+@pytest.mark.parametrize(
+    "axes, kwargs, words",
+    [
+        (5, {}, "axes must be a list of (times, values) pairs: got int"),
+        ("ab", {}, "got a str"),
+        ([1, 2], {}, "axes[0] is 1"),
+        ([([0, 1, 2], [0.9, 0.5, 0.3], [1])], {}, "axes[0] is"),
+        ([([0, 1, 2], [0.9, 0.5, 0.3])], {"on": 1.5}, "on must be"),
+    ],
+)
+def test_calibrate_refuses_arguments_of_the_wrong_kind_with_a_parameter_error(axes, kwargs, words):
+    with pytest.raises(hsa.ParameterError) as err:
+        hsa.calibrate(axes, **{"limit": 0.35, **kwargs})
+    assert words in str(err.value)
 
 
 def test_a_history_calibrates_on_its_axes_that_reached_the_limit(target, model_and_runs, tmp_path, capsys):

@@ -88,9 +88,10 @@ def test_each_cycle_is_one_spot_by_default(training_runs):
     tails = sum(len(p.t) % windows.window_ for p in parts[:2])
     assert tails > 0 and result.tail_samples == tails
     assert f"{tails} samples at cycles' ends less than a spot, not assessed" in repr(result), repr(result)
-    # in training, a cycle too short is an error naming what is needed
-    short = hsa.read_log(_frame(runs[:11] + parts[2:], list(range(12))), cycle="cycle")
-    with pytest.raises(hsa.DataError, match="order \\+ settle_samples \\+ 1"):
+    # in training, a cycle too short is an error naming it and what is needed
+    short = hsa.read_log(_frame(runs[:11] + parts[2:], [f"move{i}" for i in range(12)]), cycle="cycle")
+    with pytest.raises(hsa.DataError, match="training cycle 'move11' has 6 samples, too few for an AR model after "
+                                            "settling \\(order \\+ settle_samples \\+ 1 = "):
         hsa.Assessor().fit(short)
 
 
@@ -154,7 +155,8 @@ def test_bad_cyclic_logs_are_clear_errors(training_runs):
     with pytest.raises(hsa.DataError, match="cycle 9.*one sample"):
         hsa.read_log(one, cycle="cycle")
     with pytest.raises(hsa.DataError, match=r'column "current": not in the header \(columns: t, r, y, cycle, pa, pb\); '
-                                            r"it is named with aux= \(hsa fit --aux; a model reads its channels by the names it was fitted with\)$"):
+                                            r"it is named with aux= \(hsa fit --aux; a model reads its channels by the names it was fitted with: "
+                                            r"aux=\{channel: column\} \(--aux CHANNEL=COLUMN\) reads one from another column\)$"):
         hsa.read_log(good, cycle="cycle", aux=["current"])
     with pytest.raises(hsa.DataError, match=r'column "move": not in .*; it is named with cycle= \(--cycle\)$'):
         hsa.read_log(good, cycle="move")
@@ -225,13 +227,26 @@ def test_a_model_with_channels_needs_them(channel_model, tmp_path):
                                   channel_model.assess(run.r, run.y, aux=aux).health)
 
 
+def test_a_log_reads_a_channel_from_a_column_of_another_name(channel_model):
+    run = _run("normal", 65, duration=60.0)
+    log = hsa.read_log({"t": run.t, "r": run.r, "y": run.y, "P_a": run.pa, "pb": run.pb}, aux={"pa": "P_a", "pb": "pb"})
+    assert list(log.aux) == ["pa", "pb"]
+    np.testing.assert_array_equal(log.aux["pa"], run.pa)
+    np.testing.assert_array_equal(channel_model.assess(log).health,
+                                  channel_model.assess(run.r, run.y, aux={"pa": run.pa, "pb": run.pb}).health)
+    with pytest.raises(hsa.ParameterError, match="got the column 3"):
+        hsa.read_log({"t": run.t, "r": run.r, "y": run.y}, aux={"pa": 3})
+    with pytest.raises(hsa.DataError, match="the extra channel 'pa' \\(column 'P_a'\\) is constant"):
+        hsa.read_log({"t": run.t, "r": run.r, "y": run.y, "P_a": np.ones(len(run))}, aux={"pa": "P_a"})
+
+
 def test_a_constant_channel_is_an_error():
     run = _run("normal", 64, duration=60.0)
     with pytest.raises(hsa.DataError, match="constant"):
         hsa.Assessor().fit(run.r, run.y, aux={"pa": np.full(len(run), 5e6)})
 
 
-def test_one_model_per_condition():
+def test_one_model_per_condition(tmp_path):
     pd = pytest.importorskip("pandas")
     frames = []
     for load, pressure in ((1, 50e5), (2, 70e5)):
@@ -251,6 +266,13 @@ def test_one_model_per_condition():
     with pytest.raises(hsa.DataError, match="no model for load 11, 12"):
         fleet.assess(other)
     assert fleet.assess(other, unknown="skip").attrs["unknown_axes"] == [11, 12]
+    # a channel read from a column of another name, kept so by the fleet file
+    renamed = hsa.Fleet(by="load", t="time", cycle="move", aux={"pa": "P_a"}, settings={"spot": "window"})
+    renamed.fit(healthy.rename(columns={"pa": "P_a"})).save(tmp_path / "fleet.json")
+    back = hsa.Fleet.load(tmp_path / "fleet.json")
+    assert back.aux == {"pa": "P_a"} and back[1].channels_ == ["pa"]
+    again = back.assess(healthy.rename(columns={"pa": "P_a"}))
+    np.testing.assert_array_equal(again["health"], spots["health"])
     # too few cycles to calibrate a condition: an error naming it
     few = healthy[healthy["move"] == "1-0"].iloc[:400]
     with pytest.raises(hsa.DataError, match="load 1: "):
@@ -303,6 +325,17 @@ def test_the_command_line_takes_cyclic_logs_channels_and_conditions(tmp_path, tr
     page = (tmp_path / "r.html").read_text()
     assert "10 in 10 cycles" in page and "the first at cycle 14, t = 0 s" in page
     assert "<th>cycle</th>" in page and "<td>14</td>" in page
+    # a later log that names a channel otherwise: --aux CHANNEL=COLUMN reads it, to the same spots
+    pd.read_csv(tmp_path / "leak.csv").rename(columns={"pa": "P_a"}).to_csv(tmp_path / "renamed.csv", index=False)
+    done = _cli("assess", str(model), str(tmp_path / "renamed.csv"), "--cycle", "cycle", "--aux", "pa=P_a",
+                "-o", str(tmp_path / "s2.csv"))
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "s2.csv").read_text() == (tmp_path / "s.csv").read_text()
+    done = _cli("assess", str(model), str(tmp_path / "renamed.csv"), "--cycle", "cycle")
+    assert done.returncode == 2 and 'column "pa": not in the header' in done.stderr, done.stderr
+    done = _cli("assess", str(model), str(tmp_path / "renamed.csv"), "--cycle", "cycle", "--aux", "current=P_a")
+    assert done.returncode == 2, done.stderr
+    assert "--aux current: the model has no extra channel 'current' (its channels are 'pa', 'pb')" in done.stderr
     # without --cycle the restarting time is an error that says what to do
     done = _cli("assess", str(model), str(tmp_path / "leak.csv"))
     assert done.returncode == 2 and "time runs backwards" in done.stderr and "--cycle" in done.stderr, done.stderr
@@ -327,6 +360,10 @@ def test_the_command_line_takes_cyclic_logs_channels_and_conditions(tmp_path, tr
     rows = pd.read_csv(tmp_path / "f.csv")
     assert set(rows["load"]) == {40} and sorted(set(rows["cycle"])) == list(range(100, 118))
     assert "load 40: 18 spots, 18 assessed, health median" in done.stdout, done.stdout
+    other.rename(columns={"pa": "P_a"}).to_csv(tmp_path / "b2.csv", index=False)
+    done = _cli("assess", str(fleet), str(tmp_path / "b2.csv"), "--aux", "pa=P_a", "-o", str(tmp_path / "f2.csv"))
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "f2.csv").read_text() == (tmp_path / "f.csv").read_text()
     # a condition none of whose spots can be assessed has its line too, and
     # --fail-on-alarm says that nothing could be judged (status 4)
     other.assign(pa=np.nan).to_csv(tmp_path / "nan.csv", index=False)
@@ -348,8 +385,10 @@ def test_the_command_line_takes_cyclic_logs_channels_and_conditions(tmp_path, tr
     done = _cli("fit", str(tmp_path / "a.csv"), "--cycle", "cycle", "--aux", "current", "-o", str(tmp_path / "x.json"))
     assert done.returncode == 2, done.stderr
     assert 'column "current": not in the header (columns: ' in done.stderr
-    assert "; it is named with aux= (hsa fit --aux; a model reads its channels by the names it was fitted with)\n" \
-        in done.stderr
+    assert "; it is named with aux= (hsa fit --aux; a model reads its channels by the names it was fitted with: " \
+        "aux={channel: column} (--aux CHANNEL=COLUMN) reads one from another column)\n" in done.stderr
+    done = _cli("fit", str(tmp_path / "a.csv"), "--cycle", "cycle", "--aux", "pa=", "-o", str(tmp_path / "x.json"))
+    assert done.returncode == 2 and "--aux takes CHANNEL or CHANNEL=COLUMN, got 'pa='" in done.stderr, done.stderr
 
 
 def test_assess_many_treats_a_log_as_assess_does(cyclic_model):
@@ -500,13 +539,13 @@ def test_cycles_of_one_move_are_measured_against_their_synchronous_average():
     other = model.assess(hsa.read_log(_frame(parts, ["a", "b"]), cycle="cycle", aux=["pa"]))
     assert list(other.status) == ["assessed", "unmatched"] and np.isnan(other.health[1])
     assert "1 not assessed (1 unmatched)" in repr(other)
-    with pytest.raises(hsa.DataError, match=r"cycle 1 \(counting from 0\) is not the training move: it has 173 "
+    with pytest.raises(hsa.DataError, match=r"cycle 'b' is not the training move: it has 173 "
                                             r"samples, the training move 300.*synchronous=False"):
         model.assess(hsa.read_log(_frame(parts, ["a", "b"]), cycle="cycle", aux=["pa"]), strict=True)
     # training cycles that are not all one move: a model without the average,
-    # and a warning naming the cycle
-    short = hsa.read_log(_frame(runs[:13] + parts[1:], list(range(14))), cycle="cycle", aux=["pa"])
-    with pytest.warns(hsa.NotSynchronousWarning, match=r"training cycle 13 \(counting from 0\) has 173 samples"):
+    # and a warning naming the cycle by its id
+    short = hsa.read_log(_frame(runs[:13] + parts[1:], list(range(100, 114))), cycle="cycle", aux=["pa"])
+    with pytest.warns(hsa.NotSynchronousWarning, match=r"training cycle 113 has 173 samples, cycle 100 300"):
         without = hsa.Assessor().fit(short)
     assert not without.synchronous_ and without.model_.file_version == 6
     with warnings.catch_warnings():
@@ -533,7 +572,7 @@ def test_the_command_line_says_when_cycles_are_measured_against_their_average(tm
     frame.iloc[:-20].to_csv(tmp_path / "cut.csv", index=False)
     done = _cli("fit", str(tmp_path / "cut.csv"), "--cycle", "cycle", "-o", str(tmp_path / "m.json"))
     assert done.returncode == 0, done.stderr
-    assert "training cycle 11 (counting from 0) has 280 samples" in done.stderr, done.stderr
+    assert "training cycle 11 has 280 samples, cycle 0 300" in done.stderr, done.stderr
     info = _cli("info", str(tmp_path / "m.json"))
     assert "no synchronous average (the training cycles were not all one move)" in info.stdout, info.stdout
     # the whole moves fit one with the average: the cut move is unmatched

@@ -42,3 +42,43 @@ def test_the_stub_names_everything_public():
 
 def test_the_package_is_typed():
     assert (PACKAGE / "py.typed").is_file() and (PACKAGE / "_core.pyi").is_file()
+
+
+def stub_defaults():
+    """(owner, function) -> {parameter: the stub's default, as source text}."""
+    found = {}
+
+    def visit(owner, node):
+        if isinstance(node, ast.ClassDef):
+            for child in node.body:
+                visit(node.name, child)
+        elif isinstance(node, ast.FunctionDef):
+            a = node.args
+            positional = a.posonlyargs + a.args
+            pairs = list(zip(positional[len(positional) - len(a.defaults):], a.defaults))
+            pairs += [(p, d) for p, d in zip(a.kwonlyargs, a.kw_defaults) if d is not None]
+            found[(owner, node.name)] = {p.arg: ast.unparse(d) for p, d in pairs}
+
+    for node in ast.parse((PACKAGE / "_core.pyi").read_text()).body:
+        visit(None, node)
+    return found
+
+
+def test_a_parameter_whose_runtime_default_is_none_is_optional_in_the_stub():
+    # mypy refuses an explicit None where the stub says `float = 0.9`
+    import inspect
+
+    wrong, checked = [], 0
+    for (owner, name), defaults in stub_defaults().items():
+        target = getattr(getattr(_core, owner), name, None) if owner else getattr(_core, name, None)
+        try:
+            runtime = inspect.signature(target)
+        except (TypeError, ValueError):
+            continue  # no text signature (a property, a class without one)
+        for parameter in runtime.parameters.values():
+            if parameter.default is None:
+                checked += 1
+                if defaults.get(parameter.name) != "None":
+                    wrong.append(f"{owner + '.' if owner else ''}{name}({parameter.name}"
+                                 f"={defaults.get(parameter.name, 'no default')})")
+    assert checked > 30 and wrong == []

@@ -133,6 +133,9 @@ def test_hsa_assess_fail_on_alarm_gives_an_exit_status(model, tmp_path):
     assert assess(healthy, "--fail-on-alarm") == 0
     assert assess(faulty, "--fail-on-alarm") == 3
     assert assess(faulty) == 0
+    # a log shorter than one spot is an error (2), as --help says, not "nothing assessed" (4)
+    short = write_log(tmp_path / "short.csv", hsa.simulate("normal", duration=3.0, noise_std=2e-4, seed=24))
+    assert assess(short, "--fail-on-alarm") == 2
 
 
 def test_the_fleet_example_without_dask_says_what_to_install():

@@ -98,13 +98,14 @@ class Command:
     @staticmethod
     def paper() -> Command: ...
     @staticmethod
-    def sine(amplitude: float = 0.1, angular_frequency: float = ...) -> Command: ...
+    def sine(amplitude: float | None = None, angular_frequency: float | None = None) -> Command:
+        """amplitude * sin(angular_frequency * t), by default the paper's (Eq. 18)."""
     @staticmethod
     def sampled(
         values: ArrayLike,
         interval: float,
-        start_time: float = 0.0,
-        interpolation: Literal["hold", "linear"] = "hold",
+        start_time: float | None = None,
+        interpolation: Literal["hold", "linear"] | None = None,
     ) -> Command: ...
     def at(self, t: float) -> float: ...
 
@@ -125,16 +126,16 @@ class Run:
 def simulate(
     scenario: _Scenario | None = None,
     *,
-    duration: float = 600.0,
-    dt: float = 5e-5,
-    sample_time: float = 0.1,
-    noise_std: float = 0.0,
+    duration: float | None = None,
+    dt: float | None = None,
+    sample_time: float | None = None,
+    noise_std: float | None = None,
     seed: SupportsIndex | None = None,
     params: PlantParams | None = None,
     faults: Sequence[Fault] | None = None,
     command: Command | ArrayLike | None = None,
-    progress: bool = False,
-    start_time: float = 0.0,
+    progress: bool | None = None,
+    start_time: float | None = None,
     initial_state: ArrayLike | None = None,
 ) -> Run:
     """Simulate the closed-loop hydraulic servo axis (docs/plant.md).
@@ -200,7 +201,7 @@ def train_rbf(
 ) -> RbfNetwork:
     """Forward OLS with newrb semantics (docs/method.md section 1); GIL released."""
 
-def burg(x: ArrayLike, order: SupportsIndex, demean: bool = False) -> tuple[FloatArray, float]:
+def burg(x: ArrayLike, order: SupportsIndex, demean: bool | None = None) -> tuple[FloatArray, float]:
     """MATLAB arburg: phi with x_t = sum phi_i x_{t-i} + a_t, and the noise variance."""
 
 def reflection_coefficients(x: ArrayLike, order: SupportsIndex) -> FloatArray: ...
@@ -229,7 +230,7 @@ class MahalanobisSpace:
 
 def fit_mahalanobis(spots: ArrayLike) -> MahalanobisSpace: ...
 def confidence_values(distances: ArrayLike, shape: float) -> FloatArray: ...
-def calibrate_shape(reference_distances: ArrayLike, level: float = 0.9) -> float:
+def calibrate_shape(reference_distances: ArrayLike, level: float | None = None) -> float:
     """a >= 0 with CV(median(d_ref), a) = level."""
 
 def monotonicity(values: ArrayLike) -> float:
@@ -248,14 +249,16 @@ class Assessor:
         self,
         r: ArrayLike,
         y: ArrayLike,
-        strict: bool = False,
+        strict: bool | None = None,
         channels: Sequence[ArrayLike] | None = None,
         cycles: Sequence[int] | None = None,
+        cycle_names: Sequence[str] | None = None,
     ) -> dict[str, Any]:
         """The fields of an ``hsa.Assessment``, by name (``cycle``: the
         spot's cycle index); GIL released. ``channels``: the model's extra
-        channels in its order; ``cycles``: the cycles' lengths."""
-    def assess_many(self, runs: Sequence[Any], strict: bool = False) -> list[dict[str, Any]]: ...
+        channels in its order; ``cycles``: the cycles' lengths,
+        ``cycle_names`` what an error calls them."""
+    def assess_many(self, runs: Sequence[Any], strict: bool | None = None) -> list[dict[str, Any]]: ...
     def to_json(self) -> str: ...
     def settings_json(self) -> str: ...
     @property
@@ -324,12 +327,14 @@ def fit_assessor(
     channel_names: Sequence[str] | None = None,
     channels: Sequence[ArrayLike] | None = None,
     cycles: Sequence[int] | None = None,
+    cycle_names: Sequence[str] | None = None,
     **settings: Any,
 ) -> tuple[Assessor, dict[str, Any], str | None]:
     """Fits the whole method on a normal run (docs/method.md section 7); GIL
     released; ``progress(neurons)`` after every neuron of any network.
     ``channel_names``/``channels``: extra channels; ``cycles``: the cycles'
-    lengths (each starts at rest). Returns the model, the training run's
+    lengths (each starts at rest), ``cycle_names`` what an error calls
+    them. Returns the model, the training run's
     assessment and why the model has no synchronous average though the
     settings ask for one (None if it has one or was not asked)."""
 
@@ -467,7 +472,7 @@ def forecast(
     values: ArrayLike,
     *,
     limit: float,
-    on: Literal["health", "severity"] = "health",
+    on: Literal["health", "severity"] | None = None,
     confidence: float | None = None,
     calibration: Calibration | None = None,
 ) -> Forecast: ...
@@ -475,7 +480,7 @@ def calibrate(
     axes: Sequence[tuple[ArrayLike, ArrayLike]],
     *,
     limit: float,
-    on: Literal["health", "severity"] = "health",
+    on: Literal["health", "severity"] | None = None,
     confidence: float | None = None,
 ) -> Calibration: ...
 

@@ -497,7 +497,8 @@ class Assessor(_Estimator):
             raise _core.ParameterError(f"spot must be 'auto', 'window' or 'cycle', got {self.spot!r}")
         params["whole_cycles"] = self.spot == "cycle" or (self.spot == "auto" and cyclic)
         cycles = data.cycle_lengths() if isinstance(data, Log) else None
-        params.update(channel_names=names, channels=channels, cycles=cycles)
+        names_of_cycles = data.cycle_names() if isinstance(data, Log) else None
+        params.update(channel_names=names, channels=channels, cycles=cycles, cycle_names=names_of_cycles)
         if progress:
             from hsa._extras import progress as bar
 
@@ -622,8 +623,8 @@ class Assessor(_Estimator):
                 f"strict: the log has {len(data.gaps)} gap(s), the first {first.duration:g} s ({first.missing} "
                 f"samples) missing after {first.place(data.epoch)}; without strict their spots are reported invalid"
             )
-        cycles = data.cycle_lengths() if isinstance(data, Log) else None
-        return _result(model.assess(r, y, strict, channels, cycles), data, model)
+        cycles, names = (data.cycle_lengths(), data.cycle_names()) if isinstance(data, Log) else (None, None)
+        return _result(model.assess(r, y, strict, channels, cycles, names), data, model)
 
     def assess_many(self, runs: Any, strict: bool = False) -> list[Assessment]:
         """``assess`` on many runs at once, in parallel (the GIL released

@@ -19,7 +19,7 @@ from hsa.history import check_target, forecast_or_none, forecast_text, trend_fig
 from hsa._extras import check_figure_path, pyplot
 from hsa._paths import writable_folder, write_file
 from hsa.assessment import SPOT_COLUMNS
-from hsa.logs import DEFAULT_JITTER, TIME_UNITS, UNITS
+from hsa.logs import DEFAULT_JITTER, TIME_UNITS, UNITS, aux_columns
 from hsa.report import place, write_report
 
 
@@ -102,7 +102,15 @@ def _log_arguments(parser: argparse.ArgumentParser) -> None:
                         f"{_core.REPORTED_JITTER:g}")
     parser.add_argument("--cycle", metavar="NAME", help="column naming each row's cycle (a move): time may "
                         "restart at each, and each cycle is one spot")
+    _aux_argument(parser, "")
     parser.add_argument("--quiet", action="store_true", help="no progress bar, only warnings and errors")
+
+
+def _aux_argument(parser: argparse.ArgumentParser, logs: str) -> None:
+    parser.add_argument("--aux", action="append", metavar="CHANNEL[=COLUMN]",
+                        help=f"an extra channel (a motor current, a chamber pressure) of the{logs} log(s), read from "
+                        "its column or from COLUMN; repeat or comma-separate. hsa fit: the channels to fit; "
+                        "otherwise the column of a model's channel where it has another name")
 
 
 #: The log options' defaults (None in the parsers: a fleet file applies only those given).
@@ -115,7 +123,7 @@ def _option(args: argparse.Namespace, name: str) -> Any:
     return LOG_DEFAULTS.get(name) if value is None else value
 
 
-def _read(args: argparse.Namespace, aux: list[str] | tuple[str, ...] = ()) -> "hsa.Log":
+def _read(args: argparse.Namespace, aux: dict[str, str]) -> "hsa.Log":
     source = args.log if len(args.log) > 1 else args.log[0]
     jitter = _option(args, "jitter")
     try:
@@ -184,9 +192,27 @@ def _logs(args: argparse.Namespace) -> dict[str, str]:
     return {f"the log {path!r}": path for path in args.log}
 
 
-def _aux(values: list[str] | None) -> list[str]:
-    """--aux a --aux b, or --aux a,b."""
-    return [name for value in values or [] for name in value.split(",") if name]
+def _aux(values: list[str] | None) -> dict[str, str]:
+    """--aux a --aux b, or --aux a,b; CHANNEL=COLUMN reads a channel from a
+    column of another name: {channel: column}."""
+    pairs = {}
+    for item in (item for value in values or [] for item in value.split(",") if item):
+        name, sep, column = item.partition("=")
+        if not name or (sep and not column):
+            raise hsa.ParameterError(f"--aux takes CHANNEL or CHANNEL=COLUMN, got {item!r}")
+        pairs[name] = column or name
+    return pairs
+
+
+def _channels(args: argparse.Namespace, columns: dict[str, str]) -> dict[str, str]:
+    """A model's channels (each with the column it was fitted from), each
+    read from that column or from the one --aux CHANNEL=COLUMN names."""
+    given = _aux(getattr(args, "aux", None))
+    unknown = [name for name in given if name not in columns]
+    if unknown:
+        has = f"its channels are {', '.join(map(repr, columns))}" if columns else "it has none"
+        raise hsa.ParameterError(f"--aux {unknown[0]}: the model has no extra channel {unknown[0]!r} ({has})")
+    return {name: given.get(name, column) for name, column in columns.items()}
 
 
 def _frame(args: argparse.Namespace, cycle: str | None) -> object:
@@ -298,6 +324,7 @@ def _assess_fleet(args: argparse.Namespace) -> int:
             setattr(fleet, option, getattr(args, option))
     if args.y is not None or args.error is not None:  # the position, or the tracking error in its place
         fleet.y, fleet.error = args.y, args.error
+    fleet.aux = _channels(args, aux_columns(fleet.aux))
     diagnoser = hsa.Diagnoser.load(args.diagnoser) if args.diagnoser else None
     table = fleet.assess(_frame(args, fleet.cycle), unknown=args.unknown, history=args.history, at=args.at,
                          diagnoser=diagnoser)
@@ -355,7 +382,7 @@ def _assess(args: argparse.Namespace) -> int:
     assessor = hsa.Assessor.load(args.model)
     diagnoser = hsa.Diagnoser.load(args.diagnoser) if args.diagnoser else None
     try:
-        log = _read(args, assessor.channels_)
+        log = _read(args, _channels(args, {name: name for name in assessor.channels_}))
     except hsa.DataError as err:
         restarts = "runs backwards" in str(err) or "duplicate time stamp" in str(err)  # time restarts at each cycle
         if assessor.spot_ != "cycle" or args.cycle is not None or "--cycle" in str(err) or not restarts:
@@ -510,7 +537,7 @@ def _learned_examples(args: argparse.Namespace, assessor: "hsa.Assessor") -> tup
         if not sep or not label or not path:
             raise hsa.ParameterError(f"--learn takes LABEL=LOG, got {item!r}")
         args.log = [path]
-        assessments.append(assessor.assess(_read(args, assessor.channels_)))
+        assessments.append(assessor.assess(_read(args, _channels(args, {name: name for name in assessor.channels_}))))
         labels.append(label)
     return assessments, labels
 
@@ -555,7 +582,7 @@ def _diagnose(args: argparse.Namespace) -> int:
     _check_csv_output(args.output)
     assessor = hsa.Assessor.load(args.model)
     diagnoser = hsa.Diagnoser.load(args.diagnoser)
-    log = _read(args, assessor.channels_)
+    log = _read(args, _channels(args, {name: name for name in assessor.channels_}))
     result = assessor.assess(log)
     faults, fault = diagnoser.named(result, all_spots=True if args.all_spots else None)
     if args.output:
@@ -621,8 +648,6 @@ def main(argv: list[str] | None = None) -> int:
     fit.add_argument("-o", "--output", required=True, metavar="MODEL", help="model file to write (JSON)")
     fit.add_argument("--spot-seconds", type=float, default=5.0,
                      help="spot length, s (default 5, the paper's; with --cycle each cycle is one spot)")
-    fit.add_argument("--aux", action="append", metavar="NAME",
-                     help="an extra channel's column (a motor current, a chamber pressure); repeat or comma-separate")
     fit.add_argument("--no-synchronous", action="store_true",
                      help="with --cycle: do not measure cycles of one move against their healthy average")
     fit.add_argument("--by", metavar="NAME",
@@ -638,7 +663,8 @@ def main(argv: list[str] | None = None) -> int:
     assess.add_argument("--report", metavar="HTML", help="write a self-contained HTML report (needs hsa[plot])")
     assess.add_argument("--fail-on-alarm", action="store_true",
                         help=f"exit status {ALARM_STATUS} when a spot is in alarm, {NOT_ASSESSED_STATUS} when no spot "
-                        "could be assessed (0: assessed, none in alarm; 2: an error), for monitoring scripts")
+                        "could be assessed (0: assessed, none in alarm; 2: an error, a log shorter than one spot too), "
+                        "for monitoring scripts")
     assess.add_argument("--unknown", choices=["error", "skip"], default="error",
                         help="with a fleet file: a condition (or axis) without a model is an error (default) "
                              "or is skipped")
@@ -671,6 +697,7 @@ def main(argv: list[str] | None = None) -> int:
     sig.add_argument("--time-units", default="s", choices=sorted(TIME_UNITS), help="unit of t of the --learn logs")
     sig.add_argument("--jitter", type=float, default=DEFAULT_JITTER, help=argparse.SUPPRESS)
     sig.add_argument("--cycle", metavar="NAME", help="cycle column of the --learn logs")
+    _aux_argument(sig, " --learn")
     sig.add_argument("--quiet", action="store_true", help="only warnings and errors")
     sig.set_defaults(func=_signatures)
 

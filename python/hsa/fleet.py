@@ -32,7 +32,7 @@ from hsa import _core, _extras
 from hsa._estimators import Assessor, NotFittedError, _Estimator
 from hsa._paths import write_file
 from hsa.assessment import SPOT_COLUMNS
-from hsa.logs import read_log
+from hsa.logs import aux_columns, read_log
 
 #: The columns of ``Fleet.assess``'s result, in order (after the axis).
 RESULT_COLUMNS = SPOT_COLUMNS
@@ -212,7 +212,7 @@ class Fleet(_Estimator):
             "format": FORMAT,
             "version": VERSION,
             "columns": {"by": self.by, "t": self.t, "r": self.r, "y": self.y, "units": self.units,
-                        "cycle": self.cycle, "aux": list(_aux(self.aux)), "error": self.error},
+                        "cycle": self.cycle, "aux": _aux_json(self.aux), "error": self.error},
             "settings": self.settings,
             "axes": [[_axis_json(axis), json.loads(m.model_.to_json())] for axis, m in models.items()],
         }
@@ -271,7 +271,7 @@ class Fleet(_Estimator):
         if not hasattr(frame, "groupby") or not hasattr(frame, "columns"):
             raise _core.ParameterError(f"a fleet frame is a pandas DataFrame, got {type(frame).__name__}")
         measured = self.error if self.error is not None else (self.y or "y")
-        wanted = (self.by, self.t, self.r, measured, *([self.cycle] if self.cycle else []), *_aux(self.aux))
+        wanted = (self.by, self.t, self.r, measured, *([self.cycle] if self.cycle else []), *aux_columns(self.aux).values())
         missing = [c for c in wanted if c not in frame.columns]
         if missing:
             raise _core.DataError(
@@ -306,6 +306,13 @@ class Fleet(_Estimator):
             return [work(item) for item in items]
         with ThreadPoolExecutor(max_workers=jobs) as pool:
             return list(pool.map(work, items))
+
+
+def _aux_json(aux: Any) -> list[str] | dict[str, str]:
+    """``aux`` as a fleet file keeps it: the list of columns, or the dict
+    ``{channel: column}`` when a channel is read from another column."""
+    columns = aux_columns(aux)
+    return list(columns) if all(name == column for name, column in columns.items()) else columns
 
 
 def _same(value: Any, default: Any) -> bool:
@@ -364,10 +371,6 @@ def _for_axis(axis: Any, work: Any, by: str = "axis") -> Any:
         return work()
     except _core.HsaError as err:
         raise type(err)(f"{by} {axis!r}: {err}") from None
-
-
-def _aux(aux: Any) -> tuple[str, ...]:
-    return (aux,) if isinstance(aux, str) else tuple(aux or ())
 
 
 def _plain(axis: Any) -> Any:

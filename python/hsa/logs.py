@@ -23,6 +23,7 @@ import math
 import os
 import warnings
 from collections import Counter
+from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -126,6 +127,11 @@ class Log:
         """The cycles' lengths for the core, None for a plain run."""
         return [c.samples for c in self.cycles] if self.cycles else None
 
+    def cycle_names(self) -> list[str] | None:
+        """What the core's errors call the cycles (their ids, as the log's
+        own errors write them), None for a plain run."""
+        return [repr(c.id) for c in self.cycles] if self.cycles else None
+
     @property
     def duration(self) -> float:
         """Samples times the sample time, s."""
@@ -209,7 +215,10 @@ def read_log(
     aux
         Extra channels to read (a column name or a list of them: a motor
         current, chamber pressures), kept as logged (no unit conversion).
-        Each gets an observer of its own in ``Assessor.fit``.
+        Each gets an observer of its own in ``Assessor.fit``. A dict
+        ``{channel: column}`` reads a channel from a column of another name
+        (``aux={"current": "I_motor"}``: a later log of a model fitted with
+        ``aux="current"``).
     error
         The column of the tracking error ``r - y`` (a drive's following
         error), for a log that has it in place of the position: then ``y``
@@ -254,20 +263,20 @@ def read_log(
         if not (isinstance(name, str) and name) and not (role == "cycle" and name is None):
             raise _core.ParameterError(f"{role} names a column (a non-empty str; an integer name is written "
                                        f"as text, t='0'), got {name!r}")
-    aux = _aux_names(aux)
+    aux = aux_columns(aux)
     options = dict(t=t, r=r, y=y, units=units, time_units=time_units, jitter=jitter, cycle=cycle, aux=aux, error=error)
     if isinstance(source, (list, tuple)):
         if not source:
             raise _core.ParameterError("read_log takes a source or a non-empty list of them, got an empty list")
         return _join([read_log(part, **options) for part in source])
     role, column = measured
-    roles = {"t": t, "r": r, role: column, **{f"aux {name!r}": name for name in aux}}
+    roles = {"t": t, "r": r, role: column, **{f"aux {name!r}": col for name, col in aux.items()}}
     if cycle is not None:
         roles["cycle"] = cycle
     _distinct(roles)
-    numeric = [t, r, column, *aux]
-    named_with = {name: "aux= (hsa fit --aux; a model reads its channels by the names it was fitted with)"
-                  for name in aux}
+    numeric = [t, r, column, *aux.values()]
+    named_with = {col: "aux= (hsa fit --aux; a model reads its channels by the names it was fitted with: "
+                  "aux={channel: column} (--aux CHANNEL=COLUMN) reads one from another column)" for col in aux.values()}
     if cycle is not None:
         named_with[cycle] = "cycle= (--cycle)"
     columns, description, epoch = _columns(source, numeric, labels=cycle, time=t, named_with=named_with)
@@ -276,7 +285,7 @@ def read_log(
     rr, yy = columns[r] * UNITS[units], position * UNITS[units]
     if len(tt) == 0:
         raise _core.DataError(f"{description}: no samples (only a header?)")
-    signals = [rr, yy, *(columns[name] for name in aux)]
+    signals = [rr, yy, *(columns[col] for col in aux.values())]
     parts = _cycle_rows(columns[cycle], description, cycle) if cycle is not None else [(None, np.arange(len(tt)))]
     pieces, cycles, gaps, sample_time, start, largest = [], [], [], None, 0, 0.0
     for ident, rows in parts:
@@ -308,7 +317,8 @@ def read_log(
     for name, values in channels.items():
         finite = values[np.isfinite(values)]
         if finite.size and float(finite.max()) == float(finite.min()):
-            raise _core.DataError(f"{description}: the extra channel {name!r} is constant ({float(finite[0]):g}): "
+            shown = repr(name) if aux[name] == name else f"{name!r} (column {aux[name]!r})"
+            raise _core.DataError(f"{description}: the extra channel {shown} is constant ({float(finite[0]):g}): "
                                   "it says nothing about the axis (leave it out of aux)")
     return Log(
         t=t_all, r=r_si, y=y_si, sample_time=sample_time, gaps=tuple(gaps), source=description, aux=channels,
@@ -316,13 +326,20 @@ def read_log(
     )
 
 
-def _aux_names(aux: Any) -> tuple[str, ...]:
-    """``aux=`` as a tuple of column names (one name, or a list)."""
-    names = (aux,) if isinstance(aux, str) else tuple(aux or ())
-    for name in names:
-        if not isinstance(name, str) or not name:
-            raise _core.ParameterError(f"aux names the extra channels' columns (str), got {name!r}")
-    return names
+def aux_columns(aux: Any) -> dict[str, str]:
+    """``aux=`` as {channel: column}: a column name or a list of them (each
+    channel named as its column), or a mapping from a channel's name to the
+    column that holds it (a later log's name for a model's channel)."""
+    if isinstance(aux, Mapping):
+        pairs = list(aux.items())
+    else:
+        pairs = [(name, name) for name in ((aux,) if isinstance(aux, str) else tuple(aux or ()))]
+    for name, column in pairs:
+        for what, value in (("channel", name), ("column", column)):
+            if not isinstance(value, str) or not value:
+                raise _core.ParameterError(f"aux names the extra channels' columns (str, or a dict from a "
+                                           f"channel's name to its column), got the {what} {value!r}")
+    return dict(pairs)
 
 
 def _distinct(roles: dict[str, str]) -> None:

@@ -33,6 +33,9 @@ pub struct Recording<'a> {
     /// The cycles' lengths in samples, in order, adding up to the run's
     /// length; empty for a run of one cycle.
     pub cycles: &'a [usize],
+    /// What an error calls each cycle (a log's cycle ids: `7`, `'a.csv/3'`),
+    /// one per cycle; empty: "cycle i (counting from 0)".
+    pub cycle_names: &'a [String],
 }
 
 impl<'a> Recording<'a> {
@@ -43,6 +46,15 @@ impl<'a> Recording<'a> {
             y,
             aux: &[],
             cycles: &[],
+            cycle_names: &[],
+        }
+    }
+
+    /// Cycle `i` as an error names it: by its name, or its index.
+    pub fn cycle_name(&self, i: usize) -> String {
+        match self.cycle_names.get(i) {
+            Some(name) => format!("cycle {name}"),
+            None => format!("cycle {i} (counting from 0)"),
         }
     }
 
@@ -66,6 +78,16 @@ impl<'a> Recording<'a> {
             return Err(AssessError::Shape {
                 what: "cycles",
                 detail: format!("cycle {i} has no samples"),
+            });
+        }
+        if !self.cycle_names.is_empty() && self.cycle_names.len() != self.cycles.len().max(1) {
+            return Err(AssessError::Shape {
+                what: "cycles",
+                detail: format!(
+                    "{} cycle names for {} cycles",
+                    self.cycle_names.len(),
+                    self.cycles.len().max(1)
+                ),
             });
         }
         let total = self
@@ -202,5 +224,35 @@ mod tests {
         .check()
         .unwrap_err();
         assert!(err.to_string().contains("channel 0 has 9"), "{err}");
+        let names = ["'a'".to_string()];
+        let err = Recording {
+            cycles: &[4, 6],
+            cycle_names: &names,
+            ..Recording::plain(&r, &r)
+        }
+        .check()
+        .unwrap_err();
+        assert!(
+            err.to_string().contains("1 cycle names for 2 cycles"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn an_error_names_a_cycle_by_its_name_or_its_index() {
+        let r = [0.0; 10];
+        let names = ["7".to_string(), "'b.csv/3'".to_string()];
+        let named = Recording {
+            cycles: &[4, 6],
+            cycle_names: &names,
+            ..Recording::plain(&r, &r)
+        };
+        named.check().unwrap();
+        assert_eq!(named.cycle_name(1), "cycle 'b.csv/3'");
+        let unnamed = Recording {
+            cycles: &[4, 6],
+            ..Recording::plain(&r, &r)
+        };
+        assert_eq!(unnamed.cycle_name(1), "cycle 1 (counting from 0)");
     }
 }

@@ -180,18 +180,26 @@ impl AssessorConfig {
                 got: layout.spots.len(),
             });
         }
-        if let Some((spot, _)) = layout
+        if let Some((spot, c)) = layout
             .spots
             .iter()
             .find(|(spot, _)| spot.len() <= self.order + self.settle_samples)
         {
+            let needed = self.order + self.settle_samples + 1;
+            if self.whole_cycles {
+                return Err(AssessError::Shape {
+                    what: "training cycles",
+                    detail: format!(
+                        "training {} has {} samples, too few for an AR model after settling \
+                         (order + settle_samples + 1 = {needed})",
+                        recording.cycle_name(*c),
+                        spot.len()
+                    ),
+                });
+            }
             return Err(AssessError::TooShort {
-                what: if self.whole_cycles {
-                    "a training cycle (samples for an AR model after settling: order + settle_samples + 1)"
-                } else {
-                    "a training spot (samples for an AR model after settling)"
-                },
-                needed: self.order + self.settle_samples + 1,
+                what: "a training spot (samples for an AR model after settling)",
+                needed,
                 got: spot.len(),
             });
         }
@@ -488,7 +496,9 @@ impl Assessor {
             Some(average) => {
                 let same = average.subtract(recording, &layout, &mut signals);
                 if let Some(c) = same.iter().position(|s| !s).filter(|_| strict) {
-                    return Err(average.mismatch(c, &r[layout.cycles[c].clone()]));
+                    return Err(
+                        average.mismatch(&recording.cycle_name(c), &r[layout.cycles[c].clone()])
+                    );
                 }
                 same
             }
@@ -1163,6 +1173,7 @@ mod tests {
             .assess_recording(
                 &Recording {
                     cycles: &short,
+                    cycle_names: &[],
                     r: &r2[..599],
                     y: &y2[..599],
                     ..new

@@ -73,8 +73,10 @@ impl SynchronousAverage {
         let length = cycles[0].len();
         if let Some(i) = cycles.iter().position(|c| c.len() != length) {
             return Err(format!(
-                "training cycle {i} (counting from 0) has {} samples, cycle 0 {length}",
-                cycles[i].len()
+                "training {} has {} samples, {} {length}",
+                recording.cycle_name(i),
+                cycles[i].len(),
+                recording.cycle_name(0)
             ));
         }
         let n = cycles.len() as f64;
@@ -95,8 +97,9 @@ impl SynchronousAverage {
             .position(|c| deviation(&recording.r[c.clone()], &command) > tolerance)
         {
             return Err(format!(
-                "the command of training cycle {i} (counting from 0) differs from the training \
-                 cycles' average command by {} of its range",
+                "the command of training {} differs from the training cycles' average command \
+                 by {} of its range",
+                recording.cycle_name(i),
                 share(deviation(&recording.r[cycles[i].clone()], &command), range)
             ));
         }
@@ -164,9 +167,9 @@ impl SynchronousAverage {
         r.len() == self.command.len() && deviation(r, &self.command) <= self.tolerance
     }
 
-    /// Why cycle `index` (command `r`) is not the training move, for an
-    /// error.
-    pub fn mismatch(&self, index: usize, r: &[f64]) -> AssessError {
+    /// Why `cycle` (as [`Recording::cycle_name`] calls it; command `r`)
+    /// is not the training move, for an error.
+    pub fn mismatch(&self, cycle: &str, r: &[f64]) -> AssessError {
         let what = if r.len() != self.command.len() {
             format!(
                 "it has {} samples, the training move {}",
@@ -183,7 +186,7 @@ impl SynchronousAverage {
         AssessError::Shape {
             what: "cycle",
             detail: format!(
-                "cycle {index} (counting from 0) is not the training move: {what}. This model \
+                "{cycle} is not the training move: {what}. This model \
                  measures each cycle against the training cycles' average, so a cycle cut short \
                  or another move cannot be assessed; fit with synchronous=False (hsa fit \
                  --no-synchronous) for cycles of different moves"

@@ -143,6 +143,7 @@ pub fn flag(value: Option<&Bound<'_, PyAny>>, name: &str, default: bool) -> PyRe
 }
 
 /// A non-negative integer (Python int or numpy integer; not bool, not float).
+/// The least value a setting takes is the core's range check.
 pub fn count(value: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
     let bad = || {
         ParameterError::new_err(format!(
@@ -155,7 +156,10 @@ pub fn count(value: &Bound<'_, PyAny>, name: &str) -> PyResult<usize> {
     }
     let index = value.call_method0("__index__").map_err(|_| bad())?;
     if index.lt(0)? {
-        return Err(bad());
+        // the least value allowed is the core's to say (an order takes 1)
+        return Err(ParameterError::new_err(format!(
+            "{name} = {index} is out of range: it is negative"
+        )));
     }
     index
         .extract::<u64>()

@@ -121,8 +121,10 @@ impl PyAssessor {
     /// Assesses a run (r, y in SI); GIL released. Spots with non-finite
     /// samples are reported invalid unless `strict`, which raises.
     /// `channels`: the model's extra channels, in its order; `cycles`: the
-    /// cycles' lengths (a plain run is one cycle).
-    #[pyo3(signature = (r, y, strict = None, channels = None, cycles = None))]
+    /// cycles' lengths (a plain run is one cycle), `cycle_names` what an
+    /// error calls them.
+    #[pyo3(signature = (r, y, strict = None, channels = None, cycles = None, cycle_names = None))]
+    #[allow(clippy::too_many_arguments)]
     fn assess<'py>(
         &self,
         py: Python<'py>,
@@ -131,6 +133,7 @@ impl PyAssessor {
         strict: Option<&Bound<'py, PyAny>>,
         channels: Option<&Bound<'py, PyAny>>,
         cycles: Option<&Bound<'py, PyAny>>,
+        cycle_names: Option<Vec<String>>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let (r, y) = (signal(r, "r")?, signal(y, "y")?);
         let strict = crate::convert::flag(strict, "strict", false)?;
@@ -141,6 +144,7 @@ impl PyAssessor {
             y: &y,
             aux: &aux,
             cycles: &cycles,
+            cycle_names: cycle_names.as_deref().unwrap_or_default(),
         };
         let result = py.detach(|| {
             guard(|| {
@@ -316,9 +320,9 @@ impl PyAssessor {
 /// GIL released;
 /// `progress(neurons)` is called after every neuron of any network.
 /// `channel_names` and `channels`: the extra channels' names and samples;
-/// `cycles`: the cycles' lengths.
+/// `cycles`: the cycles' lengths, `cycle_names` what an error calls them.
 #[pyfunction]
-#[pyo3(signature = (r, y, progress=None, channel_names=None, channels=None, cycles=None, **settings))]
+#[pyo3(signature = (r, y, progress=None, channel_names=None, channels=None, cycles=None, cycle_names=None, **settings))]
 #[allow(clippy::too_many_arguments)]
 pub fn fit_assessor<'py>(
     py: Python<'py>,
@@ -328,6 +332,7 @@ pub fn fit_assessor<'py>(
     channel_names: Option<Vec<String>>,
     channels: Option<&Bound<'py, PyAny>>,
     cycles: Option<&Bound<'py, PyAny>>,
+    cycle_names: Option<Vec<String>>,
     settings: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<(PyAssessor, Bound<'py, PyDict>, Option<String>)> {
     let config: AssessorConfig = with_overrides("Assessor", &AssessorConfig::default(), settings)?;
@@ -341,6 +346,7 @@ pub fn fit_assessor<'py>(
         y: &y,
         aux: &aux,
         cycles: &cycles,
+        cycle_names: cycle_names.as_deref().unwrap_or_default(),
     };
     let fitted = interruptible_reporting(py, progress, |monitor| {
         config.fit_recording(&recording, &names, monitor)

@@ -148,7 +148,7 @@ impl PyCommand {
         Self(Command::paper())
     }
 
-    /// amplitude * sin(angular_frequency * t).
+    /// amplitude * sin(angular_frequency * t), by default the paper's (Eq. 18).
     #[staticmethod]
     #[pyo3(signature = (amplitude = None, angular_frequency = None))]
     fn sine(

@@ -190,7 +190,7 @@ impl PyCalibration {
             )));
         }
         Ok(PyCalibration(Calibration {
-            index: index_of(on)?,
+            index: index_named(on)?,
             limit,
             confidence,
             levels,
@@ -245,7 +245,7 @@ impl PyCalibration {
     }
 }
 
-fn index_of(on: &str) -> PyResult<Index> {
+fn index_named(on: &str) -> PyResult<Index> {
     match on {
         "health" => Ok(Index::Health),
         "severity" => Ok(Index::Severity),
@@ -255,20 +255,69 @@ fn index_of(on: &str) -> PyResult<Index> {
     }
 }
 
+/// The index `on` names ("health" when not given).
+fn index_of(on: Option<&Bound<'_, PyAny>>) -> PyResult<Index> {
+    let Some(on) = on else {
+        return Ok(Index::Health);
+    };
+    on.extract::<&str>()
+        .map_err(|_| {
+            ParameterError::new_err(format!(
+                "on must be \"health\" or \"severity\", not {}",
+                on.repr().map(|r| r.to_string()).unwrap_or_default()
+            ))
+        })
+        .and_then(index_named)
+}
+
+/// `axes` as (times, values) pairs, each pair's kind checked.
+fn pairs<'py>(axes: &Bound<'py, PyAny>) -> PyResult<Vec<(Bound<'py, PyAny>, Bound<'py, PyAny>)>> {
+    let bad = |what: String| {
+        ParameterError::new_err(format!(
+            "axes must be a list of (times, values) pairs: {what}"
+        ))
+    };
+    if axes.is_instance_of::<pyo3::types::PyString>() {
+        return Err(bad("got a str".into()));
+    }
+    let items = axes.try_iter().map_err(|_| {
+        bad(format!(
+            "got {}",
+            axes.get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_default()
+        ))
+    })?;
+    items
+        .enumerate()
+        .map(|(i, item)| {
+            let item = item?;
+            item.extract::<(Bound<'py, PyAny>, Bound<'py, PyAny>)>()
+                .map_err(|_| {
+                    bad(format!(
+                        "axes[{i}] is {}",
+                        item.repr().map(|r| r.to_string()).unwrap_or_default()
+                    ))
+                })
+        })
+        .collect()
+}
+
 /// The interval's levels from `axes` (a list of (times, values) pairs, one
 /// per axis): the forecasts each made before it reached `limit`, at least
 /// 2/(1 − confidence) of them.
 #[pyfunction]
-#[pyo3(signature = (axes, *, limit, on = "health", confidence = None))]
+#[pyo3(signature = (axes, *, limit, on = None, confidence = None))]
 pub fn calibrate(
     py: Python<'_>,
-    axes: Vec<(Bound<'_, PyAny>, Bound<'_, PyAny>)>,
+    axes: &Bound<'_, PyAny>,
     limit: &Bound<'_, PyAny>,
-    on: &str,
+    on: Option<&Bound<'_, PyAny>>,
     confidence: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyCalibration> {
     let index = index_of(on)?;
-    let series = axes
+    let series = pairs(axes)?
         .iter()
         .enumerate()
         .map(|(i, (times, values))| {
@@ -292,16 +341,29 @@ pub fn calibrate(
 /// `limit`; `on` is "health" or "severity"; with a `calibration`, its
 /// interval at the calibration's levels.
 #[pyfunction]
-#[pyo3(signature = (times, values, *, limit, on = "health", confidence = None, calibration = None))]
+#[pyo3(signature = (times, values, *, limit, on = None, confidence = None, calibration = None))]
 pub fn forecast(
     times: &Bound<'_, PyAny>,
     values: &Bound<'_, PyAny>,
     limit: &Bound<'_, PyAny>,
-    on: &str,
+    on: Option<&Bound<'_, PyAny>>,
     confidence: Option<&Bound<'_, PyAny>>,
-    calibration: Option<PyRef<'_, PyCalibration>>,
+    calibration: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<PyForecast> {
     let index = index_of(on)?;
+    let calibration = calibration
+        .map(|c| {
+            c.extract::<PyRef<'_, PyCalibration>>().map_err(|_| {
+                ParameterError::new_err(format!(
+                    "calibration must be an hsa.Calibration (hsa.calibrate), got {}",
+                    c.get_type()
+                        .name()
+                        .map(|n| n.to_string())
+                        .unwrap_or_default()
+                ))
+            })
+        })
+        .transpose()?;
     let (times, values) = (signal(times, "times")?, signal(values, "values")?);
     let limit = real(limit, "limit")?;
     if calibration.is_some() && confidence.is_some() {
