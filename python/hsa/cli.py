@@ -204,10 +204,11 @@ def _aux(values: list[str] | None) -> dict[str, str]:
     return pairs
 
 
-def _channels(args: argparse.Namespace, columns: dict[str, str]) -> dict[str, str]:
-    """A model's channels (each with the column it was fitted from), each
-    read from that column or from the one --aux CHANNEL=COLUMN names."""
-    given = _aux(getattr(args, "aux", None))
+def _channels(args: argparse.Namespace, fitted: Any) -> dict[str, str]:
+    """A model's channels (their names, or {channel: the column it was
+    fitted from}), each read from that column or from the one --aux
+    CHANNEL=COLUMN names."""
+    columns, given = aux_columns(fitted), _aux(getattr(args, "aux", None))
     unknown = [name for name in given if name not in columns]
     if unknown:
         has = f"its channels are {', '.join(map(repr, columns))}" if columns else "it has none"
@@ -324,7 +325,7 @@ def _assess_fleet(args: argparse.Namespace) -> int:
             setattr(fleet, option, getattr(args, option))
     if args.y is not None or args.error is not None:  # the position, or the tracking error in its place
         fleet.y, fleet.error = args.y, args.error
-    fleet.aux = _channels(args, aux_columns(fleet.aux))
+    fleet.aux = _channels(args, fleet.aux)
     diagnoser = hsa.Diagnoser.load(args.diagnoser) if args.diagnoser else None
     table = fleet.assess(_frame(args, fleet.cycle), unknown=args.unknown, history=args.history, at=args.at,
                          diagnoser=diagnoser)
@@ -382,7 +383,7 @@ def _assess(args: argparse.Namespace) -> int:
     assessor = hsa.Assessor.load(args.model)
     diagnoser = hsa.Diagnoser.load(args.diagnoser) if args.diagnoser else None
     try:
-        log = _read(args, _channels(args, {name: name for name in assessor.channels_}))
+        log = _read(args, _channels(args, assessor.channels_))
     except hsa.DataError as err:
         restarts = "runs backwards" in str(err) or "duplicate time stamp" in str(err)  # time restarts at each cycle
         if assessor.spot_ != "cycle" or args.cycle is not None or "--cycle" in str(err) or not restarts:
@@ -537,7 +538,7 @@ def _learned_examples(args: argparse.Namespace, assessor: "hsa.Assessor") -> tup
         if not sep or not label or not path:
             raise hsa.ParameterError(f"--learn takes LABEL=LOG, got {item!r}")
         args.log = [path]
-        assessments.append(assessor.assess(_read(args, _channels(args, {name: name for name in assessor.channels_}))))
+        assessments.append(assessor.assess(_read(args, _channels(args, assessor.channels_))))
         labels.append(label)
     return assessments, labels
 
@@ -582,7 +583,7 @@ def _diagnose(args: argparse.Namespace) -> int:
     _check_csv_output(args.output)
     assessor = hsa.Assessor.load(args.model)
     diagnoser = hsa.Diagnoser.load(args.diagnoser)
-    log = _read(args, _channels(args, {name: name for name in assessor.channels_}))
+    log = _read(args, _channels(args, assessor.channels_))
     result = assessor.assess(log)
     faults, fault = diagnoser.named(result, all_spots=True if args.all_spots else None)
     if args.output:
