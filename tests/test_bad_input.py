@@ -1034,6 +1034,8 @@ STREAM_BAD = [
     ("push True", lambda s, r, y: s.push(True, 1.0), ParameterError, ["r"]),
     ("push array", lambda s, r, y: s.push(np.array([1.0]), 1.0), ParameterError, ["r"]),
     ("push complex", lambda s, r, y: s.push(1j, 1.0), ParameterError, ["r"]),
+    ("push numpy complex", lambda s, r, y: s.push(np.complex128(0.01 + 5j), 1.0), ParameterError, ["r"]),
+    ("push numpy complex64", lambda s, r, y: s.push(0.0, np.complex64(0.01)), ParameterError, ["y"]),
     ("push_many lengths differ", lambda s, r, y: s.push_many(r, y[:-1]), DataError, ["300", "299"]),
     ("push_many 2-D", lambda s, r, y: s.push_many(np.c_[r, r], y), DataError, ["1-D"]),
     ("push_many scalar", lambda s, r, y: s.push_many(1.0, 1.0), DataError, ["1-D"]),
@@ -1350,6 +1352,37 @@ CTRL_C = [
         "hsa.Assessor(observer_goal=0, observer_neurons=3000).fit(r, y)",
     ),
 ]
+
+
+def test_ctrl_c_in_push_many_leaves_the_stream_as_before_the_call():
+    code = """
+import sys, numpy as np, hsa
+run = hsa.simulate(duration=600.0, noise_std=2e-4, seed=1)
+model = hsa.Assessor().fit(run.r, run.y)
+stream = model.stream()
+stream.push_many(run.r[:10], run.y[:10])
+r, y = np.tile(run.r, 2000), np.tile(run.y, 2000)
+print("ready", flush=True)
+try:
+    stream.push_many(r, y)
+except KeyboardInterrupt:
+    spots = stream.push_many(run.r[10:10 + 2 * model.window_], run.y[10:10 + 2 * model.window_])
+    print("interrupted", [s.index for s in spots], flush=True)
+    sys.exit(42)
+"""
+    child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert child.stdout.readline().strip() == "ready"
+        time.sleep(0.5)  # let the call start
+        child.send_signal(signal.SIGINT)
+        out, err = child.communicate(timeout=30)
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait()
+    assert child.returncode == 42, f"rc {child.returncode}, stdout {out!r}, stderr {err[-500:]!r}"
+    # only the 10 samples before the call were taken: the next spots are the first two
+    assert out.strip() == "interrupted [0, 1]", out
 
 
 @pytest.mark.parametrize("setup, call", [c[1:] for c in CTRL_C], ids=[c[0] for c in CTRL_C])

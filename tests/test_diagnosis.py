@@ -170,7 +170,7 @@ def test_it_pickles_saves_and_loads(plain, tmp_path):
         hsa.Diagnoser.load(path)
     document["version"] = 9
     path.write_text(json.dumps(document))
-    with pytest.raises(hsa.DataError, match=r"diagnoser.json: diagnoser: version"):
+    with pytest.raises(hsa.DataError, match=r"invalid diagnoser file: .*diagnoser.json: version"):
         hsa.Diagnoser.load(path)
 
 
@@ -185,6 +185,18 @@ def test_bad_use_is_a_clear_error(plain, hydraulic):
     for reserved in ("normal", "unknown", ""):
         with pytest.raises(hsa.DataError, match="fault label"):
             hsa.Diagnoser().fit(assessments[:1], [reserved])
+    with pytest.raises(hsa.DataError, match="must not be empty or blank"):
+        hsa.Diagnoser().fit(assessments[:1], [" "])
+    # a missing label (an empty cell of a frame) is not the fault "None" or "nan"
+    for missing in (None, float("nan")):
+        with pytest.raises(hsa.ParameterError, match=r"labels\[1\] = .*a fault label is a name .*a missing label\?"):
+            hsa.Diagnoser().fit(assessments[:2], [labels[0], missing])
+    with pytest.raises(hsa.ParameterError, match=r"labels\[0\] = 1.5"):
+        hsa.Diagnoser().fit(assessments[:1], [1.5])
+    fitted = hsa.Diagnoser().fit(assessments, labels)
+    with pytest.raises(hsa.ParameterError, match=r"an hsa.Diagnoser \(the fitted estimator itself\), got "
+                                                 r"hsa._core.Diagnoser"):
+        model.stream(fitted.model_)
     for rate in (0.7, 1e-17):  # 1 - 1e-17 is 1: it said the spots were too few
         with pytest.raises(hsa.ParameterError, match="unknown_rate"):
             hsa.Diagnoser(unknown_rate=rate).fit(assessments, labels)

@@ -144,6 +144,12 @@ def test_unknown_axes_are_an_error_or_listed(fleet, runs):
     assert set(table["axis"]) == {1} and table.attrs["unknown_axes"] == [42]
 
 
+def test_two_axes_of_one_name_as_text_are_refused(runs):
+    frame = long_frame(runs, [1, "1"], seed=5)  # a history and a CSV would know both as "1"
+    with pytest.raises(hsa.DataError, match="axis 1 and '1' are both '1' as text"):
+        hsa.Fleet().fit(frame)
+
+
 def test_bad_frames_are_clear_errors(fleet, runs):
     frame = long_frame(runs, [0, 1], seed=4)
     with pytest.raises(hsa.DataError, match="no column 'y'"):

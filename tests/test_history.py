@@ -113,21 +113,25 @@ def test_a_calibration_and_its_forecast_are_the_references():
         axes.append((days, 1 / (1 + np.exp(z))))
     axes.append((np.arange(2.0), np.array([0.9, 0.2])))  # too short: passed over
     ours = hsa.calibrate(axes, limit=0.35, confidence=0.8)
-    levels, forecasts, used = ref.calibration(axes, 0.35, confidence=0.8)
+    levels, median, forecasts, used = ref.calibration(axes, 0.35, confidence=0.8)
     assert (ours.forecasts, ours.axes) == (forecasts, used) and used >= 3
     assert ours.levels == pytest.approx(levels, abs=1e-7)
+    assert ours.median == pytest.approx(median, abs=1e-7) and abs(median - 0.5) > 0.01
     assert (ours.confidence, ours.limit, ours.on) == (0.8, 0.35, "health")
     kept = pickle.loads(pickle.dumps(ours))
-    assert (kept.levels, kept.limit, kept.on, kept.confidence, kept.forecasts) == (
-        ours.levels, 0.35, "health", 0.8, forecasts)
+    assert (kept.levels, kept.median, kept.limit, kept.on, kept.confidence, kept.forecasts) == (
+        ours.levels, ours.median, 0.35, "health", 0.8, forecasts)
     with pytest.raises(hsa.ParameterError, match="levels are two probabilities"):
         hsa.Calibration((0.9, 0.1), 0.35, "health", 0.8, 1, 1)
+    with pytest.raises(hsa.ParameterError, match="the median level lies between the levels"):
+        hsa.Calibration((0.6, 0.9), 0.35, "health", 0.8, 1, 1)  # a pickle from before the median: 0.5
     days, health = axes[0][0][:8], axes[0][1][:8]
     f = hsa.forecast(days, health, limit=0.35, calibration=ours)
-    time_, low, high, *_ = ref.forecast(days, health, 0.35, levels=ours.levels)
+    time_, low, high, *_ = ref.forecast(days, health, 0.35, levels=ours.levels, median=ours.median)
     span = days[-1] - days[0]
     assert f.levels == ours.levels and f.confidence == 0.8
     assert f.time == pytest.approx(time_, abs=1e-7 * span)
+    assert f.low <= f.time <= f.high
     for mine, theirs in ((f.low, low), (f.high, high)):
         assert (mine is None) == (theirs is None)
         if theirs is not None:
@@ -246,9 +250,13 @@ def test_a_history_calibrates_on_its_axes_that_reached_the_limit(target, model_a
     expected = hsa.forecast(*(history.trend("C")[c].to_numpy() for c in ("at", "health_median")), limit=0.35,
                             calibration=hsa.calibrate(series, limit=0.35))
     ours = history.forecast("C", calibrate=True)
-    assert ours.time is not None and ours.levels != history.forecast("C").levels
+    assert ours.levels != history.forecast("C").levels
     assert (ours.time, ours.low, ours.high, ours.levels) == (expected.time, expected.low, expected.high,
                                                              expected.levels)
+    # A and B fell to the limit at once, long before any forecast said: the
+    # forecasts gave the truth tiny probabilities, and the calibrated time
+    # (at their median) lies before anything this trend bounds
+    assert history.calibration(excluding="C").median < 1e-3 and ours.time is None
     assert history.calibration(excluding="C").levels == expected.levels
     assert history.calibration().forecasts == 2 * 10  # each of A, B: forecasts from runs 1-11 ... 1-20
     # one of them alone has 10 forecasts, fewer than the 20 that place the 5 % and 95 % levels
@@ -257,8 +265,7 @@ def test_a_history_calibrates_on_its_axes_that_reached_the_limit(target, model_a
     if "://" not in target:  # the CLI, on the SQLite file
         capsys.readouterr()
         assert cli.main(["trend", target, "C", "--calibrate"]) == 0
-        when = datetime.datetime.fromtimestamp(ours.time, datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-        assert f"forecast (health): {when}" in capsys.readouterr().out
+        assert "forecast (health): no time at the calibration's levels" in capsys.readouterr().out
 
 
 def test_a_recorded_run_is_its_assessment(target, model_and_runs):
@@ -319,7 +326,7 @@ def test_times_are_read_as_date_times_and_bad_ones_refused(target, model_and_run
     history.record("A", runs[0], at=datetime.datetime(2262, 4, 10))
     assert len(history.trend("A")) == 3
     for unknown in (history.trend, history.forecast):
-        with pytest.raises(hsa.ParameterError, match="no axis 'B'.*recorded: A"):
+        with pytest.raises(hsa.ParameterError, match="no axis 'B'.*recorded: 'A'"):
             unknown("B")
     with pytest.raises(hsa.ParameterError, match="severity forecast needs"):
         history.forecast("A", on="severity")
@@ -564,6 +571,12 @@ def test_an_axis_past_the_limit_is_reached_and_listed_first(tmp_path, model_and_
     assert cli.main(["trend", db, "--limit", repr(limit)]) == 0
     table = capsys.readouterr().out.splitlines()
     assert table[1].startswith("H ") and "reached" in table[1] and table[2].startswith("G "), table
+    # two runs, the last past the limit: too few to forecast, but reached, and first
+    history.record_many([("F", runs[i], 1.8e9 + d * DAY) for d, i in enumerate((0, len(runs) - 1))])
+    assert cli.main(["trend", db, "--limit", repr(limit)]) == 0
+    table = capsys.readouterr().out.splitlines()
+    first = [row for row in table[1:3] if row.startswith("F ")]
+    assert first and "reached: the last run is at or past the limit (too few runs for a forecast)" in first[0], table
 
 
 def test_a_history_and_a_forecast_pickle(tmp_path, model_and_runs):
@@ -595,3 +608,86 @@ def test_a_history_in_a_missing_folder_or_behind_a_password_says_so_plainly(tmp_
         hsa.History("postgresql+psycopg://user:s3cret@127.0.0.1:1/x")
     message = str(error.value)
     assert "s3cret" not in message and "user:***@127.0.0.1:1/x" in message and "\n" not in message, message
+
+
+def test_an_axis_without_an_assessed_spot_keeps_the_columns_numeric(target, model_and_runs, tmp_path, capsys):
+    model, runs = model_and_runs
+    run = hsa.simulate(None, duration=30, noise_std=1e-5, seed=60)
+    dead = model.assess(run.r, np.full(len(run), np.nan))  # a dead sensor: every spot invalid
+    assert not (dead.status == "assessed").any()
+    history = hsa.History(target)
+    history.record("dead", dead, at=1.0)
+    history.record("A", runs[0], at=1.0)
+    trend = history.trend("dead")
+    for column in ("at", "health_median", "health_min", "severity_median"):
+        assert trend[column].dtype == np.float64, column
+    assert np.isnan(trend["health_median"].iloc[0])
+    assert str(trend["time"].dtype) == "datetime64[ns, UTC]"
+    # the overview of every axis goes on past it
+    from hsa import cli
+
+    assert cli.main(["trend", target]) == 0
+    out = capsys.readouterr().out
+    assert "dead" in out and "A" in out
+
+
+def test_odd_targets_axes_and_settings_are_clear_errors(target, model_and_runs):
+    _, runs = model_and_runs
+    for memory in ("sqlite://", "sqlite:///:memory:"):
+        with pytest.raises(hsa.ParameterError, match="an in-memory SQLite database is not a history"):
+            hsa.History(memory)
+    history = hsa.History(target)
+    with pytest.raises(hsa.ParameterError, match="is not valid text"):
+        history.record("\udcff\udcfe", runs[0], at=1.0)
+    with pytest.raises(hsa.ParameterError, match="is not valid text"):
+        history.trend("\udcff")
+    # an unknown axis names the first ten recorded, quoted, and how many more
+    history.record_many([(f"axis {i:02d}", runs[0], 1.0) for i in range(12)])
+    with pytest.raises(hsa.ParameterError) as err:
+        history.trend("nope")
+    assert "(recorded: 'axis 00', 'axis 01'," in str(err.value) and "'axis 09' and 2 more)" in str(err.value)
+
+
+def test_a_calibrated_forecast_refuses_another_confidence(model_and_runs, tmp_path):
+    rng = np.random.default_rng(5)
+    axes = []
+    for _ in range(4):
+        days = np.arange(20.0)
+        axes.append((days, 1 / (1 + np.exp(-2 + 0.25 * days + rng.normal(0, 0.1, 20)))))
+    calibration = hsa.calibrate(axes, limit=0.35)
+    _, runs = model_and_runs
+    history = hsa.History(tmp_path / "h.db")
+    history.record_many([("A", run, float(day)) for day, run in enumerate(runs)])
+    with pytest.raises(hsa.ParameterError, match="confidence = 0.5: a calibrated forecast's confidence is its"):
+        history.forecast("A", calibrate=calibration, confidence=0.5)
+
+
+def test_a_reader_does_not_wait_for_a_writer(model_and_runs, tmp_path):
+    import sqlite3
+    import time as clock
+
+    _, runs = model_and_runs
+    path = tmp_path / "h.db"
+    hsa.History(path).record("A", runs[0], at=1.0)
+    writer = sqlite3.connect(path, isolation_level=None)
+    writer.execute("BEGIN IMMEDIATE")  # another process's long record_many holds the write lock
+    try:
+        start = clock.monotonic()
+        assert len(hsa.History(path).trend("A")) == 1
+        assert clock.monotonic() - start < 10  # it waited 60 s for the lock, then failed
+    finally:
+        writer.execute("ROLLBACK")
+        writer.close()
+
+
+def test_an_axis_name_with_dollars_is_drawn_as_text(model_and_runs, tmp_path):
+    pytest.importorskip("matplotlib")
+    from hsa.history import trend_figure
+
+    _, runs = model_and_runs
+    history = hsa.History(tmp_path / "h.db")
+    name = "Pumpe $1 $2 A$\\undefined$"
+    history.record_many([(name, run, float(day)) for day, run in enumerate(runs)])
+    figure = trend_figure(history.trend(name), None, on="health", limit=0.35, title=name, path=tmp_path / "t.png")
+    assert (tmp_path / "t.png").stat().st_size > 0
+    assert figure.axes[0].get_title() == name.replace("$", "\\$")

@@ -343,7 +343,7 @@ def test_the_command_line_takes_cyclic_logs_channels_and_conditions(tmp_path, tr
     one = pd.read_csv(tmp_path / "leak.csv").query("cycle == 7").drop(columns="cycle")
     one.to_csv(tmp_path / "one.csv", index=False)
     done = _cli("assess", str(model), str(tmp_path / "one.csv"))
-    assert done.returncode == 0 and "1 spots" in done.stdout, (done.stdout, done.stderr)
+    assert done.returncode == 0 and "Assessment(1 spot, " in done.stdout, (done.stdout, done.stderr)
     assert "without --cycle this log is one cycle, one spot" in done.stderr, done.stderr
     # one model per condition: a fleet file, each row to its condition's
     fleet = tmp_path / "fleet.json"

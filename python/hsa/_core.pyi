@@ -453,9 +453,13 @@ class Calibration:
         confidence: float,
         forecasts: int,
         axes: int,
+        median: float = 0.5,
     ) -> None: ...
     @property
     def levels(self) -> tuple[float, float]: ...
+    @property
+    def median(self) -> float:
+        """The probability the forecast's time is taken at."""
     @property
     def confidence(self) -> float: ...
     @property

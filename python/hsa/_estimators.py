@@ -657,7 +657,9 @@ class Assessor(_Estimator):
         if diagnoser is None:
             return model.stream()
         if not callable(getattr(diagnoser, "_fitted", None)):
-            raise _core.ParameterError(f"diagnoser must be an hsa.Diagnoser, got {type(diagnoser).__name__}")
+            kind = type(diagnoser)
+            raise _core.ParameterError(f"diagnoser must be an hsa.Diagnoser (the fitted estimator itself), got "
+                                       f"{kind.__module__}.{kind.__qualname__}")
         return model.stream(diagnoser._fitted("model_"))
 
     def save(self, path: Any) -> None:
@@ -710,10 +712,11 @@ class Assessor(_Estimator):
 
     @property
     def alarm_limit_(self) -> float | None:
-        """The severity (dB) above which a spot is in alarm: the training
-        spots' mean plus k standard deviations, k the one-sided normal
-        tolerance factor for ``false_alarm_rate`` at ``alarm_confidence``
-        (None for a model file of version 1)."""
+        """The severity (dB) above which a spot is in alarm: the wider of
+        the tolerance bounds on the dB values and on their cube root, k
+        the one-sided normal tolerance factor for ``false_alarm_rate``/4 at
+        ``alarm_confidence`` (docs/health.md "Alarm"; None for a model file
+        of version 1)."""
         return self._fitted("model_").alarm_limit
 
     @property

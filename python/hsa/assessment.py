@@ -105,7 +105,7 @@ class Assessment:
 
     def __repr__(self) -> str:
         assessed = self.status == "assessed"
-        summary = f"{len(self)} spots"
+        summary = f"{len(self)} spot{'' if len(self) == 1 else 's'}"
         if assessed.any():
             cv = self.cv[assessed]
             summary += f", CV mean {float(cv.mean()):.3f} min {float(cv.min()):.3f}"

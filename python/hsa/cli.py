@@ -102,15 +102,16 @@ def _log_arguments(parser: argparse.ArgumentParser) -> None:
                         f"{_core.REPORTED_JITTER:g}")
     parser.add_argument("--cycle", metavar="NAME", help="column naming each row's cycle (a move): time may "
                         "restart at each, and each cycle is one spot")
-    _aux_argument(parser, "")
+    _aux_argument(parser, "", fitting=parser.prog.endswith(" fit"))
     parser.add_argument("--quiet", action="store_true", help="no progress bar, only warnings and errors")
 
 
-def _aux_argument(parser: argparse.ArgumentParser, logs: str) -> None:
+def _aux_argument(parser: argparse.ArgumentParser, logs: str, fitting: bool) -> None:
+    what = ("the channels to fit" if fitting else "the column of a model's channel where it has another name "
+            "(default: the channel's own name)")
     parser.add_argument("--aux", action="append", metavar="CHANNEL[=COLUMN]",
                         help=f"an extra channel (a motor current, a chamber pressure) of the{logs} log(s), read from "
-                        "its column or from COLUMN; repeat or comma-separate. hsa fit: the channels to fit; "
-                        "otherwise the column of a model's channel where it has another name")
+                        f"its column or from COLUMN; repeat or comma-separate: {what}")
 
 
 #: The log options' defaults (None in the parsers: a fleet file applies only those given).
@@ -446,12 +447,18 @@ def _trend(args: argparse.Namespace) -> int:
         for axis in history.axes():
             trend = history.trend(axis)
             forecast = _forecast(history, axis, args, calibration)
-            rows.append((axis, len(trend), float(trend.health_median.iloc[-1]), forecast))
+            values = trend[f"{args.on}_median"].dropna()  # the last run with an assessed spot
+            last = float(values.iloc[-1]) if len(values) else float("nan")
+            past = last <= _limit(args) if args.on == "health" else last >= _limit(args)
+            rows.append((axis, len(trend), last, forecast, past))
         # those past the limit first, then the soonest; an axis without a forecast time last
-        rows.sort(key=lambda r: _soonest(r[3]))
-        print(f"{'axis':<12} {'runs':>5} {'health':>7}  reaches {args.on} {_limit(args):g} at")
-        for axis, runs, health, forecast in rows:
-            print(f"{axis:<12} {runs:>5} {health:>7.3f}  {forecast_text(forecast)}")
+        rows.sort(key=lambda r: float("-inf") if r[4] else _soonest(r[3]))
+        print(f"{'axis':<12} {'runs':>5} {args.on:>8}  reaches {args.on} {_limit(args):g} at")
+        for axis, runs, last, forecast, past in rows:
+            text = forecast_text(forecast)
+            if forecast is None and past:  # too few runs to forecast, but there already
+                text = "reached: the last run is at or past the limit (too few runs for a forecast)"
+            print(f"{axis:<12} {runs:>5} {last:>8.3f}  {text}")
         return 0
     trend = history.trend(args.axis)
     # the forecast first: a bad --limit or --confidence is an error before any output
@@ -698,7 +705,7 @@ def main(argv: list[str] | None = None) -> int:
     sig.add_argument("--time-units", default="s", choices=sorted(TIME_UNITS), help="unit of t of the --learn logs")
     sig.add_argument("--jitter", type=float, default=DEFAULT_JITTER, help=argparse.SUPPRESS)
     sig.add_argument("--cycle", metavar="NAME", help="cycle column of the --learn logs")
-    _aux_argument(sig, " --learn")
+    _aux_argument(sig, " --learn", fitting=False)
     sig.add_argument("--quiet", action="store_true", help="only warnings and errors")
     sig.set_defaults(func=_signatures)
 

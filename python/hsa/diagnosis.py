@@ -64,7 +64,8 @@ class Diagnoser(_Estimator):
     axis or condition, with the same features). ``predict`` names each spot
     of an Assessment, ``predict_proba`` gives the labels' probabilities.
     Learned attributes: ``labels_``, ``feature_names_``, ``signatures_``
-    (a table per label), ``model_`` (the core diagnoser).
+    (a dict of arrays, one entry per component of each label's
+    signature), ``model_`` (the core diagnoser).
     """
 
     def __init__(self, unknown_rate: float = 0.01, confidence: float = 0.9, all_spots: bool = False) -> None:
@@ -82,7 +83,7 @@ class Diagnoser(_Estimator):
         if isinstance(assessments, Assessment):
             raise _core.ParameterError("fit takes a sequence of Assessments (one label each), not one Assessment")
         assessments = _listed(assessments, "assessments")
-        labels = [str(label) for label in labels] if not isinstance(labels, str) else [labels]
+        labels = _labels(labels)
         if len(labels) != len(assessments):
             raise _core.DataError(
                 f"{len(labels)} labels for {len(assessments)} assessments: give one label per assessment"
@@ -148,10 +149,10 @@ class Diagnoser(_Estimator):
 
     @property
     def signatures_(self) -> dict[str, np.ndarray]:
-        """One row per component of each label's signature (one per
-        Assessment it was learnt from): label, spots, Ledoit-Wolf shrinkage,
-        median size |d|, the unknown limit on Q, and the mean direction
-        (components x deviations)."""
+        """A dict of arrays with one entry per component of each label's
+        signature (one per Assessment it was learnt from): label, spots,
+        Ledoit-Wolf shrinkage, median size |d|, the unknown limit on Q, and
+        the mean direction (components x deviations)."""
         model = self._fitted("model_")
         label, spots, shrinkage, size, limit = model.signature_table()
         return {"label": np.array(label, dtype=object), "spots": spots, "shrinkage": shrinkage,
@@ -171,6 +172,19 @@ class Diagnoser(_Estimator):
         diagnoser = cls(**json.loads(model.settings_json()))
         diagnoser.model_ = model
         return diagnoser
+
+
+def _labels(labels: Any) -> list[str]:
+    """The fault labels as names: str, or integer codes written as text; a
+    missing label (None, NaN: an empty cell of a frame) is an error naming
+    its place, not the fault "None" or "nan"."""
+    labels = [labels] if isinstance(labels, str) else _listed(labels, "labels")
+    for i, label in enumerate(labels):
+        if not isinstance(label, (str, int, np.integer)) or isinstance(label, (bool, np.bool_)):
+            missing = label is None or (isinstance(label, float) and label != label)
+            raise _core.ParameterError(f"labels[{i}] = {label!r}: a fault label is a name (str) or an integer "
+                                       "code" + (" (a missing label?)" if missing else ""))
+    return [str(label) for label in labels]
 
 
 def _listed(values: Any, what: str) -> list:

@@ -7,10 +7,10 @@ Assessor per axis, in parallel threads (each fit releases the GIL).
 ``Fleet.assess(frame)`` gives one row per axis and spot. An axis of the
 frame without a model is an error by default (``unknown="error"``), or is
 left out and listed in the result's ``attrs["unknown_axes"]``
-(``unknown="skip"``); any other problem of an axis (a missing column, a
-time step different from its model's, duplicate time stamps) is an error
-naming the axis. Rows without an axis id (NaN, None) are an error, not
-left out. On a cluster, ``hsa.dask`` runs the same per partition.
+(``unknown="skip"``); any other problem of an axis's rows (a time step
+different from its model's, duplicate time stamps) is an error naming
+the axis; a column missing from the frame is one naming the column. Rows
+without an axis id (NaN, None) are an error, not left out. On a cluster, ``hsa.dask`` runs the same per partition.
 
 The groups need not be axes: ``Fleet(by="load", cycle="group",
 aux=["current"])`` fits one model per operating condition of a cyclic log
@@ -97,6 +97,13 @@ class Fleet(_Estimator):
         groups = self._groups(frame)
         if not groups:
             raise _core.DataError("the frame has no rows: no axis to fit")
+        # a history (and a CSV) knows an axis by its name as text
+        named: dict[str, Any] = {}
+        for axis, _ in groups:
+            if str(axis) in named:
+                raise _core.DataError(f"{self.by} {named[str(axis)]!r} and {axis!r} are both {str(axis)!r} as text "
+                                      "(the name a history records and a CSV log reads): give them distinct names")
+            named[str(axis)] = axis
         given = self.settings or {}
         if not isinstance(given, Mapping):
             raise _core.ParameterError(f"settings is a dict of Assessor settings, not {given!r}")

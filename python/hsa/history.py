@@ -145,6 +145,9 @@ def check_target(target: Any) -> str:
     if not isinstance(target, (str, os.PathLike)):
         raise _core.ParameterError(f"a history is a file path or an SQLAlchemy URL, got {type(target).__name__}")
     target = os.fspath(target)
+    if target.startswith("sqlite") and target.split("?")[0] in ("sqlite://", "sqlite:///", "sqlite:///:memory:"):
+        raise _core.ParameterError(f"history {target!r}: an in-memory SQLite database is not a history (each "
+                                   "connection would see its own, and nothing is kept): give a file")
     folder = os.path.dirname(os.path.abspath(target))
     if "://" not in target and not os.path.isdir(folder):
         above = next((p for p in (folder, *map(str, Path(folder).parents)) if os.path.exists(p)), None)
@@ -218,26 +221,38 @@ class History:
         return self._meta.tables[name]
 
     def _migrate(self) -> None:
-        sa = self._sa
+        """Creates or upgrades the schema. A history already of this
+        version is only read (no write lock: a reader does not wait for a
+        writer, and a read-only copy opens)."""
+        with self._connect() as connection:
+            if self._schema_of(connection) == SCHEMA_VERSION:
+                return
         with self._connect(write=True) as connection:
-            inspector = sa.inspect(connection)
-            version = 0
-            if inspector.has_table("hsa_schema"):
-                row = connection.execute(sa.select(self._table("hsa_schema").c.version)).first()
-                version = row[0] if row else 0
-            elif inspector.get_table_names():
-                raise _core.FileError(f"{self._shown} holds tables but no hsa_schema: not an hsa history")
-            if version > SCHEMA_VERSION:
-                raise _core.FileError(
-                    f"{self._shown} is a history of schema version {version}; this hsa reads up to "
-                    f"{SCHEMA_VERSION}: upgrade hsa"
-                )
+            version = self._schema_of(connection)
             for step in range(version + 1, SCHEMA_VERSION + 1):
-                MIGRATIONS[step](connection, sa)
+                MIGRATIONS[step](connection, self._sa)
             if version < SCHEMA_VERSION:
                 schema = self._table("hsa_schema")
                 connection.execute(schema.delete())
                 connection.execute(schema.insert().values(version=SCHEMA_VERSION))
+
+    def _schema_of(self, connection: Any) -> int:
+        """The schema version of the database (0: empty); an error for one
+        that is not a history or is newer than this hsa reads."""
+        sa = self._sa
+        inspector = sa.inspect(connection)
+        version = 0
+        if inspector.has_table("hsa_schema"):
+            row = connection.execute(sa.select(self._table("hsa_schema").c.version)).first()
+            version = row[0] if row else 0
+        elif inspector.get_table_names():
+            raise _core.FileError(f"{self._shown} holds tables but no hsa_schema: not an hsa history")
+        if version > SCHEMA_VERSION:
+            raise _core.FileError(
+                f"{self._shown} is a history of schema version {version}; this hsa reads up to "
+                f"{SCHEMA_VERSION}: upgrade hsa"
+            )
+        return int(version)
 
     @contextlib.contextmanager
     def _connect(self, write: bool = False) -> Any:
@@ -343,7 +358,10 @@ class History:
         pandas = _extras.require("pandas", "History.trend()")
         rows = self._runs(axis)
         frame = pandas.DataFrame(rows, columns=_TREND_COLUMNS)
-        frame.insert(2, "time", pandas.to_datetime(frame["at"], unit="s", utc=True))
+        # one dtype whatever the values: NaN for a run without an assessed spot
+        for column in ("at", "health_median", "health_min", "severity_median"):
+            frame[column] = frame[column].astype("float64")
+        frame.insert(2, "time", pandas.to_datetime(frame["at"], unit="s", utc=True).astype("datetime64[ns, UTC]"))
         return frame
 
     def spots(self, axis: str) -> Any:
@@ -380,6 +398,9 @@ class History:
             calibrate = self.calibration(limit, on, confidence, excluding=axis)
         elif not isinstance(calibrate, _core.Calibration):
             raise _core.ParameterError(f"calibrate is True, False or a Calibration, not {calibrate!r}")
+        elif confidence != 0.9 and confidence != calibrate.confidence:
+            raise _core.ParameterError(f"confidence = {confidence}: a calibrated forecast's confidence is its "
+                                       f"calibration's ({calibrate.confidence}); give one or the other")
         return _core.forecast(times, values, limit=limit, on=on, calibration=calibrate)
 
     def calibration(self, limit: float | None = None, on: str = "health", confidence: float = 0.9,
@@ -406,15 +427,18 @@ class History:
         return times, values
 
     def _axis_id(self, connection: Any, axis: str) -> int:
+        _check_axis(axis)
         axes = self._table("axes")
         found = connection.execute(self._sa.select(axes.c.id).where(axes.c.name == axis)).scalar()
         if found is None:
-            names = connection.execute(self._sa.select(axes.c.name).order_by(axes.c.name)).scalars()
-            known = ", ".join(names) or "none"
-            raise _core.ParameterError(f"no axis {axis!r} in {self._shown} (recorded: {known})")
+            names = list(connection.execute(self._sa.select(axes.c.name).order_by(axes.c.name)).scalars())
+            known = ", ".join(map(repr, names[:10])) or "none"
+            more = f" and {len(names) - 10} more" if len(names) > 10 else ""
+            raise _core.ParameterError(f"no axis {axis!r} in {self._shown} (recorded: {known}{more})")
         return int(found)
 
     def _runs(self, axis: str) -> list[tuple]:
+        _check_axis(axis)
         if self._runs_query is None:  # built once: one query per call, joined on the axis's name
             sa, axes, runs = self._sa, self._table("axes"), self._table("runs")
             self._runs_query = (
@@ -441,10 +465,20 @@ def _unpacked(item: Any) -> tuple:
     return axis, assessment, at, diagnosis
 
 
-def _prepared(axis: Any, assessment: Any, at: Any, diagnosis: Any) -> tuple[str, dict, dict[str, np.ndarray]]:
-    """A run's row of ``runs`` and its spot columns, checked."""
+def _check_axis(axis: Any) -> None:
+    """An axis is a non-empty name that a database can store (UTF-8)."""
     if not isinstance(axis, str) or not axis:
         raise _core.ParameterError(f"an axis is a non-empty name, not {axis!r}")
+    try:
+        axis.encode("utf-8")
+    except UnicodeEncodeError:
+        raise _core.ParameterError(f"the axis name {axis!r} is not valid text (UTF-8): a name from bytes "
+                                   "that are not text?") from None
+
+
+def _prepared(axis: Any, assessment: Any, at: Any, diagnosis: Any) -> tuple[str, dict, dict[str, np.ndarray]]:
+    """A run's row of ``runs`` and its spot columns, checked."""
+    _check_axis(axis)
     if not isinstance(assessment, Assessment):
         raise _core.ParameterError(f"a run is an hsa.Assessment, not {type(assessment).__name__}")
     if diagnosis is not None and not isinstance(diagnosis, str):
@@ -536,7 +570,7 @@ def trend_figure(trend: Any, forecast: Any, on: str, limit: float, title: str = 
             ax.axvspan(pandas.to_datetime(forecast.low, unit="s", utc=True),
                        pandas.to_datetime(high, unit="s", utc=True), color="tab:red", alpha=0.1,
                        label=f"{forecast.confidence:.0%} interval" + ("" if forecast.high is not None else " (open)"))
-    ax.set_title(title)
+    ax.set_title(title.replace("$", r"\$"))  # an axis name, not math text
     ax.legend(loc="best", fontsize=8)
     fig.autofmt_xdate()
     fig.tight_layout()
@@ -582,6 +616,10 @@ def forecast_text(forecast: Any) -> str:
     if forecast.reached:
         return "reached: the last run is at or past the limit"
     if forecast.time is None:
+        tail = (1 - forecast.confidence) / 2
+        if not np.allclose(forecast.levels, (tail, 1 - tail), rtol=0, atol=1e-12):
+            return ("no time at the calibration's levels: the axes it learned from reached the limit far from "
+                    "where their forecasts said")
         return "not heading there"
     low = _when(forecast.low) if forecast.low is not None else "unbounded"
     high = _when(forecast.high) if forecast.high is not None else "open (may never get there)"

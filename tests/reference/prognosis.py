@@ -31,10 +31,11 @@ def transform(log_s, kind, p):
         return np.expm1(p * np.exp(log_s)) / p, p * np.sum(np.exp(log_s))
 
 
-def forecast(times, values, limit, on="health", confidence=0.9, levels=None, at=None):
+def forecast(times, values, limit, on="health", confidence=0.9, levels=None, at=None, median=0.5):
     """(time, low, high, mean power, weight of the exponentials) of the
-    forecast, the interval at ``levels`` (default (1 -+ confidence)/2);
-    None where the page says so. With ``at``: P(T <= at) instead."""
+    forecast, the time at the ``median`` quantile (0.5, or a calibration's),
+    the interval at ``levels`` (default (1 -+ confidence)/2); None where
+    the page says so. With ``at``: P(T <= at) instead."""
     # the later half of the runs, at least three
     keep = min(len(times), max(3, (len(times) + 1) // 2))
     t = np.asarray(times, dtype=float)[-keep:]
@@ -91,7 +92,7 @@ def forecast(times, values, limit, on="health", confidence=0.9, levels=None, at=
             return None
         return optimize.brentq(lambda x: crossed(x) - p, a, b, xtol=1e-12 * span)
 
-    median = quantile(0.5, back, ahead)
+    median = quantile(median, back, ahead)
     if median is None:
         return None, None, None, power, logarithmic
     tail = (1 - confidence) / 2
@@ -100,10 +101,11 @@ def forecast(times, values, limit, on="health", confidence=0.9, levels=None, at=
 
 
 def calibration(axes, limit, on="health", confidence=0.9):
-    """(levels, forecasts, axes used): for each axis that reaches the limit
-    at run k (the first at or past it), the forecasts from runs 0..j for j
-    from max(k // 2, 2) to k - 1, each's P(T <= time of run k); the levels
-    are those probabilities' (1 -+ confidence)/2 quantiles."""
+    """(levels, median, forecasts, axes used): for each axis that reaches
+    the limit at run k (the first at or past it), the forecasts from runs
+    0..j for j from max(k // 2, 2) to k - 1, each's P(T <= time of run k);
+    the levels are those probabilities' (1 -+ confidence)/2 quantiles, the
+    median their median."""
     probabilities, used = [], 0
     for times, values in axes:
         values = np.asarray(values, dtype=float)
@@ -121,4 +123,5 @@ def calibration(axes, limit, on="health", confidence=0.9):
     # at least one probability expected beyond each level: n (1 - c)/2 >= 1
     if len(probabilities) * tail < 1 - 1e-9:
         raise ValueError(f"{len(probabilities)} forecasts, fewer than 2/(1 - confidence)")
-    return tuple(np.quantile(probabilities, [tail, 1 - tail])), len(probabilities), used
+    low, median, high = np.quantile(probabilities, [tail, 0.5, 1 - tail])
+    return (low, high), median, len(probabilities), used

@@ -582,7 +582,13 @@ impl DiagnoserConfig {
 
 /// A fault label may not be empty, "normal" or "unknown".
 fn check_label(label: &str) -> Result<()> {
-    if label.trim().is_empty() || label == NORMAL || label == UNKNOWN {
+    if label.trim().is_empty() {
+        return Err(AssessError::Label {
+            label: label.to_string(),
+            detail: "a fault label must not be empty or blank".into(),
+        });
+    }
+    if label == NORMAL || label == UNKNOWN {
         return Err(AssessError::Label {
             label: label.to_string(),
             detail: format!(
@@ -975,7 +981,12 @@ impl Diagnoser {
 
     /// Reads and validates a diagnoser file.
     pub fn from_json(text: &str) -> Result<Self> {
-        let bad = |what: String| AssessError::ModelFile(format!("diagnoser: {what}"));
+        let bad = AssessError::DiagnoserFile;
+        // a part's own error, without a second "invalid model file"
+        let detail = |e: AssessError| match e {
+            AssessError::ModelFile(d) | AssessError::DiagnoserFile(d) => d,
+            other => other.to_string(),
+        };
         let header: Header = serde_json::from_str(text)
             .map_err(|e| bad(format!("not a JSON diagnoser file: {e}")))?;
         match header.format.as_deref() {
@@ -996,17 +1007,17 @@ impl Diagnoser {
         };
         let mut document: serde_json::Value = serde_json::from_str(text)
             .map_err(|e| bad(format!("not a JSON diagnoser file: {e}")))?;
-        unsealed(&mut document, version >= 2).map_err(|e| bad(e.to_string()))?;
+        unsealed(&mut document, version >= 2).map_err(|e| bad(detail(e)))?;
         let file: DiagnoserFile = serde_path_to_error::deserialize(document)
             .map_err(|e| bad(format!("`{}`: {}", e.path(), e.inner())))?;
-        file.config.validate().map_err(|e| bad(e.to_string()))?;
+        file.config.validate().map_err(|e| bad(detail(e)))?;
         let k = file.feature_names.len() + 1;
         if file.signatures.is_empty() {
             return Err(bad("no signatures".into()));
         }
         let mut signatures = Vec::with_capacity(file.signatures.len());
         for s in file.signatures {
-            check_label(&s.label).map_err(|e| bad(e.to_string()))?;
+            check_label(&s.label).map_err(|e| bad(detail(e)))?;
             if s.components.is_empty() || s.components.len() > MAX_COMPONENTS {
                 return Err(bad(format!(
                     "signature {:?} has {} components (1 to {MAX_COMPONENTS})",
@@ -1051,7 +1062,7 @@ impl Diagnoser {
                         c.median_size,
                         c.limit,
                     )
-                    .map_err(|e| bad(e.to_string()))?,
+                    .map_err(|e| bad(detail(e)))?,
                 );
             }
             signatures.push(Signature {

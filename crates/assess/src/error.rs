@@ -57,6 +57,10 @@ pub enum AssessError {
     /// A model file that cannot be read or does not hold a valid model.
     #[error("invalid model file: {0}")]
     ModelFile(String),
+    /// A diagnoser file that cannot be read or does not hold a valid
+    /// diagnoser.
+    #[error("invalid diagnoser file: {0}")]
+    DiagnoserFile(String),
     /// A file that cannot be read or written.
     #[error("cannot access {path}: {reason}")]
     Io { path: String, reason: String },

@@ -380,6 +380,9 @@ pub(crate) fn in_file(path: &Path, error: AssessError) -> AssessError {
         AssessError::ModelFile(detail) => {
             AssessError::ModelFile(format!("{}: {detail}", path.display()))
         }
+        AssessError::DiagnoserFile(detail) => {
+            AssessError::DiagnoserFile(format!("{}: {detail}", path.display()))
+        }
         other => other,
     }
 }

@@ -78,9 +78,10 @@ impl Index {
 /// When the index will reach its limit.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Forecast {
-    /// The time the trend reaches the limit (the posterior median, in the
-    /// runs' time unit), or `None` when the posterior gives it less than
-    /// even odds of ever getting there.
+    /// The time the trend reaches the limit (the posterior median, or the
+    /// quantile at a [`Calibration`]'s median level; in the runs' time
+    /// unit), or `None` when the posterior does not reach that probability
+    /// of ever getting there (less than even odds, uncalibrated).
     pub time: Option<f64>,
     /// The lower end of the interval (may lie before the last run: the
     /// limit may be reached already); `None` when the posterior leaves it
@@ -193,7 +194,7 @@ pub fn forecast(
 ) -> Result<Forecast> {
     check_confidence(confidence)?;
     let tail = (1.0 - confidence) / 2.0;
-    Ok(Posterior::fit(times, values, index, limit)?.forecast(confidence, (tail, 1.0 - tail)))
+    Ok(Posterior::fit(times, values, index, limit)?.forecast(confidence, (tail, 1.0 - tail), 0.5))
 }
 
 /// The forecast of [`forecast`] with its interval at the levels of a
@@ -213,8 +214,11 @@ pub fn calibrated_forecast(
             "was made for another index or limit than the forecast's",
         ));
     }
-    Ok(Posterior::fit(times, values, index, limit)?
-        .forecast(calibration.confidence, calibration.levels))
+    Ok(Posterior::fit(times, values, index, limit)?.forecast(
+        calibration.confidence,
+        calibration.levels,
+        calibration.median,
+    ))
 }
 
 /// `P(T ≤ at)`: the probability the forecast from these runs gives the
@@ -250,6 +254,10 @@ pub struct Calibration {
     pub confidence: f64,
     /// The probabilities at which `low` and `high` are taken.
     pub levels: (f64, f64),
+    /// The probability at which `time` is taken: the probabilities'
+    /// median (the recalibrated forecast's median; 0.5 uncalibrated), so
+    /// that the forecast lies within its interval.
+    pub median: f64,
     /// The forecasts the levels are learned from, and the axes they come
     /// from.
     pub forecasts: usize,
@@ -342,6 +350,7 @@ impl Calibration {
                 sample_quantile(&probabilities, tail),
                 sample_quantile(&probabilities, 1.0 - tail),
             ),
+            median: sample_quantile(&probabilities, 0.5),
             forecasts: probabilities.len(),
             axes: used,
         })
@@ -500,7 +509,9 @@ impl Posterior {
     }
 
     /// The median and the `levels` quantiles of T.
-    fn forecast(&self, confidence: f64, levels: (f64, f64)) -> Forecast {
+    /// The forecast: `time` the `median` quantile of T (0.5, or a
+    /// calibration's), the interval at `levels`.
+    fn forecast(&self, confidence: f64, levels: (f64, f64), median: f64) -> Forecast {
         let (last, span) = (self.last, self.span);
         let exponential = &self.lines[0]; // ln S, which never overflows
         let mut result = Forecast {
@@ -565,7 +576,7 @@ impl Posterior {
             })
         };
         let mid = |(a, b): (f64, f64)| last + 0.5 * (a + b) * span;
-        if let Some((below, above)) = quantile(0.5) {
+        if let Some((below, above)) = quantile(median) {
             let median = 0.5 * (below + above);
             result.time = Some(last + median * span);
             result.remaining = Some(median * span);
@@ -1005,6 +1016,7 @@ mod tests {
         let tail = (1.0 - 0.8) / 2.0;
         let plain = Calibration {
             levels: (tail, 1.0 - tail),
+            median: 0.5,
             ..c.clone()
         };
         assert_eq!(

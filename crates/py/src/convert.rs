@@ -184,7 +184,7 @@ pub fn real(value: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
             value.repr().map(|r| r.to_string()).unwrap_or_default()
         ))
     };
-    if is_boolean(value)? {
+    if is_boolean(value)? || is_complex(value) {
         return Err(bad());
     }
     if value.is_instance_of::<PyInt>() {
@@ -202,6 +202,17 @@ pub fn real(value: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
         .call_method0("__float__")
         .and_then(|f| f.extract::<f64>())
         .map_err(|_| bad())
+}
+
+/// A complex number: Python's, or a numpy complex scalar (whose `__float__`
+/// would drop the imaginary part with only a warning).
+fn is_complex(value: &Bound<'_, PyAny>) -> bool {
+    value.is_instance_of::<pyo3::types::PyComplex>()
+        || value
+            .getattr("dtype")
+            .and_then(|d| d.getattr("kind"))
+            .and_then(|k| k.extract::<String>())
+            .is_ok_and(|kind| kind == "c")
 }
 
 /// [`real`] of an optional argument, `default` when absent.

@@ -108,7 +108,8 @@ pub fn assess_error(err: AssessError) -> PyErr {
         | AssessError::TooLarge { .. }
         | AssessError::Column { .. }
         | AssessError::Label { .. }
-        | AssessError::ModelFile(_) => DataError::new_err(message),
+        | AssessError::ModelFile(_)
+        | AssessError::DiagnoserFile(_) => DataError::new_err(message),
         AssessError::Io { .. } => file_error(message),
         AssessError::Numerical(_) | AssessError::Cancelled => HsaError::new_err(message),
     }

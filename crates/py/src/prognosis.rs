@@ -159,16 +159,18 @@ impl PyForecast {
 }
 
 /// The interval's levels learned from axes that have reached the limit
-/// (`calibrate`; docs/prognosis.md): `levels`, the `confidence`, the
-/// `forecasts` and `axes` they come from, and the `limit` and `on` they
-/// were made for.
+/// (`calibrate`; docs/prognosis.md): `levels`, the `median` level the
+/// forecast's time is taken at, the `confidence`, the `forecasts` and
+/// `axes` they come from, and the `limit` and `on` they were made for.
 #[pyclass(frozen, module = "hsa._core", name = "Calibration")]
 pub struct PyCalibration(pub Calibration);
 
 #[pymethods]
 impl PyCalibration {
-    /// A calibration from its parts (as pickling stores it).
+    /// A calibration from its parts (as pickling stores it; a `median`
+    /// level of 0.5 when not given, as before there was one).
     #[new]
+    #[pyo3(signature = (levels, limit, on, confidence, forecasts, axes, median = 0.5))]
     fn new(
         levels: (f64, f64),
         limit: f64,
@@ -176,12 +178,18 @@ impl PyCalibration {
         confidence: f64,
         forecasts: i64,
         axes: i64,
+        median: f64,
     ) -> PyResult<Self> {
         let (forecasts, axes) = (count("forecasts", forecasts)?, count("axes", axes)?);
         let (low, high) = levels;
         if !(0.0..=1.0).contains(&low) || !(low..=1.0).contains(&high) {
             return Err(ParameterError::new_err(format!(
                 "levels are two probabilities, the low one first, not ({low}, {high})"
+            )));
+        }
+        if !(low..=high).contains(&median) {
+            return Err(ParameterError::new_err(format!(
+                "the median level lies between the levels ({low}, {high}), not at {median}"
             )));
         }
         if !(confidence > 0.0 && confidence < 1.0 && limit.is_finite()) {
@@ -194,11 +202,12 @@ impl PyCalibration {
             limit,
             confidence,
             levels,
+            median,
             forecasts,
             axes,
         }))
     }
-    fn __getnewargs__(&self) -> ((f64, f64), f64, &'static str, f64, usize, usize) {
+    fn __getnewargs__(&self) -> ((f64, f64), f64, &'static str, f64, usize, usize, f64) {
         let c = &self.0;
         (
             c.levels,
@@ -207,11 +216,18 @@ impl PyCalibration {
             c.confidence,
             c.forecasts,
             c.axes,
+            c.median,
         )
     }
     #[getter]
     fn levels(&self) -> (f64, f64) {
         self.0.levels
+    }
+    /// The probability the forecast's time is taken at (the calibration
+    /// forecasts' median probability of the truth).
+    #[getter]
+    fn median(&self) -> f64 {
+        self.0.median
     }
     #[getter]
     fn confidence(&self) -> f64 {
@@ -239,8 +255,8 @@ impl PyCalibration {
     fn __repr__(&self) -> String {
         let c = &self.0;
         format!(
-            "Calibration(levels=({}, {}), confidence={}, forecasts={}, axes={})",
-            c.levels.0, c.levels.1, c.confidence, c.forecasts, c.axes
+            "Calibration(levels=({}, {}), median={}, confidence={}, forecasts={}, axes={})",
+            c.levels.0, c.levels.1, c.median, c.confidence, c.forecasts, c.axes
         )
     }
 }

@@ -144,7 +144,9 @@ impl PyStream {
         })
     }
 
-    /// Many samples; the spots they complete, in order. GIL released.
+    /// Many samples; the spots they complete, in order. GIL released;
+    /// Ctrl-C stops it and leaves the stream as it was before the call
+    /// (none of the samples taken: push them again).
     fn push_many(
         &self,
         py: Python<'_>,
@@ -169,8 +171,11 @@ impl PyStream {
             })?;
             let mut signals = SignalCheck::default();
             let mut spots = Vec::new();
-            // a million samples take about 0.2 s: look for Ctrl-C between chunks
-            for (r, y) in r.chunks(1 << 20).zip(y.chunks(1 << 20)) {
+            // 2^18 samples take about 0.1 s: look for Ctrl-C between chunks,
+            // and undo the chunks taken (a stream's state is small)
+            const CHUNK: usize = 1 << 18;
+            let before = (r.len() > CHUNK).then(|| stream.clone());
+            for (r, y) in r.chunks(CHUNK).zip(y.chunks(CHUNK)) {
                 guard(|| {
                     spots.extend(r.iter().zip(y).filter_map(|(r, y)| stream.push(*r, *y)));
                     Ok(())
@@ -180,7 +185,12 @@ impl PyStream {
                 }
             }
             match signals.interrupt {
-                Some(err) => Err(err),
+                Some(err) => {
+                    if let Some(before) = before {
+                        *stream = before;
+                    }
+                    Err(err)
+                }
                 None => Ok(spots),
             }
         })?;
