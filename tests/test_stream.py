@@ -67,6 +67,46 @@ def test_a_glitch_the_batch_would_refuse_its_run_for_invalidates_its_spot_of_the
     np.testing.assert_array_equal([s.cv for s in spots[1:]], model.assess(run.r[50:], run.y[50:]).cv)
 
 
+def test_a_stamped_stream_is_the_batch_of_the_log_gaps_and_times_included(model):
+    run = hsa.simulate("leakage", duration=300.0, noise_std=2e-4, seed=9)
+    kept = np.r_[0:1234, 1300:len(run)]  # a 6.6 s gap: its samples never logged
+    t = 1000.0 + run.t[kept]
+    batch = model.assess(hsa.read_log({"t": t, "r": run.r[kept], "y": run.y[kept]}))
+    stream = model.stream()
+    # in two calls, split where a spot is half done
+    spots = stream.push_many(run.r[kept[:777]], run.y[kept[:777]], t=t[:777])
+    spots += stream.push_many(run.r[kept[777:]], run.y[kept[777:]], t=t[777:])
+    assert [s.status for s in spots] == list(batch.status) and "invalid" in batch.status
+    np.testing.assert_array_equal([s.time for s in spots], batch.spot_time)
+    assert spots[0].time == 1000.0
+    np.testing.assert_array_equal([s.health for s in spots], batch.health)
+    np.testing.assert_array_equal([s.bad_samples for s in spots], batch.bad_samples)
+
+
+def test_a_stamp_the_stream_refuses_takes_none_of_the_samples(model):
+    run = hsa.simulate("normal", duration=60.0, noise_std=2e-4, seed=10)
+    stream = model.stream()
+    with pytest.raises(hsa.DataError, match=r"t\[1\]: .*another rate"):
+        stream.push_many(run.r, run.y, t=np.arange(len(run)) * 0.2)  # a logger at 0.2 s for a 0.1 s model
+    with pytest.raises(hsa.DataError, match=r"t\[5\]: .*duplicate time stamp"):
+        stream.push_many(run.r[:10], run.y[:10], t=np.r_[0:5, 4:9] * 0.1)
+    with pytest.raises(hsa.DataError, match="t has 9"):
+        stream.push_many(run.r[:10], run.y[:10], t=run.t[:9])
+    # none taken: the first spot is the run's
+    spots = stream.push_many(run.r, run.y, t=run.t)
+    assert spots[0].index == 0
+    np.testing.assert_array_equal([s.md for s in spots], model.assess(run.r, run.y).md)
+    # a stream's samples are all stamped or none is
+    with pytest.raises(hsa.DataError, match="samples are stamped"):
+        stream.push_many(run.r, run.y)
+    with pytest.raises(hsa.DataError, match="samples are stamped"):
+        stream.push(0.0, 0.0)
+    plain = model.stream()
+    plain.push(0.0, 0.0)
+    with pytest.raises(hsa.DataError, match="took samples without time stamps"):
+        plain.push_many(run.r, run.y, t=run.t)
+
+
 def test_push_many_rejects_unequal_lengths(model):
     with pytest.raises(hsa.DataError):
         model.stream().push_many([0.0, 0.1], [0.0])

@@ -492,4 +492,5 @@ class Stream:
     """Sample-by-sample assessment with a fitted model (bounded memory)."""
 
     def push(self, r: float, y: float) -> Spot | None: ...
-    def push_many(self, r: ArrayLike, y: ArrayLike) -> list[Spot]: ...
+    def push_many(self, r: ArrayLike, y: ArrayLike, t: ArrayLike | None = None) -> list[Spot]:
+        """Many samples, with their time stamps (s) or none; the spots they complete."""

@@ -651,8 +651,11 @@ class Assessor(_Estimator):
 
     def stream(self, diagnoser: Any = None) -> "_core.Stream":
         """A streaming assessor: ``push(r, y)`` one sample at a time, a Spot
-        every ``window`` samples; equal to ``assess`` on clean data. With a
-        fitted ``hsa.Diagnoser`` each Spot in alarm carries its ``fault``."""
+        every ``window`` samples; equal to ``assess`` on clean data.
+        ``push_many(r, y, t=stamps)`` takes logged samples with their time
+        stamps, checked as ``read_log`` checks a log's (a gap's samples
+        NaN, each spot at its stamp's time). With a fitted
+        ``hsa.Diagnoser`` each Spot in alarm carries its ``fault``."""
         model = self._fitted("model_")
         if diagnoser is None:
             return model.stream()

@@ -213,40 +213,41 @@ fn main() -> ExitCode {
                 continue;
             }
         };
-        if let Some(t) = sample.t {
-            match clock.tick(t) {
-                Ok(0) => {}
-                Ok(missing) => {
-                    note(format_args!(
-                        "line {number}: a gap, {missing} samples missing before t = {t} s: \
-                         their spots are invalid"
-                    ));
-                    for _ in 0..missing {
-                        if let Some(spot) = stream.push(f64::NAN, f64::NAN)
-                            && write_spot(&mut out, &spot, clock.first(), diagnoser.as_ref())
-                                .is_err()
-                        {
-                            return ExitCode::FAILURE;
-                        }
-                    }
-                }
-                Err(err) => {
-                    note(format_args!(
-                        "line {number}: {err}; stopped: the stamps must be the model's sample \
-                         time ({} s) apart",
-                        model.config.sample_time
-                    ));
-                    let _ = out.flush();
-                    return ExitCode::FAILURE;
-                }
-            }
-        }
         samples += 1;
-        let Some(spot) = stream.push(sample.r, sample.y) else {
+        let Some(t) = sample.t else {
+            let Some(spot) = stream.push(sample.r, sample.y) else {
+                continue;
+            };
+            if write_spot(&mut out, &spot, diagnoser.as_ref()).is_err() {
+                return ExitCode::FAILURE;
+            }
             continue;
         };
-        if write_spot(&mut out, &spot, clock.first(), diagnoser.as_ref()).is_err() {
+        // the spots a stamp completes (a gap's as well), their times the stamps'
+        let mut written = Ok(());
+        let pushed = stream.push_stamped(&mut clock, t, sample.r, sample.y, |spot| {
+            if written.is_ok() {
+                written = write_spot(&mut out, &spot, diagnoser.as_ref());
+            }
+        });
+        if written.is_err() {
             return ExitCode::FAILURE;
+        }
+        match pushed {
+            Ok(0) => {}
+            Ok(missing) => note(format_args!(
+                "line {number}: a gap, {missing} samples missing before t = {t} s: \
+                 their spots are invalid"
+            )),
+            Err(err) => {
+                note(format_args!(
+                    "line {number}: {err}; stopped: the stamps must be the model's sample \
+                     time ({} s) apart",
+                    model.config.sample_time
+                ));
+                let _ = out.flush();
+                return ExitCode::FAILURE;
+            }
         }
     }
     if out.flush().is_err() {
@@ -271,7 +272,6 @@ fn main() -> ExitCode {
 fn write_spot(
     out: &mut impl Write,
     spot: &Spot,
-    first: Option<f64>,
     diagnoser: Option<&Diagnoser>,
 ) -> std::io::Result<()> {
     let named = |fault: Option<Fault>| match (diagnoser, fault) {
@@ -279,7 +279,7 @@ fn write_spot(
         (Some(d), Some(f)) => format!(",{}", d.label(f)),
         (Some(_), None) => ",".into(),
     };
-    let time = spot.time + first.unwrap_or(0.0);
+    let time = spot.time;
     match spot.outcome {
         SpotOutcome::Assessed {
             md,

@@ -27,6 +27,7 @@ use crate::error::{AssessError, Result};
 use crate::features::{health_input, spot_feature};
 use crate::health::ArFeature;
 use crate::method::Assessor;
+use crate::sampling::Clock;
 use crate::spot::SpotStatus;
 
 /// What a spot gave (its [`SpotStatus`] with the values).
@@ -217,6 +218,40 @@ impl Stream {
     /// The model the stream assesses with.
     pub fn model(&self) -> &Assessor {
         &self.model
+    }
+
+    /// A sample with its logger's time stamp `t` (s): `clock` (of the
+    /// model's sample time) checks the stamp, the samples a gap leaves out
+    /// go in as NaN first (their spots invalid, as a log's filled gaps are
+    /// in the batch), then the sample. `on_spot` gets each spot completed,
+    /// its `time` counted from the first stamp's. Returns the samples
+    /// missing before `t`; a stamp the clock refuses is an error, and
+    /// nothing is taken.
+    pub fn push_stamped(
+        &mut self,
+        clock: &mut Clock,
+        t: f64,
+        r: f64,
+        y: f64,
+        mut on_spot: impl FnMut(Spot),
+    ) -> Result<usize> {
+        let missing = clock.tick(t)?;
+        let first = clock.first().unwrap_or(0.0);
+        let mut emit = |spot: Spot| {
+            on_spot(Spot {
+                time: spot.time + first,
+                ..spot
+            })
+        };
+        for _ in 0..missing {
+            if let Some(spot) = self.push(f64::NAN, f64::NAN) {
+                emit(spot);
+            }
+        }
+        if let Some(spot) = self.push(r, y) {
+            emit(spot);
+        }
+        Ok(missing)
     }
 
     /// Takes one sample (r, y in SI); every `window` samples returns the
