@@ -8,7 +8,8 @@ Three protocols (docs/diagnosis.md), each printing its confusion matrix
   ``hsa.signatures`` at severities 1, 2, 3 (seed 2) names the five faults
   at the severities between them (seed 3); each fault left out of the
   library in turn should be "unknown". ``--one-severity`` learns at
-  severity 2 alone and names severities 1 and 3.
+  severity 2 alone and names severities 1 and 3; ``--channels none``
+  fits the model on r and y alone (what the stream takes).
 - **load**: the library learnt through the model of a 10 kg load names the
   faults of a 40 kg load through that load's own model (signatures that
   carry over from one operating condition to another).
@@ -17,7 +18,7 @@ Three protocols (docs/diagnosis.md), each printing its confusion matrix
   (one per condition, labelled by kind), every faulty move of runs 6-10
   named by kind (backlash, lack of lubrication, spalling).
 
-    python examples/diagnosis.py [simulator|load|cranfield ...] [--one-severity] [--data DIR]
+    python examples/diagnosis.py [simulator|load|cranfield ...] [--one-severity] [--channels C,..|none] [--data DIR]
 """
 
 from __future__ import annotations
@@ -36,14 +37,15 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 CHANNELS = ["current", "pa", "pb"]
 
 
-def _channels(run: "hsa.Run") -> dict:
-    return {c: getattr(run, c) for c in CHANNELS}
+def _channels(run: "hsa.Run", channels: list[str]) -> dict:
+    return {c: getattr(run, c) for c in channels}
 
 
-def healthy_model(params: "hsa.PlantParams | None" = None, seed: int = 1) -> hsa.Assessor:
-    """The model of a healthy 600 s run, the three channels beside y."""
+def healthy_model(params: "hsa.PlantParams | None" = None, seed: int = 1,
+                  channels: list[str] = CHANNELS) -> hsa.Assessor:
+    """The model of a healthy 600 s run, the channels beside y."""
     run = hsa.simulate("normal", duration=600.0, noise_std=2e-4, seed=seed, params=params)
-    return hsa.Assessor().fit(run.r, run.y, aux=_channels(run))
+    return hsa.Assessor().fit(run.r, run.y, aux=_channels(run, channels))
 
 
 def between_severities(model: hsa.Assessor, seed: int, params: "hsa.PlantParams | None" = None) -> tuple[list, list]:
@@ -54,7 +56,7 @@ def between_severities(model: hsa.Assessor, seed: int, params: "hsa.PlantParams 
             fault = hsa.Fault(time=0.0, **{parameter: value})
             specs.append({"duration": 600.0, "noise_std": 2e-4, "seed": seed, "faults": [fault], "params": params})
             labels.append(name)
-    return [model.assess(run.r, run.y, aux=_channels(run)) for run in hsa.simulate_many(specs)], labels
+    return [model.assess(run.r, run.y, aux=_channels(run, model.channels_)) for run in hsa.simulate_many(specs)], labels
 
 
 def confusion(diagnoser: hsa.Diagnoser, assessments: list, labels: list[str], all_spots: bool = False) -> dict:
@@ -83,8 +85,8 @@ def left_out_unknown(library: tuple[list, list], named: tuple[list, list]) -> di
     return share
 
 
-def simulator(one_severity: bool = False) -> dict:
-    model = healthy_model()
+def simulator(one_severity: bool = False, channels: list[str] = CHANNELS) -> dict:
+    model = healthy_model(channels=channels)
     library = hsa.signatures(model, severities=(2,) if one_severity else (1, 2, 3), seed=2)
     named = hsa.signatures(model, severities=(1, 3), seed=3) if one_severity else between_severities(model, 3)
     diagnoser = hsa.Diagnoser().fit(*library)
@@ -138,12 +140,16 @@ def main() -> None:
     parser.add_argument("protocol", nargs="*", choices=["simulator", "load", "cranfield", []],
                         help="default: all three")
     parser.add_argument("--one-severity", action="store_true", help="simulator: learn at severity 2 alone")
+    parser.add_argument("--channels", default=",".join(CHANNELS),
+                        help=f"simulator: the model's extra channels (default {','.join(CHANNELS)}; none: r and y alone)")
     parser.add_argument("--data", help="the cranfield-ema-20kg folder (default ../shared/data/...)")
     args = parser.parse_args()
+    channels = [] if args.channels == "none" else [c for c in args.channels.split(",") if c]
     for protocol in args.protocol or ["simulator", "load", "cranfield"]:
         if protocol == "simulator":
-            print(table(simulator(args.one_severity), "simulator, spots in alarm"
-                        + (" (learnt at severity 2)" if args.one_severity else " (learnt at severities 1-3)")))
+            print(table(simulator(args.one_severity, channels), "simulator, spots in alarm"
+                        + (" (learnt at severity 2)" if args.one_severity else " (learnt at severities 1-3)")
+                        + f", channels {', '.join(channels) or 'none'}"))
         elif protocol == "load":
             print(table(load(), "simulator, learnt through the 10 kg model, named through the 40 kg model"))
         else:

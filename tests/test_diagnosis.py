@@ -12,6 +12,8 @@ the issue's 0.95 is not met and not asserted.
 
 import json
 import pickle
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -125,7 +127,7 @@ def test_the_stream_names_spots_as_the_batch(hydraulic):
     model, library, named = hydraulic
     diagnoser = hsa.Diagnoser().fit(*library)
     run = hsa.simulate(None, duration=200.0, noise_std=2e-4, seed=9, faults=[hsa.Fault(time=50.0, clearance=1.1e-3)])
-    batch = diagnoser.predict(model.assess(run.r, run.y, aux=example._channels(run)))
+    batch = diagnoser.predict(model.assess(run.r, run.y, aux=example._channels(run, model.channels_)))
     # the stream takes (r, y) only: a model without channels
     plain_model = hsa.Assessor().fit(*_healthy_ry())
     plain_library = hsa.signatures(plain_model, faults=["amplifier", "leakage"], severities=(2,), duration=300.0)
@@ -266,6 +268,14 @@ def test_the_cli_learns_names_and_reports(plain, tmp_path):
                  "--fail-on-alarm"]) == ALARM_STATUS
     lines = out.read_text().splitlines()
     assert lines[0].endswith(",fault") and sum(line.endswith(",leakage") for line in lines) >= 30
+    # several logs are several runs: a healthy one is not given the leak's fault
+    healthy = tmp_path / "healthy.csv"
+    write_log(healthy, hsa.simulate("normal", duration=100.0, noise_std=2e-4, seed=7))
+    done = subprocess.run([sys.executable, "-m", "hsa", "diagnose", str(model_path), str(library), str(healthy),
+                           str(log), "--fail-on-alarm"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == ALARM_STATUS, done.stderr
+    assert f"{healthy}: fault: none named (no spot in alarm)" in done.stdout, done.stdout
+    assert f"{log}: fault: leakage" in done.stdout, done.stdout
     # from labelled logs
     learnt = tmp_path / "learnt.json"
     assert main(["signatures", str(model_path), "-o", str(learnt), "--learn", f"leak={log}", "--quiet"]) == 0

@@ -590,9 +590,17 @@ def _diagnose(args: argparse.Namespace) -> int:
     _check_csv_output(args.output)
     assessor = hsa.Assessor.load(args.model)
     diagnoser = hsa.Diagnoser.load(args.diagnoser)
-    log = _read(args, _channels(args, assessor.channels_))
+    channels = _channels(args, assessor.channels_)
+    all_spots = True if args.all_spots else None
+    log = _read(args, channels)
     result = assessor.assess(log)
-    faults, fault = diagnoser.named(result, all_spots=True if args.all_spots else None)
+    faults, fault = diagnoser.named(result, all_spots=all_spots)
+    # several logs are several runs: each its own fault, not one for them all
+    verdicts = [(None, fault)] if len(args.log) == 1 else [
+        (path, diagnoser.diagnose(assessor.assess(_read(argparse.Namespace(**{**vars(args), "log": [path],
+                                                                               "quiet": True}), channels)),
+                                  all_spots=all_spots))
+        for path in args.log]
     if args.output:
         _write_results(result, args.output, faults)
     if not args.quiet:
@@ -601,10 +609,13 @@ def _diagnose(args: argparse.Namespace) -> int:
             n = int((faults == label).sum())
             if n:
                 print(f"  {label}: {n} spots")
-        print(f"fault: {fault}" if fault else "fault: none named (no spot in alarm)")
+        for path, verdict in verdicts:
+            print(("" if path is None else f"{path}: ")
+                  + (f"fault: {verdict}" if verdict else "fault: none named (no spot in alarm)"))
         if args.output:
             print(f"wrote {args.output}")
-    return _status(args, fault is not None, bool((result.status == "assessed").any()))
+    named = any(verdict is not None for _, verdict in verdicts)
+    return _status(args, named, bool((result.status == "assessed").any()))
 
 
 def _info(args: argparse.Namespace) -> int:
