@@ -14,6 +14,7 @@ import pytest
 import hsa
 import example_scripts
 from hsa import cli
+from hsa.history import forecast_text
 from postgres import Server
 from reference import prognosis as ref
 
@@ -691,3 +692,25 @@ def test_an_axis_name_with_dollars_is_drawn_as_text(model_and_runs, tmp_path):
     figure = trend_figure(history.trend(name), None, on="health", limit=0.35, title=name, path=tmp_path / "t.png")
     assert (tmp_path / "t.png").stat().st_size > 0
     assert figure.axes[0].get_title() == name.replace("$", "\\$")
+
+
+def test_a_forecast_since_a_service_uses_only_the_runs_after_it(model_and_runs, tmp_path, capsys):
+    _, runs = model_and_runs
+    db = str(tmp_path / "h.db")
+    history = hsa.History(db)
+    # a leak worsening for 12 days, a repair, then 6 healthy days
+    order = [0, 1, 2, 3] * 3 + [0, 1, 0, 1, 0, 1]
+    history.record_many([("R", runs[i], 1.8e9 + d * DAY) for d, i in enumerate(order)])
+    service = datetime.datetime.fromtimestamp(1.8e9 + 12 * DAY, datetime.timezone.utc)
+    trend = history.trend("R")
+    after = trend[trend["at"] >= 1.8e9 + 12 * DAY]
+    expected = hsa.forecast(after["at"].to_numpy(), after["health_median"].to_numpy(), limit=0.35)
+    ours = history.forecast("R", since=service)
+    assert (ours.time, ours.low, ours.high, ours.runs) == (expected.time, expected.low, expected.high, expected.runs)
+    assert history.forecast("R", since=1.8e9 + 12 * DAY).runs == ours.runs != history.forecast("R").runs
+    with pytest.raises(hsa.ParameterError, match="since = 'last week' is neither a date-time"):
+        history.forecast("R", since="last week")
+    capsys.readouterr()
+    assert cli.main(["trend", db, "R", "--since", service.isoformat()]) == 0
+    assert f"forecast (health): {forecast_text(ours)}" in capsys.readouterr().out
+    assert cli.main(["trend", db, "--since", service.isoformat()]) == 2

@@ -441,6 +441,8 @@ def _trend(args: argparse.Namespace) -> int:
     if args.axis is None:
         if args.plot:
             raise hsa.ParameterError("--plot draws one axis: name it (hsa trend DB AXIS --plot PNG)")
+        if args.since is not None:
+            raise hsa.ParameterError("--since is one axis's last service: name the axis (hsa trend DB AXIS --since T)")
         rows = []
         # one calibration for every axis (an axis past the limit has its own past in it)
         calibration = _calibration(history, None, args)
@@ -504,7 +506,7 @@ def _calibration(history: "hsa.History", axis: str | None, args: argparse.Namesp
 def _forecast(history: "hsa.History", axis: str, args: argparse.Namespace,
               calibration: "hsa.Calibration | None" = None) -> "hsa.Forecast | None":
     return forecast_or_none(history, axis, limit=args.limit, on=args.on, confidence=args.confidence,
-                            calibrate=False if calibration is None else calibration)
+                            calibrate=False if calibration is None else calibration, since=args.since)
 
 
 def _write_results(result: "hsa.Assessment", path: str, faults: Any = None) -> None:
@@ -740,6 +742,9 @@ def main(argv: list[str] | None = None) -> int:
     trend.add_argument("--plot", metavar="PNG", help="write the trend, the forecast and the limit (needs hsa[plot])")
     trend.add_argument("--calibrate", action="store_true",
                        help="take the interval at the levels learned from the axes that reached the limit")
+    trend.add_argument("--since", metavar="TIME",
+                       help="forecast from the runs at or after TIME (ISO date-time or epoch s): the axis's last "
+                            "service")
     trend.set_defaults(func=_trend)
 
     info = sub.add_parser("info", help="describe a model file (or a fleet file's models)")

@@ -88,20 +88,20 @@ def _create_v1(connection: Any, sqlalchemy: Any) -> None:
 MIGRATIONS: dict[int, Callable[[Any, Any], None]] = {1: _create_v1}
 
 
-def _epoch(at: Any) -> float:
+def _epoch(at: Any, name: str = "at") -> float:
     """Epoch seconds of ``at``: a datetime (naive = UTC), numpy datetime64,
     ISO-8601 text or a number of seconds, read as a log's time stamps are."""
     from hsa.logs import _seconds
 
     try:
-        (seconds,), _ = _seconds(np.asarray([at]), "at", "the run's time")
+        (seconds,), _ = _seconds(np.asarray([at]), name, "the run's time")
     except (_core.DataError, ValueError, TypeError):
-        raise _core.ParameterError(f"at = {at!r} is neither a date-time nor a number of epoch seconds") from None
+        raise _core.ParameterError(f"{name} = {at!r} is neither a date-time nor a number of epoch seconds") from None
     if not np.isfinite(seconds):
-        raise _core.ParameterError(f"at = {at!r} is not a time")
+        raise _core.ParameterError(f"{name} = {at!r} is not a time")
     if not _EARLIEST <= seconds <= _LATEST:
         raise _core.ParameterError(
-            f"at = {at!r} is outside the dates a history holds (1677-09-22 to 2262-04-11: "
+            f"{name} = {at!r} is outside the dates a history holds (1677-09-22 to 2262-04-11: "
             "pandas' time stamps, in which trend gives them)"
         )
     return float(seconds)
@@ -383,15 +383,19 @@ class History:
             return pandas.DataFrame(result.fetchall(), columns=list(result.keys()))
 
     def forecast(self, axis: str, limit: float | None = None, on: str = "health", confidence: float = 0.9,
-                 calibrate: Any = False) -> Any:
+                 calibrate: Any = False, since: Any = None) -> Any:
         """When ``axis`` reaches ``limit`` (default: health 0.35; a severity
         limit in dB must be given), from the medians of its recorded runs:
         an ``hsa.Forecast`` (docs/prognosis.md). ``calibrate=True`` takes
         the interval at the levels learned from the history's other axes
         that have reached the limit (``calibration``); or pass a
-        ``Calibration``."""
+        ``Calibration``. ``since`` (a date-time or epoch seconds): only the
+        runs at or after it, the axis's trend since its last service."""
         limit = _limit(on, limit)
         times, values = self._series(axis, on)
+        if since is not None:
+            start = _epoch(since, "since")
+            times, values = times[times >= start], values[times >= start]
         if calibrate is False:
             return _core.forecast(times, values, limit=limit, on=on, confidence=confidence)
         if calibrate is True:
