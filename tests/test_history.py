@@ -214,6 +214,11 @@ def test_bad_histories_are_clear_errors(times, values, kwargs, error):
         hsa.forecast(times, values, **{"limit": 0.35, **kwargs})
 
 
+def test_runs_at_one_time_are_an_error_that_says_what_to_do():
+    with pytest.raises(hsa.DataError, match="runs recorded at one time are one point: their median"):
+        hsa.forecast([0, 1, 1, 2], [0.9, 0.8, 0.8, 0.7], limit=0.35)
+
+
 @pytest.mark.parametrize(
     "axes, kwargs, words",
     [
@@ -245,7 +250,7 @@ def test_a_history_calibrates_on_its_axes_that_reached_the_limit(target, model_a
         assessments = [runs[i] for i in order] + ([middle] if axis == "C" else worn)
         history.record_many([(axis, a, 1.8e9 + d * DAY) for d, a in enumerate(assessments)])
         if axis == "C":  # no other axis to learn from yet
-            with pytest.raises(hsa.DataError, match=r"calibration \(no axis given reached the limit after its third"):
+            with pytest.raises(hsa.DataError, match=r"the calibration's axes \(those that reached the limit after their third run.*\) is too short: 1 needed, 0"):
                 history.forecast("C", calibrate=True)
     series = [(history.trend(a)["at"].to_numpy(), history.trend(a)["health_median"].to_numpy()) for a in "AB"]
     expected = hsa.forecast(*(history.trend("C")[c].to_numpy() for c in ("at", "health_median")), limit=0.35,
@@ -489,6 +494,11 @@ def test_the_cli_records_runs_and_shows_the_trend(tmp_path, capsys):
                      "--axis", "A7", "--at", "2026-12-05T08:00:00Z", "--report", str(report)]) == 0
     page = report.read_text()
     assert "<h2>Trend</h2>" in page and "5 recorded runs of axis A7" in page and 'id="trend"' in page
+    # a log of plain seconds without --at: recorded now, and said so
+    capsys.readouterr()
+    assert cli.main(["assess", str(tmp_path / "m.json"), str(tmp_path / "day3.csv"), "--history", db,
+                     "--axis", "B1"]) == 0
+    assert "the run is recorded at the time now (give the run's time with --at)" in capsys.readouterr().err
     when = hsa.History(db).forecast("A7").time
     assert when is not None
     shown = datetime.datetime.fromtimestamp(when, datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")

@@ -400,6 +400,9 @@ def _assess(args: argparse.Namespace) -> int:
     history = hsa.History(args.history) if args.history else None
     if history is not None:
         at = args.at if args.at is not None else (log if log.epoch else None)
+        if at is None and not args.quiet:  # a back-filled log would all be recorded at one moment
+            print("note: the log's stamps are not date-times: the run is recorded at the time now (give the "
+                  "run's time with --at)", file=sys.stderr)
         history.record(args.axis, result, at=at, diagnosis=fault)
     if args.output:
         _write_results(result, args.output, faults)

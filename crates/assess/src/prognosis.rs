@@ -320,8 +320,8 @@ impl Calibration {
         }
         if probabilities.is_empty() {
             return Err(AssessError::TooShort {
-                what: "the calibration (no axis given reached the limit after its third run: \
-                       it learns from the forecasts axes made before they got there)",
+                what: "the calibration's axes (those that reached the limit after their third \
+                       run, whose earlier forecasts it learns from)",
                 needed: 1,
                 got: 0,
             });
@@ -788,8 +788,13 @@ fn check(times: &[f64], values: &[f64], index: Index, limit: f64) -> Result<()> 
             position: format!("run {}", i + 1),
             value: times[i + 1],
             reason: format!(
-                "runs must be in time order, one time each (run {i} is at {})",
-                times[i]
+                "runs must be in time order, one time each (run {i} is at {}){}",
+                times[i],
+                if times[i + 1] == times[i] {
+                    "; runs recorded at one time are one point: their median (as History.forecast takes them)"
+                } else {
+                    ""
+                }
             ),
         });
     }
