@@ -248,7 +248,7 @@ def test_the_fleet_names_faults_and_records_them(plain, tmp_path):
     assert "fault" not in fleet.assess(frame).columns
 
 
-def test_the_cli_learns_names_and_reports(plain, tmp_path):
+def test_the_cli_learns_names_and_reports(plain, tmp_path, capsys):
     pytest.importorskip("matplotlib")
     from test_cli import write_log
     from hsa.cli import ALARM_STATUS, main
@@ -280,6 +280,10 @@ def test_the_cli_learns_names_and_reports(plain, tmp_path):
     learnt = tmp_path / "learnt.json"
     assert main(["signatures", str(model_path), "-o", str(learnt), "--learn", f"leak={log}", "--quiet"]) == 0
     assert hsa.Diagnoser.load(learnt).labels_ == ["leak"]
+    capsys.readouterr()
+    assert main(["signatures", str(model_path), "-o", str(learnt), "--learn", f"leak={log}", "--learn",
+                 f"other={log}", "--quiet"]) == 2
+    assert "is given twice" in capsys.readouterr().err
     report = tmp_path / "report.html"
     assert main(["assess", str(model_path), str(log), "--diagnoser", str(library), "--report", str(report),
                  "--quiet"]) == 0

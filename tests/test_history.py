@@ -322,7 +322,7 @@ def test_times_are_read_as_date_times_and_bad_ones_refused(target, model_and_run
     history.record("A", runs[0], at=datetime.datetime(2026, 12, 1, 8, 0))  # naive: UTC
     history.record("A", runs[0], at="2026-12-02T08:00:00+01:00")
     assert list(history.trend("A")["at"]) == [1796112000.0, 1796194800.0]
-    for bad in ("yesterday", float("nan"), [1, 2]):
+    for bad in ("yesterday", float("nan"), [1, 2], True, np.float32(1.8e9)):  # a float32 is a minute off
         with pytest.raises(hsa.ParameterError):
             history.record("A", runs[0], at=bad)
     # beyond pandas' time stamps (trend could not give them): refused, nothing written

@@ -39,6 +39,7 @@ def test_push_one_by_one_equals_push_many(model):
     single = [s for r, y in zip(run.r, run.y) if (s := stream.push(r, y)) is not None]
     many = model.stream().push_many(run.r, run.y)
     assert [(s.index, s.md, s.cv) for s in single] == [(s.index, s.md, s.cv) for s in many]
+    assert single == many and single[0] != many[1]  # spots compare by their values
     assert stream.push(0.0, 0.0) is None  # first sample of the next spot
 
 

@@ -544,11 +544,14 @@ def _write_spots(path: str, columns: dict, names: tuple, rows: int) -> None:
 
 def _learned_examples(args: argparse.Namespace, assessor: "hsa.Assessor") -> tuple[list, list[str]]:
     """The Assessments of --learn LABEL=LOG logs (read with the log options)."""
-    assessments, labels = [], []
+    assessments, labels, seen = [], [], set()
     for item in args.learn:
         label, sep, path = item.partition("=")
         if not sep or not label or not path:
             raise hsa.ParameterError(f"--learn takes LABEL=LOG, got {item!r}")
+        if os.path.realpath(path) in seen:  # its spots would count twice
+            raise hsa.ParameterError(f"--learn {item}: the log {path!r} is given twice")
+        seen.add(os.path.realpath(path))
         args.log = [path]
         assessments.append(assessor.assess(_read(args, _channels(args, assessor.channels_))))
         labels.append(label)

@@ -93,6 +93,9 @@ def _epoch(at: Any, name: str = "at") -> float:
     ISO-8601 text or a number of seconds, read as a log's time stamps are."""
     from hsa.logs import _seconds
 
+    if isinstance(at, (bool, np.bool_)) or isinstance(at, np.floating) and np.finfo(at.dtype).nmant < 52:
+        # True is 1 s after 1970; a float32 of epoch seconds is a minute off
+        raise _core.ParameterError(f"{name} = {at!r} is not a time: give a date-time or float64 epoch seconds")
     try:
         (seconds,), _ = _seconds(np.asarray([at]), name, "the run's time")
     except (_core.DataError, ValueError, TypeError):

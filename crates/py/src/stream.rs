@@ -19,7 +19,8 @@ use crate::errors::{DataError, HsaError, SignalCheck, assess_error, guard};
 /// None for a version-1 model (no health calibration). `fault` is the label
 /// a stream with a diagnoser names the spot with (None without one, or for
 /// a spot it does not name).
-#[pyclass(frozen, get_all, module = "hsa._core", name = "Spot")]
+#[pyclass(frozen, get_all, eq, module = "hsa._core", name = "Spot")]
+#[derive(PartialEq)]
 pub struct PySpot {
     index: usize,
     time: f64,
