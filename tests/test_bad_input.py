@@ -1354,6 +1354,25 @@ CTRL_C = [
 ]
 
 
+def interrupted(command, started, pause, timeout, env=None):
+    """Runs ``command`` in a child process, waits until ``started`` holds
+    for its first line of output and ``pause`` s more (so that SIGINT lands
+    inside the long call), sends SIGINT: (return code, stdout, stderr, the
+    seconds from SIGINT to its end)."""
+    child = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        assert started(child.stdout.readline())
+        time.sleep(pause)
+        sent = time.monotonic()
+        child.send_signal(signal.SIGINT)
+        out, err = child.communicate(timeout=timeout)
+        return child.returncode, out, err, time.monotonic() - sent
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait()
+
+
 def test_ctrl_c_in_push_many_leaves_the_stream_as_before_the_call():
     code = """
 import sys, numpy as np, hsa
@@ -1370,17 +1389,8 @@ except KeyboardInterrupt:
     print("interrupted", [s.index for s in spots], flush=True)
     sys.exit(42)
 """
-    child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        assert child.stdout.readline().strip() == "ready"
-        time.sleep(0.5)  # let the call start
-        child.send_signal(signal.SIGINT)
-        out, err = child.communicate(timeout=30)
-    finally:
-        if child.poll() is None:
-            child.kill()
-            child.wait()
-    assert child.returncode == 42, f"rc {child.returncode}, stdout {out!r}, stderr {err[-500:]!r}"
+    returncode, out, err, _ = interrupted([sys.executable, "-c", code], lambda line: line.strip() == "ready", 0.5, 30)
+    assert returncode == 42, f"rc {returncode}, stdout {out!r}, stderr {err[-500:]!r}"
     # only the 10 samples before the call were taken: the next spots are the first two
     assert out.strip() == "interrupted [0, 1]", out
 
@@ -1388,19 +1398,9 @@ except KeyboardInterrupt:
 @pytest.mark.parametrize("setup, call", [c[1:] for c in CTRL_C], ids=[c[0] for c in CTRL_C])
 def test_ctrl_c_stops_long_work(setup, call):
     code = CHILD.format(setup=setup, call=call)
-    child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        assert child.stdout.readline().strip() == "ready"
-        time.sleep(0.4)  # let the call start
-        sent = time.monotonic()
-        child.send_signal(signal.SIGINT)
-        out, err = child.communicate(timeout=15)
-        waited = time.monotonic() - sent
-    finally:
-        if child.poll() is None:
-            child.kill()
-            child.wait()
-    assert child.returncode == 42, f"rc {child.returncode}, stdout {out!r}, stderr {err[-500:]!r}"
+    returncode, out, err, waited = interrupted([sys.executable, "-c", code], lambda line: line.strip() == "ready",
+                                               0.4, 15)
+    assert returncode == 42, f"rc {returncode}, stdout {out!r}, stderr {err[-500:]!r}"
     assert waited < 3.0, f"Ctrl-C took {waited:.1f} s"
 
 
@@ -1483,21 +1483,11 @@ def test_cli_bad_values(tmp_path, args, words):
 
 
 def test_cli_ctrl_c_exits_130():
-    child = subprocess.Popen(
-        [sys.executable, "-m", "hsa.cli", "simulate", "normal", "--duration", "600"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        env={**os.environ, "PYTHONUNBUFFERED": "1"},
-    )
-    try:
-        assert child.stdout.readline().startswith("scenario")  # the header: the run has begun
-        time.sleep(0.3)
-        child.send_signal(signal.SIGINT)
-        _, err = child.communicate(timeout=15)
-    finally:
-        if child.poll() is None:
-            child.kill()
-            child.wait()
-    assert child.returncode == 130 and "hsa: interrupted" in err and "Traceback" not in err, err
+    # the header line: the run has begun
+    returncode, _, err, _ = interrupted([sys.executable, "-m", "hsa.cli", "simulate", "normal", "--duration", "600"],
+                                        lambda line: line.startswith("scenario"), 0.3, 15,
+                                        env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    assert returncode == 130 and "hsa: interrupted" in err and "Traceback" not in err, err
 
 
 # ------------------------------------------------------- reproduce() from Python
